@@ -1,0 +1,120 @@
+cmake_minimum_required(VERSION 3.25)
+project(tandem VERSION 0.1.0 LANGUAGES C CXX)
+
+# ---- options -------------------------------------------------------------------------------
+option(TANDEM_BUILD_APPS "Build the tandem command-line program" ON)
+option(TANDEM_BUILD_TESTS "Build the test suite" ON)
+option(TANDEM_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(TANDEM_WERROR "Treat warnings as errors" OFF)
+option(TANDEM_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(TANDEM_CORE_ONLY "Build only the real-time core (cross builds)" OFF)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+include(GNUInstallDirs)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+
+# Warnings for every tandem target (not for third-party headers: they are SYSTEM includes).
+add_library(tandem_warnings INTERFACE)
+target_compile_options(tandem_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor
+                                                 -Wold-style-cast -Wcast-align -Woverloaded-virtual
+                                                 -Wdouble-promotion -Wformat=2)
+# GCC 12 reports false positives inside Eigen's inlined SIMD loads of fixed-max-size objects
+# (-Warray-bounds, -Wmaybe-uninitialized, -Wstringop-overflow at -O3); they cannot be silenced per header.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(tandem_warnings INTERFACE -Wno-array-bounds -Wno-maybe-uninitialized -Wno-stringop-overflow)
+endif()
+if(TANDEM_WERROR)
+  target_compile_options(tandem_warnings INTERFACE -Werror)
+endif()
+if(TANDEM_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# ---- tandem::core: the real-time core (Eigen only, freestanding conventions) ----------------
+file(GLOB TANDEM_CORE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/core/*.cpp)
+add_library(tandem_core STATIC ${TANDEM_CORE_SOURCES})
+add_library(tandem::core ALIAS tandem_core)
+set_target_properties(tandem_core PROPERTIES EXPORT_NAME core OUTPUT_NAME tandem_core)
+target_include_directories(tandem_core PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+                                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(tandem_core PUBLIC Eigen3::Eigen PRIVATE $<BUILD_INTERFACE:tandem_warnings>)
+# No exceptions, no RTTI in the core itself; Eigen must not throw or print either.
+target_compile_options(tandem_core PRIVATE -fno-exceptions -fno-rtti)
+target_compile_definitions(tandem_core PUBLIC EIGEN_NO_IO EIGEN_MPL2_ONLY)
+install(DIRECTORY include/tandem/core DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/tandem)
+set(TANDEM_EXPORTED_TARGETS tandem_core)
+
+if(NOT TANDEM_CORE_ONLY)
+  find_package(nlohmann_json 3 REQUIRED)
+
+  # ---- tandem::fit: training (BLUE regression, lag search, least squares) ------------------
+  file(GLOB TANDEM_FIT_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/fit/*.cpp)
+  add_library(tandem_fit STATIC ${TANDEM_FIT_SOURCES})
+  add_library(tandem::fit ALIAS tandem_fit)
+  set_target_properties(tandem_fit PROPERTIES EXPORT_NAME fit)
+  target_link_libraries(tandem_fit PUBLIC tandem_core PRIVATE $<BUILD_INTERFACE:tandem_warnings>)
+
+  # ---- tandem::io: parameter files and gait data readers -----------------------------------
+  file(GLOB TANDEM_IO_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/io/*.cpp)
+  add_library(tandem_io STATIC ${TANDEM_IO_SOURCES})
+  add_library(tandem::io ALIAS tandem_io)
+  set_target_properties(tandem_io PROPERTIES EXPORT_NAME io)
+  target_link_libraries(tandem_io PUBLIC tandem_core tandem_fit PRIVATE nlohmann_json::nlohmann_json
+                                                                       $<BUILD_INTERFACE:tandem_warnings>)
+  install(DIRECTORY include/tandem/fit include/tandem/io DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/tandem)
+  list(APPEND TANDEM_EXPORTED_TARGETS tandem_fit tandem_io)
+
+  # ---- tandem::eval / tandem::sim (later issues add sources here) ---------------------------
+  foreach(lib eval sim)
+    file(GLOB _srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${lib}/*.cpp)
+    if(_srcs)
+      add_library(tandem_${lib} STATIC ${_srcs})
+      add_library(tandem::${lib} ALIAS tandem_${lib})
+      set_target_properties(tandem_${lib} PROPERTIES EXPORT_NAME ${lib})
+      target_link_libraries(tandem_${lib} PUBLIC tandem_core tandem_io PRIVATE $<BUILD_INTERFACE:tandem_warnings>)
+      if(EXISTS ${PROJECT_SOURCE_DIR}/include/tandem/${lib})
+        install(DIRECTORY include/tandem/${lib} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/tandem)
+      endif()
+      list(APPEND TANDEM_EXPORTED_TARGETS tandem_${lib})
+    endif()
+  endforeach()
+
+  if(TANDEM_BUILD_APPS)
+    find_package(CLI11 REQUIRED)
+    file(GLOB TANDEM_APP_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/apps/tandem/*.cpp)
+    add_executable(tandem_cli ${TANDEM_APP_SOURCES})
+    set_target_properties(tandem_cli PROPERTIES OUTPUT_NAME tandem RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+    target_link_libraries(tandem_cli PRIVATE ${TANDEM_EXPORTED_TARGETS} CLI11::CLI11 nlohmann_json::nlohmann_json
+                                             tandem_warnings)
+    target_compile_definitions(tandem_cli PRIVATE TANDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    install(TARGETS tandem_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  endif()
+
+  install(DIRECTORY params/ DESTINATION ${CMAKE_INSTALL_DATADIR}/tandem/params)
+endif()
+
+# ---- package export: find_package(tandem) -------------------------------------------------
+install(TARGETS ${TANDEM_EXPORTED_TARGETS} EXPORT tandemTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(EXPORT tandemTargets NAMESPACE tandem:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tandem)
+include(CMakePackageConfigHelpers)
+configure_package_config_file(cmake/tandemConfig.cmake.in ${PROJECT_BINARY_DIR}/tandemConfig.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tandem)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/tandemConfigVersion.cmake COMPATIBILITY SameMajorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/tandemConfig.cmake ${PROJECT_BINARY_DIR}/tandemConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tandem)
+
+if(NOT TANDEM_CORE_ONLY AND TANDEM_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(NOT TANDEM_CORE_ONLY AND TANDEM_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

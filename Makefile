@@ -1,0 +1,54 @@
+# tandem: the two commands of the README, on a fresh Debian 12 machine (as root, apt reachable):
+#   make demo   set up everything (apt packages, configure, build) and run the main job on bundled data
+#   make test   set up everything and run the whole test suite (also under ASan + UBSan)
+# Both are idempotent and fast when nothing changed.
+
+BUILD        ?= build
+BUILD_ASAN   ?= build-asan
+JOBS         ?= $(shell nproc 2>/dev/null || echo 2)
+CMAKE_FLAGS  ?=
+GENERATOR    := $(shell command -v ninja >/dev/null 2>&1 && echo "-G Ninja")
+SETUP_STAMP  := $(BUILD)/.setup-$(shell cat scripts/setup.sh | cksum | cut -d' ' -f1)
+
+.PHONY: all setup configure build demo test test-release test-asan bench clean
+
+all: build
+
+$(SETUP_STAMP): scripts/setup.sh
+	@mkdir -p $(BUILD)
+	bash scripts/setup.sh
+	@rm -f $(BUILD)/.setup-*
+	@touch $@
+
+setup: $(SETUP_STAMP)
+
+$(BUILD)/CMakeCache.txt: $(SETUP_STAMP)
+	cmake -S . -B $(BUILD) $(GENERATOR) -DCMAKE_BUILD_TYPE=Release -DTANDEM_WERROR=ON $(CMAKE_FLAGS)
+
+$(BUILD_ASAN)/CMakeCache.txt: $(SETUP_STAMP)
+	cmake -S . -B $(BUILD_ASAN) $(GENERATOR) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTANDEM_WERROR=ON \
+	  -DTANDEM_SANITIZE=ON -DTANDEM_BUILD_BENCH=OFF $(CMAKE_FLAGS)
+
+configure: $(BUILD)/CMakeCache.txt
+
+build: $(BUILD)/CMakeCache.txt
+	cmake --build $(BUILD) -j $(JOBS)
+
+demo: build
+	./$(BUILD)/tandem demo
+
+test-release: build
+	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+
+test-asan: $(BUILD_ASAN)/CMakeCache.txt
+	cmake --build $(BUILD_ASAN) -j $(JOBS)
+	cd $(BUILD_ASAN) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+	  ctest --output-on-failure -j $(JOBS)
+
+test: test-release test-asan
+
+bench: build
+	./$(BUILD)/bench/tandem_bench
+
+clean:
+	rm -rf $(BUILD) $(BUILD_ASAN)

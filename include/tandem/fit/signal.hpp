@@ -1,0 +1,19 @@
+// Signal tools for recorded gait (not real-time code).
+#pragma once
+
+#include <Eigen/Core>
+
+namespace tandem::fit {
+
+/// Time derivative by central differences on (possibly non-uniform) sample times; one-sided
+/// differences at both ends. For uniform sampling this is the filter (x[i+1]-x[i-1]) / (2 dt), whose
+/// gain sin(w dt)/(w dt) is 0.9 at 25 % and 0.64 at 50 % of the Nyquist frequency (docs/gait_tools.md).
+/// Throws std::invalid_argument on fewer than 2 samples, size mismatch or non-increasing time.
+Eigen::VectorXd derivative(const Eigen::VectorXd& t, const Eigen::VectorXd& x);
+
+/// Root-mean-square of a - b.
+double rmse(const Eigen::VectorXd& a, const Eigen::VectorXd& b);
+/// Pearson correlation of a and b.
+double correlation(const Eigen::VectorXd& a, const Eigen::VectorXd& b);
+
+}  // namespace tandem::fit

@@ -1,0 +1,219 @@
+#include "tandem/core/clme.hpp"
+
+namespace tandem {
+
+template <typename S>
+Status ClmeMapping<S>::validate() const {
+  if (n_human < 1 || n_human > kMaxHumanJoints) return Status::fail("mapping.inputs: expected 1..6 human joints");
+  if (n_prosthetic < 1 || n_prosthetic > kMaxProstheticJoints)
+    return Status::fail("mapping.outputs: expected 1..2 prosthetic joints");
+  if (input_order != 2 && input_order != 3) return Status::fail("mapping.input_order: expected 2 or 3");
+  if (output_order != 2 && output_order != 3) return Status::fail("mapping.output_order: expected 2 or 3");
+  if (K.rows() != outputs() || K.cols() != inputs()) return Status::fail("mapping.K: wrong shape");
+  if (k.size() != outputs()) return Status::fail("mapping.k: wrong length");
+  if (!K.allFinite()) return Status::fail("mapping.K: non-finite entry");
+  if (!k.allFinite()) return Status::fail("mapping.k: non-finite entry");
+  return Status::success();
+}
+
+template <typename S>
+Status ClmeParams<S>::configure() {
+  Status st = mapping.validate();
+  if (!st.ok()) return st;
+  for (int j = 0; j < mapping.n_prosthetic; ++j) {
+    if (kalman[j].order != mapping.output_order)
+      return Status::fail("kalman.order: must equal the mapping's output order");
+    st = kalman_configure(kalman[j]);
+    if (!st.ok()) return st;
+  }
+  for (int i = 0; i < mapping.n_human; ++i) {
+    if (!(is_finite(angle_min[i]) && is_finite(angle_max[i]) && angle_min[i] < angle_max[i]))
+      return Status::fail("limits.angle: expected finite min < max for every input joint");
+  }
+  if (!(is_finite(velocity_abs_max) && velocity_abs_max > S(0)))
+    return Status::fail("limits.velocity_abs_max: expected a finite value > 0");
+  if (!(is_finite(accel_abs_max) && accel_abs_max > S(0)))
+    return Status::fail("limits.accel_abs_max: expected a finite value > 0");
+  if (!(is_finite(max_dt) && max_dt > S(0))) return Status::fail("limits.max_dt: expected a finite value > 0");
+  if (!(is_finite(velocity_hold_tau) && velocity_hold_tau > S(0)))
+    return Status::fail("safe.velocity_hold_tau: expected a finite value > 0");
+  if (!(is_finite(hold_time) && hold_time >= S(0))) return Status::fail("safe.hold_time: expected a finite value >= 0");
+  if (!(is_finite(safe_tau) && safe_tau > S(0))) return Status::fail("safe.tau: expected a finite value > 0");
+  for (int j = 0; j < mapping.n_prosthetic; ++j)
+    if (!is_finite(safe_angle[j])) return Status::fail("safe.angle: expected finite values");
+  return joint.validate();
+}
+
+template <typename S>
+void clme_regress(const ClmeMapping<S>& m, const RegInVec<S>& u, RegOutVec<S>& y) {
+  y.noalias() = m.K * u;
+  y += m.k;
+}
+
+namespace {
+
+// Checks one sample's CLME channels; returns fault bits (0 = usable).
+template <typename S>
+std::uint32_t check_inputs(const ClmeParams<S>& p, const Sample<S>& in) {
+  std::uint32_t f = 0;
+  const int n = p.mapping.n_human;
+  for (int i = 0; i < n; ++i) {
+    const S a = in.human_angle[i], v = in.human_velocity[i];
+    if (!is_finite(a) || !is_finite(v)) {
+      f |= kFaultNonFiniteInput;
+      continue;
+    }
+    if (a < p.angle_min[i] || a > p.angle_max[i] || v > p.velocity_abs_max || v < -p.velocity_abs_max)
+      f |= kFaultInputOutOfRange;
+    if (p.mapping.input_order == 3) {
+      const S acc = in.human_accel[i];
+      if (!is_finite(acc))
+        f |= kFaultNonFiniteInput;
+      else if (acc > p.accel_abs_max || acc < -p.accel_abs_max)
+        f |= kFaultInputOutOfRange;
+    }
+  }
+  return f;
+}
+
+// Invalid input: the velocity decays to zero, the angle integrates it; after hold_time the angle
+// approaches the safe angle with time constant safe_tau. Covariance grows as in a prediction so
+// the filter trusts measurements again when they return.
+template <typename S>
+void hold_or_decay(const ClmeParams<S>& p, ClmeState<S>& s, S dt, std::uint32_t& faults) {
+  s.invalid_time += dt;
+  const bool safe = s.invalid_time > p.hold_time;
+  if (safe) faults |= kFaultSafeState;
+  for (int j = 0; j < p.mapping.n_prosthetic; ++j) {
+    KalmanState<S>& kf = s.kf[j];
+    if (!kf.initialised) {
+      const int d = p.kalman[j].order;
+      kf.x = KfVec<S>::Zero(d);
+      kf.x(0) = p.safe_angle[j];
+      kf.P = p.kalman[j].R;
+      kf.initialised = true;
+      continue;
+    }
+    if (safe) {
+      const S a = std::exp(-dt / p.safe_tau);
+      const S err = (kf.x(0) - p.safe_angle[j]) * a;
+      kf.x(0) = p.safe_angle[j] + err;
+      kf.x(1) = -err / p.safe_tau;
+    } else {
+      const S a = std::exp(-dt / p.velocity_hold_tau);
+      // exact integral of v0 exp(-t/tau) over dt
+      kf.x(0) += kf.x(1) * p.velocity_hold_tau * (S(1) - a);
+      kf.x(1) *= a;
+    }
+    if (kf.x.size() == 3) kf.x(2) = S(0);
+    if (p.kalman[j].mode == KalmanGainMode::kTimeVarying) {
+      kf.P += integrator_process_noise<S>(p.kalman[j].order, p.kalman[j].process_noise, dt);
+    }
+  }
+}
+
+}  // namespace
+
+template <typename S>
+ClmeEstimate<S> clme_estimate(const ClmeParams<S>& p, ClmeState<S>& s, const Sample<S>& in) {
+  ClmeEstimate<S> out;
+  std::uint32_t faults = 0;
+  const ClmeMapping<S>& m = p.mapping;
+
+  // Time handling: dt from timestamps; first sample uses the nominal dt.
+  S dt = p.kalman[0].nominal_dt;
+  bool time_ok = true;
+  if (!is_finite(in.t)) {
+    faults |= kFaultNonFiniteInput;
+    time_ok = false;
+    dt = S(0);
+  } else if (s.has_prev) {
+    dt = in.t - s.t_prev;
+    if (!(dt > S(0))) {
+      faults |= kFaultTimeNonMonotonic;
+      time_ok = false;
+      dt = S(0);
+    } else {
+      if (dt > p.max_dt) {
+        faults |= kFaultStaleInput;
+        dt = clamp(dt, S(0), S(1));
+      }
+      if (in.seq != s.seq_prev + 1u) faults |= kFaultStaleInput;
+    }
+  }
+  if (time_ok) {
+    s.t_prev = in.t;
+    s.seq_prev = in.seq;
+    s.has_prev = true;
+  }
+
+  const std::uint32_t input_faults = check_inputs(p, in);
+  faults |= input_faults;
+
+  if (time_ok && input_faults == 0) {
+    RegInVec<S> u(m.inputs());
+    const int n = m.n_human;
+    for (int i = 0; i < n; ++i) {
+      u(i) = in.human_angle[i];
+      u(n + i) = in.human_velocity[i];
+      if (m.input_order == 3) u(2 * n + i) = in.human_accel[i];
+    }
+    RegOutVec<S> y(m.outputs());
+    clme_regress(m, u, y);
+    const int np = m.n_prosthetic;
+    s.invalid_time = S(0);  // recovery: the filter simply continues from its held state
+    for (int j = 0; j < np; ++j) {
+      KfVec<S> z(m.output_order);
+      for (int d = 0; d < m.output_order; ++d) z(d) = y(d * np + j);
+      out.raw_angle[j] = z(0);
+      out.raw_velocity[j] = z(1);
+      faults |= kalman_step(p.kalman[j], s.kf[j], z, dt);
+    }
+  } else {
+    hold_or_decay(p, s, dt, faults);
+  }
+
+  for (int j = 0; j < m.n_prosthetic; ++j) {
+    out.angle[j] = s.kf[j].x(0);
+    out.velocity[j] = s.kf[j].x(1);
+    if (!is_finite(out.angle[j]) || !is_finite(out.velocity[j])) {  // defensive: never reached by design
+      faults |= kFaultNonFiniteOutput | kFaultSafeState;
+      s.kf[j].initialised = false;
+      out.angle[j] = p.safe_angle[j];
+      out.velocity[j] = S(0);
+    }
+  }
+  out.faults = faults;
+  return out;
+}
+
+template <typename S>
+Command<S> clme_step(const ClmeParams<S>& p, ClmeState<S>& s, const Sample<S>& in) {
+  const ClmeEstimate<S> e = clme_estimate(p, s, in);
+  Command<S> c;
+  c.faults = e.faults;
+  c.ref_angle = e.angle[0];
+  c.ref_velocity = e.velocity[0];
+  c.raw_angle = e.raw_angle[0];
+  c.raw_velocity = e.raw_velocity[0];
+  const JointState<S> q = joint_from_motor(p.joint, in.motor_angle, in.motor_velocity);
+  c.torque = joint_torque(p.joint, c.ref_angle, c.ref_velocity, q, c.faults);
+  if (in.estop) {
+    c.torque = S(0);
+    c.faults |= kFaultEstop;
+  }
+  s.counters.record(c.faults);
+  return c;
+}
+
+#define TANDEM_INSTANTIATE_CLME(S)                                                                  \
+  template struct ClmeMapping<S>;                                                                   \
+  template struct ClmeParams<S>;                                                                    \
+  template void clme_regress<S>(const ClmeMapping<S>&, const RegInVec<S>&, RegOutVec<S>&);          \
+  template ClmeEstimate<S> clme_estimate<S>(const ClmeParams<S>&, ClmeState<S>&, const Sample<S>&); \
+  template Command<S> clme_step<S>(const ClmeParams<S>&, ClmeState<S>&, const Sample<S>&);
+
+TANDEM_INSTANTIATE_CLME(float)
+TANDEM_INSTANTIATE_CLME(double)
+
+}  // namespace tandem

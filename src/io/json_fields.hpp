@@ -1,0 +1,112 @@
+// Internal helpers of tandem::io for reading parameter files with messages that name the field:
+//   "<file>: field <path>: expected <what>, got <value>".
+#pragma once
+
+#include <Eigen/Core>
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "tandem/io/errors.hpp"
+
+namespace tandem::io::detail {
+
+using nlohmann::json;
+
+/// A cursor into a JSON document that knows its file name and dotted field path.
+class Field {
+ public:
+  Field(const json& j, std::string file, std::string path) : j_(&j), file_(std::move(file)), path_(std::move(path)) {}
+
+  const json& value() const { return *j_; }
+  const std::string& path() const { return path_; }
+  const std::string& file() const { return file_; }
+
+  [[noreturn]] void fail(const std::string& expected) const {
+    std::string got = j_->is_null() ? std::string("null") : j_->dump();
+    if (got.size() > 80) got = got.substr(0, 77) + "...";
+    throw ParamError(file_ + ": field " + path_ + ": expected " + expected + ", got " + got);
+  }
+  [[noreturn]] void fail_msg(const std::string& msg) const { throw ParamError(file_ + ": field " + path_ + ": " + msg); }
+
+  bool has(const std::string& key) const { return j_->is_object() && j_->contains(key); }
+  Field operator[](const std::string& key) const {
+    if (!j_->is_object()) fail("an object");
+    auto it = j_->find(key);
+    if (it == j_->end()) throw ParamError(file_ + ": field " + join(key) + ": missing");
+    return Field(*it, file_, join(key));
+  }
+  Field at(std::size_t i) const {
+    if (!j_->is_array()) fail("an array");
+    if (i >= j_->size()) fail("at least " + std::to_string(i + 1) + " elements");
+    return Field((*j_)[i], file_, path_ + "[" + std::to_string(i) + "]");
+  }
+  std::size_t size() const {
+    if (!j_->is_array()) fail("an array");
+    return j_->size();
+  }
+
+  std::string str() const {
+    if (!j_->is_string()) fail("a string");
+    return j_->get<std::string>();
+  }
+  std::string str_or(const std::string& key, const std::string& def) const { return has(key) ? (*this)[key].str() : def; }
+
+  double num() const {
+    if (!j_->is_number()) fail("a number");
+    const double v = j_->get<double>();
+    if (!std::isfinite(v)) fail("a finite number");
+    return v;
+  }
+  double num_or(const std::string& key, double def) const { return has(key) ? (*this)[key].num() : def; }
+  double positive() const {
+    const double v = num();
+    if (!(v > 0)) fail("a number > 0");
+    return v;
+  }
+  double non_negative() const {
+    const double v = num();
+    if (!(v >= 0)) fail("a number >= 0");
+    return v;
+  }
+  int integer() const {
+    if (!j_->is_number_integer()) fail("an integer");
+    return j_->get<int>();
+  }
+  int int_or(const std::string& key, int def) const { return has(key) ? (*this)[key].integer() : def; }
+
+  std::vector<double> vec(std::size_t n) const {
+    if (!j_->is_array() || j_->size() != n) fail("an array of " + std::to_string(n) + " numbers");
+    std::vector<double> v(n);
+    for (std::size_t i = 0; i < n; ++i) v[i] = at(i).num();
+    return v;
+  }
+  Eigen::MatrixXd mat(Eigen::Index rows, Eigen::Index cols) const {
+    const std::string shape = std::to_string(rows) + " x " + std::to_string(cols);
+    if (!j_->is_array() || static_cast<Eigen::Index>(j_->size()) != rows) fail("a " + shape + " matrix (array of rows)");
+    Eigen::MatrixXd m(rows, cols);
+    for (Eigen::Index r = 0; r < rows; ++r) {
+      Field row = at(static_cast<std::size_t>(r));
+      if (!row.value().is_array() || static_cast<Eigen::Index>(row.value().size()) != cols)
+        row.fail("a row of " + std::to_string(cols) + " numbers (matrix " + shape + ")");
+      for (Eigen::Index c = 0; c < cols; ++c) m(r, c) = row.at(static_cast<std::size_t>(c)).num();
+    }
+    return m;
+  }
+
+ private:
+  std::string join(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
+  const json* j_;
+  std::string file_;
+  std::string path_;
+};
+
+/// Parses a whole file as JSON; ParamError with line/column on a syntax error.
+json parse_json_file(const std::string& path);
+
+/// Writes text to `path` atomically (temporary file in the same folder, then rename): a failed
+/// write never leaves a half-written file behind.
+void write_file_atomic(const std::string& path, const std::string& text);
+
+}  // namespace tandem::io::detail

@@ -1,0 +1,33 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Every tests/<area>/*.cpp file joins one test program; typed tests run each core test in float and
+# double. TANDEM_SOURCE_DIR locates vendored data; TANDEM_SHARED_DATA_DIR the optional ../shared/data.
+file(GLOB_RECURSE TANDEM_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+list(FILTER TANDEM_TEST_SOURCES EXCLUDE REGEX "/package_consumer/")
+add_executable(tandem_tests ${TANDEM_TEST_SOURCES})
+target_link_libraries(tandem_tests PRIVATE ${TANDEM_EXPORTED_TARGETS} GTest::gtest GTest::gmock GTest::gtest_main tandem_warnings)
+target_include_directories(tandem_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+get_filename_component(_shared_data "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
+target_compile_definitions(tandem_tests PRIVATE TANDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                TANDEM_SHARED_DATA_DIR="${_shared_data}"
+                                                TANDEM_BINARY_DIR="${PROJECT_BINARY_DIR}")
+if(TANDEM_SANITIZE)
+  target_compile_definitions(tandem_tests PRIVATE TANDEM_TEST_SANITIZED=1)
+endif()
+if(TARGET tandem_cli)
+  add_dependencies(tandem_tests tandem_cli)
+  target_compile_definitions(tandem_tests PRIVATE TANDEM_CLI="$<TARGET_FILE:tandem_cli>")
+endif()
+gtest_discover_tests(tandem_tests WORKING_DIRECTORY ${PROJECT_BINARY_DIR} DISCOVERY_TIMEOUT 60
+                     PROPERTIES TIMEOUT 600)
+
+if(NOT TANDEM_SANITIZE)
+  # find_package(tandem) from another project against an install of this build.
+  add_test(NAME package.find_package_consumer
+           COMMAND ${CMAKE_COMMAND} -DTANDEM_BINARY_DIR=${PROJECT_BINARY_DIR}
+                   -DCONSUMER_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/package_consumer
+                   -DWORK_DIR=${PROJECT_BINARY_DIR}/package_test
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/package_consumer/run.cmake)
+  set_tests_properties(package.find_package_consumer PROPERTIES TIMEOUT 600)
+endif()

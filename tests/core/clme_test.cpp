@@ -1,0 +1,197 @@
+#include "tandem/core/clme.hpp"
+
+#include <cmath>
+
+#include "tandem/core/controller.hpp"
+#include "test_util.hpp"
+
+namespace tandem {
+namespace {
+
+// A small configured CLME: 2 human joints -> 1 prosthetic joint, the paper's level-gait K and k
+// (converted to SI by hand here: K is unit-free, k * pi/180).
+template <typename S>
+ClmeParams<S> paper_level_params(KalmanGainMode mode = KalmanGainMode::kTimeVarying) {
+  ClmeParams<S> p;
+  p.mapping.n_human = 2;
+  p.mapping.n_prosthetic = 1;
+  p.mapping.K.resize(2, 4);
+  p.mapping.K << S(-0.050), S(0.105), S(-0.125), S(0.012), S(18.481), S(7.911), S(-1.78), S(0.67);
+  p.mapping.k.resize(2);
+  p.mapping.k << deg2rad(S(21.73)), deg2rad(S(-573.82));
+  p.kalman[0].order = 2;
+  p.kalman[0].mode = mode;
+  p.kalman[0].process_noise = S(200.0);
+  p.kalman[0].R = KfMat<S>::Identity(2, 2);
+  p.kalman[0].R(0, 0) = S(0.01);
+  p.kalman[0].R(1, 1) = S(1.0);
+  // The synthetic sine inputs below are not gait, so the paper's mapping gives angle and velocity
+  // estimates that disagree far beyond R; gating is tested in kalman_test.cpp.
+  p.kalman[0].gate_chi2 = std::numeric_limits<S>::infinity();
+  p.joint.kp = S(50);
+  p.joint.kd = S(2);
+  p.joint.torque_limit = S(30);
+  p.joint.transmission_ratio = S(91);
+  EXPECT_TRUE(p.configure().ok());
+  return p;
+}
+
+template <typename S>
+Sample<S> gait_sample(int i, double dt = 0.001) {
+  Sample<S> in;
+  const double t = i * dt, w = 2 * 3.14159265358979 / 1.1;
+  in.t = S(t);
+  in.seq = static_cast<std::uint32_t>(i);
+  in.human_angle[0] = S(0.35 * std::sin(w * t));
+  in.human_velocity[0] = S(0.35 * w * std::cos(w * t));
+  in.human_angle[1] = S(0.5 + 0.45 * std::sin(w * t + 1.0));
+  in.human_velocity[1] = S(0.45 * w * std::cos(w * t + 1.0));
+  in.motor_angle = S(91 * 0.3);
+  return in;
+}
+
+template <typename S>
+class ClmeTyped : public ::testing::Test {};
+TYPED_TEST_SUITE(ClmeTyped, test::Scalars);
+
+TYPED_TEST(ClmeTyped, RegressionIsEquationOneByHand) {
+  using S = TypeParam;
+  const ClmeParams<S> p = paper_level_params<S>();
+  RegInVec<S> u(4);
+  u << deg2rad(S(10)), deg2rad(S(20)), deg2rad(S(100)), deg2rad(S(-50));
+  RegOutVec<S> y(2);
+  clme_regress(p.mapping, u, y);
+  // angle: -0.05*10 + 0.105*20 - 0.125*100 + 0.012*(-50) + 21.73 = 10.23 deg
+  EXPECT_NEAR(double(rad2deg(y(0))), 10.23, test::tol<S>(1e-9, 1e-4));
+  // velocity: 18.481*10 + 7.911*20 - 1.78*100 + 0.67*(-50) - 573.82
+  //         = 184.81 + 158.22 - 178 - 33.5 - 573.82 = -442.29 deg/s
+  EXPECT_NEAR(double(rad2deg(y(1))), -442.29, test::tol<S>(1e-9, 1e-3));
+}
+
+TYPED_TEST(ClmeTyped, StepDoesNotAllocate) {
+  using S = TypeParam;
+  for (KalmanGainMode mode : {KalmanGainMode::kTimeVarying, KalmanGainMode::kSteadyState}) {
+    const ClmeParams<S> p = paper_level_params<S>(mode);
+    ClmeState<S> s;
+    ClmeController<S> ctl(p);
+    (void)clme_step(p, s, gait_sample<S>(0));
+    test::AllocationCounter guard;
+    for (int i = 1; i < 2000; ++i) {
+      Sample<S> in = gait_sample<S>(i);
+      if (i % 500 == 0) in.human_angle[0] = std::numeric_limits<S>::quiet_NaN();  // fault paths too
+      (void)clme_step(p, s, in);
+      (void)ctl.step(in);
+    }
+    EXPECT_EQ(guard.count(), 0u);
+  }
+}
+
+TYPED_TEST(ClmeTyped, NonFiniteInputHoldsThenDecaysToSafeAndRecovers) {
+  using S = TypeParam;
+  ClmeParams<S> p = paper_level_params<S>();
+  p.safe_angle[0] = S(0.05);
+  ASSERT_TRUE(p.configure().ok());
+  ClmeState<S> s, undisturbed;
+  int i = 0;
+  Command<S> c;
+  for (; i < 3000; ++i) {
+    c = clme_step(p, s, gait_sample<S>(i));
+    (void)clme_step(p, undisturbed, gait_sample<S>(i));
+  }
+  ASSERT_EQ(c.faults & ~kFaultTorqueLimited, 0u);
+  const double held = double(c.ref_angle), v0 = double(c.ref_velocity);
+  // 150 ms of NaN on the hip: holding (velocity decays with velocity_hold_tau), no safe state yet
+  for (int k = 0; k < 150; ++k, ++i) {
+    Sample<S> in = gait_sample<S>(i);
+    in.human_angle[0] = std::numeric_limits<S>::quiet_NaN();
+    c = clme_step(p, s, in);
+    (void)clme_step(p, undisturbed, gait_sample<S>(i));
+    ASSERT_TRUE(c.faults & kFaultNonFiniteInput);
+    ASSERT_FALSE(c.faults & kFaultSafeState);
+    ASSERT_TRUE(std::isfinite(double(c.torque)) && std::isfinite(double(c.ref_angle)));
+    ASSERT_LE(std::abs(double(c.torque)), 30.0);
+  }
+  // the angle moves at most v0 * tau (the integral of the decaying velocity), velocity ~ 0
+  EXPECT_LE(std::abs(double(c.ref_angle) - held), std::abs(v0) * double(p.velocity_hold_tau) + 1e-4);
+  EXPECT_LT(std::abs(double(c.ref_velocity)), std::abs(v0) * 1e-3 + 1e-6);
+  // then 3 s of Inf: safe state, approaching 0.05 rad
+  for (int k = 0; k < 3000; ++k, ++i) {
+    Sample<S> in = gait_sample<S>(i);
+    in.human_velocity[1] = std::numeric_limits<S>::infinity();
+    c = clme_step(p, s, in);
+    (void)clme_step(p, undisturbed, gait_sample<S>(i));
+    ASSERT_TRUE(std::isfinite(double(c.ref_angle)));
+  }
+  EXPECT_TRUE(c.faults & kFaultSafeState);
+  EXPECT_NEAR(double(c.ref_angle), 0.05, 0.01);
+  // valid samples return: the fault clears and the estimate re-joins the undisturbed filter's
+  Command<S> u;
+  for (int k = 0; k < 3000; ++k, ++i) {
+    c = clme_step(p, s, gait_sample<S>(i));
+    u = clme_step(p, undisturbed, gait_sample<S>(i));
+  }
+  EXPECT_EQ(c.faults & ~(kFaultTorqueLimited), 0u);
+  EXPECT_NEAR(double(c.ref_angle), double(u.ref_angle), 1e-3);
+  EXPECT_NEAR(double(c.ref_velocity), double(u.ref_velocity), 1e-2);
+  EXPECT_EQ(s.counters.count[0], 3150u);  // every invalid sample was counted
+}
+
+TYPED_TEST(ClmeTyped, OutOfRangeRepeatedAndStaleSamplesAreFlagged) {
+  using S = TypeParam;
+  const ClmeParams<S> p = paper_level_params<S>();
+  ClmeState<S> s;
+  for (int i = 0; i < 100; ++i) (void)clme_step(p, s, gait_sample<S>(i));
+  Sample<S> in = gait_sample<S>(100);
+  in.human_angle[1] = S(10);  // 573 deg
+  EXPECT_TRUE(clme_step(p, s, in).faults & kFaultInputOutOfRange);
+  in = gait_sample<S>(100);
+  in.human_velocity[0] = S(1e6);
+  EXPECT_TRUE(clme_step(p, s, in).faults & kFaultInputOutOfRange);
+  in = gait_sample<S>(101);
+  (void)clme_step(p, s, in);
+  Command<S> c = clme_step(p, s, in);  // same timestamp again
+  EXPECT_TRUE(c.faults & kFaultTimeNonMonotonic);
+  in = gait_sample<S>(50);  // time going backwards
+  EXPECT_TRUE(clme_step(p, s, in).faults & kFaultTimeNonMonotonic);
+  in = gait_sample<S>(300);  // 199 ms gap, missing sequence numbers
+  c = clme_step(p, s, in);
+  EXPECT_TRUE(c.faults & kFaultStaleInput);
+  EXPECT_TRUE(std::isfinite(double(c.torque)));
+}
+
+TYPED_TEST(ClmeTyped, EstopZeroesTorque) {
+  using S = TypeParam;
+  const ClmeParams<S> p = paper_level_params<S>();
+  ClmeState<S> s;
+  Sample<S> in = gait_sample<S>(0);
+  in.estop = true;
+  in.motor_angle = S(0);
+  const Command<S> c = clme_step(p, s, in);
+  EXPECT_EQ(double(c.torque), 0.0);
+  EXPECT_TRUE(c.faults & kFaultEstop);
+}
+
+TEST(JointController, PdLawWithTransmissionAndLimit) {
+  JointControllerParams<double> p;
+  p.kp = 4.5 * 180 / M_PI;  // Table II, Subject 1: 4.5 N m/deg
+  p.kd = 0.3 * 180 / M_PI;
+  p.torque_limit = 60;
+  p.transmission_ratio = 50;
+  ASSERT_TRUE(p.validate().ok());
+  // theta = 500 deg motor / 50 = 10 deg; theta_d = 12 deg -> 4.5 * 2 = 9 N m;
+  // dtheta = 1000 deg/s / 50 = 20 deg/s; dtheta_d = 30 -> 0.3 * 10 = 3 N m. Sum 12 N m.
+  const JointState<double> q = joint_from_motor(p, 500 * M_PI / 180, 1000 * M_PI / 180);
+  std::uint32_t f = 0;
+  EXPECT_NEAR(joint_torque(p, 12 * M_PI / 180, 30 * M_PI / 180, q, f), 12.0, 1e-12);
+  EXPECT_EQ(f, 0u);
+  EXPECT_DOUBLE_EQ(joint_torque(p, 40 * M_PI / 180, 0.0, q, f), 60.0);
+  EXPECT_TRUE(f & kFaultTorqueLimited);
+  f = 0;
+  EXPECT_DOUBLE_EQ(joint_torque(p, std::nan(""), 0.0, q, f), 0.0);
+  EXPECT_TRUE(f & kFaultNonFiniteInput);
+  p.torque_limit = -1;
+  EXPECT_FALSE(p.validate().ok());
+}
+
+}  // namespace
+}  // namespace tandem
