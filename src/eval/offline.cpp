@@ -2,7 +2,42 @@
 
 #include <stdexcept>
 
+#include "tandem/fit/signal.hpp"
+#include "tandem/io/table.hpp"
+
 namespace tandem::eval {
+
+SagittalTrial sagittal_trial_from_csv(const std::string& path, const std::string& sound) {
+  if (sound != "l" && sound != "r") throw std::invalid_argument("sagittal_trial_from_csv: sound side must be l or r");
+  const std::string other = sound == "l" ? "r" : "l";
+  const io::Table tb = io::read_table(path);
+  const double d2r = kPi<double> / 180.0;
+  SagittalTrial tr;
+  tr.name = path.substr(path.find_last_of('/') + 1) + " " + sound + "->" + other;
+  tr.t = tb.column("time_s");
+  tr.H.resize(tb.rows(), 4);
+  tr.H.col(0) = tb.column("hip_flexion_" + sound + "_deg") * d2r;
+  tr.H.col(1) = tb.column("knee_flexion_" + sound + "_deg") * d2r;
+  tr.H.col(2) = fit::derivative(tr.t, tr.H.col(0));
+  tr.H.col(3) = fit::derivative(tr.t, tr.H.col(1));
+  tr.P.resize(tb.rows(), 2);
+  tr.P.col(0) = tb.column("knee_flexion_" + other + "_deg") * d2r;
+  tr.P.col(1) = fit::derivative(tr.t, tr.P.col(0));
+  return tr;
+}
+
+void stack_trials(const std::vector<SagittalTrial>& trials, Eigen::MatrixXd& H, Eigen::MatrixXd& P) {
+  Eigen::Index n = 0;
+  for (const SagittalTrial& t : trials) n += t.t.size();
+  H.resize(n, 4);
+  P.resize(n, 2);
+  n = 0;
+  for (const SagittalTrial& t : trials) {
+    H.middleRows(n, t.t.size()) = t.H;
+    P.middleRows(n, t.t.size()) = t.P;
+    n += t.t.size();
+  }
+}
 
 template <typename S>
 ClmeOfflineResult run_clme_offline(const ClmeParams<S>& p, const Eigen::VectorXd& t, const Eigen::MatrixXd& H) {

@@ -13,7 +13,6 @@
 // innovations gated by their Mahalanobis distance, reset after a run of rejected innovations.
 #pragma once
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
 
 #include "tandem/core/types.hpp"
@@ -60,6 +59,60 @@ struct KalmanState {
   KfMat<S> P;
   bool initialised = false;
   int consecutive_gated = 0;
+};
+
+/// Cholesky factorisation A = L L' of a small (<= 3x3) symmetric positive definite matrix, with
+/// vector and column-wise solves. Written out instead of Eigen::LLT because Eigen's dynamic-size LLT
+/// links a blocked code path that can fall back to the heap; this one provably never allocates.
+template <typename S>
+struct SmallCholesky {
+  KfMat<S> L;
+  bool ok = false;
+
+  explicit SmallCholesky(const KfMat<S>& A) : L(KfMat<S>::Zero(A.rows(), A.cols())) {
+    const Eigen::Index n = A.rows();
+    ok = (A.cols() == n);
+    for (Eigen::Index j = 0; ok && j < n; ++j) {
+      S d = A(j, j);
+      for (Eigen::Index k = 0; k < j; ++k) d -= L(j, k) * L(j, k);
+      if (!(d > S(0))) {
+        ok = false;
+        break;
+      }
+      L(j, j) = std::sqrt(d);
+      for (Eigen::Index i = j + 1; i < n; ++i) {
+        S v = A(i, j);
+        for (Eigen::Index k = 0; k < j; ++k) v -= L(i, k) * L(j, k);
+        L(i, j) = v / L(j, j);
+      }
+    }
+  }
+  /// w = L^-1 b (forward substitution) for any lower-triangular L
+  static KfVec<S> forward(const KfMat<S>& Lo, const KfVec<S>& b) {
+    KfVec<S> w(b.size());
+    for (Eigen::Index i = 0; i < b.size(); ++i) {
+      S v = b(i);
+      for (Eigen::Index k = 0; k < i; ++k) v -= Lo(i, k) * w(k);
+      w(i) = v / Lo(i, i);
+    }
+    return w;
+  }
+  /// x = A^-1 b
+  KfVec<S> solve(const KfVec<S>& b) const {
+    KfVec<S> x = forward(L, b);
+    for (Eigen::Index i = x.size() - 1; i >= 0; --i) {
+      S v = x(i);
+      for (Eigen::Index k = i + 1; k < x.size(); ++k) v -= L(k, i) * x(k);
+      x(i) = v / L(i, i);
+    }
+    return x;
+  }
+  /// X = A^-1 B, column by column
+  KfMat<S> solve(const KfMat<S>& B) const {
+    KfMat<S> X(B.rows(), B.cols());
+    for (Eigen::Index c = 0; c < B.cols(); ++c) X.col(c) = solve(KfVec<S>(B.col(c)));
+    return X;
+  }
 };
 
 /// Transition matrix of the integrator chain of the given order for a step dt.
@@ -112,8 +165,7 @@ Status kalman_configure(KalmanParams<S>& p) {
     return Status::fail("measurement_noise: expected a symmetric matrix");
   for (int i = 0; i < p.order; ++i)
     if (!(p.R(i, i) > S(0))) return Status::fail("measurement_noise: negative or zero variance");
-  Eigen::LLT<KfMat<S>> llt(p.R);
-  if (llt.info() != Eigen::Success) return Status::fail("measurement_noise: not positive definite");
+  if (!SmallCholesky<S>(p.R).ok) return Status::fail("measurement_noise: not positive definite");
 
   // Steady state of the a-priori covariance: P = F (P - P (P+R)^-1 P) F' + Q, iterated (the Riccati
   // recursion converges for this observable, controllable pair). Computed in double whatever S is
@@ -127,7 +179,8 @@ Status kalman_configure(KalmanParams<S>& p) {
   Md P = R;
   bool converged = false;
   for (int it = 0; it < 1000000; ++it) {
-    Eigen::LLT<Md> s_llt(P + R);
+    const SmallCholesky<double> s_llt(P + R);
+    if (!s_llt.ok) return Status::fail("kalman: Riccati iteration lost positive definiteness");
     const Md K = s_llt.solve(P).transpose();  // K = P (P+R)^-1 (P, P+R symmetric)
     const Md Pp = (I - K) * P * (I - K).transpose() + K * R * K.transpose();
     Md Pn = F * Pp * F.transpose() + Q;
@@ -142,10 +195,11 @@ Status kalman_configure(KalmanParams<S>& p) {
     }
   }
   if (!converged) return Status::fail("kalman: Riccati iteration did not converge");
-  Eigen::LLT<Md> s_llt(P + R);
+  const SmallCholesky<double> s_llt(P + R);
+  if (!s_llt.ok) return Status::fail("kalman: steady-state innovation covariance not positive definite");
   p.P_inf = P.template cast<S>();
   p.K_inf = s_llt.solve(P).transpose().template cast<S>();
-  p.S_inf_llt_L = Md(s_llt.matrixL()).template cast<S>();
+  p.S_inf_llt_L = s_llt.L.template cast<S>();
   return Status::success();
 }
 
@@ -182,8 +236,8 @@ template <typename S>
   S d2;
   if (p.mode == KalmanGainMode::kTimeVarying) {
     const KfMat<S> Sm = s.P + p.R;
-    Eigen::LLT<KfMat<S>> llt(Sm);
-    if (llt.info() != Eigen::Success) {
+    const SmallCholesky<S> llt(Sm);
+    if (!llt.ok) {
       kalman_reset(p, s, z);
       return kFaultFilterReset;
     }
@@ -196,8 +250,7 @@ template <typename S>
       s.P = (S(0.5) * (s.P + s.P.transpose())).eval();
     }
   } else {
-    const KfVec<S> w = p.S_inf_llt_L.template triangularView<Eigen::Lower>().solve(y);
-    d2 = w.squaredNorm();
+    d2 = SmallCholesky<S>::forward(p.S_inf_llt_L, y).squaredNorm();
     if (d2 <= p.gate_chi2) s.x += p.K_inf * y;
   }
   if (!(d2 <= p.gate_chi2)) {  // also catches a NaN distance

@@ -4,6 +4,9 @@
 
 #include <Eigen/Core>
 
+#include <string>
+#include <vector>
+
 #include "tandem/core/clme.hpp"
 
 namespace tandem::eval {
@@ -14,6 +17,22 @@ struct ClmeOfflineResult {
   Eigen::MatrixXd filtered;  ///< N x (2*m): Kalman angle and velocity per prosthetic joint, SI
   Eigen::VectorXi faults;    ///< per-sample fault bits
 };
+
+/// One recorded trial prepared for CLME: the "sound" side's hip and knee as inputs, the other knee as
+/// the ground truth. Velocities by central differences (fit::derivative). SI units.
+struct SagittalTrial {
+  std::string name;
+  Eigen::VectorXd t;  ///< s
+  Eigen::MatrixXd H;  ///< N x 4: sound hip, sound knee angle (rad), their velocities (rad/s)
+  Eigen::MatrixXd P;  ///< N x 2: other knee angle (rad), velocity (rad/s)
+};
+
+/// From an angle CSV with columns time_s, hip_flexion_<side>_deg, knee_flexion_<side>_deg (degrees,
+/// flexion positive) for side l and r, as in data/btk_plugingait/. `sound` is "l" or "r".
+SagittalTrial sagittal_trial_from_csv(const std::string& path, const std::string& sound);
+
+/// Stacks the trials' rows (for fitting on several trials).
+void stack_trials(const std::vector<SagittalTrial>& trials, Eigen::MatrixXd& H, Eigen::MatrixXd& P);
 
 /// Runs the CLME estimator. H: N x inputs (layout of clme.hpp), SI; t: N timestamps (s).
 template <typename S>
