@@ -51,6 +51,19 @@ TYPED_TEST(ClmeRealData, KalmanFilterImprovesAngleOnBundledPlugInGait) {
   const fit::ClmeFitResult f = fit::fit_clme(H, P, 2, 2, 1, 2);
   // Paper 1 also observes that its regression reconstructs the velocity better than the angle. On
   // this data it does not (r angle 0.715 > r velocity 0.655), so that is printed, not asserted.
+  const Eigen::MatrixXd Rdeg = f.residual_cov[0] / (kD2R * kD2R);
+  std::printf("[ CLME fig2 ] pooled fit: residual covariance R = [[%.1f, %.1f], [%.1f, %.1f]] deg^2, deg^2/s, (deg/s)^2\n",
+              Rdeg(0, 0), Rdeg(0, 1), Rdeg(1, 0), Rdeg(1, 1));
+  // The process noise q of the presets (1e5 deg^2/s^3) was chosen on this data from this grid:
+  for (double q : {1e3, 1e4, 1e5, 1e6}) {
+    const ClmeParams<S> pq = params_from_fit<S>(f, q);
+    double kf = 0;
+    for (const SagittalTrial& t : trials) {
+      const eval::ClmeOfflineResult r = eval::run_clme_offline(pq, t.t, t.H);
+      kf += fit::rmse(r.filtered.col(0), t.P.col(0)) / kD2R / double(trials.size());
+    }
+    std::printf("[ CLME fig2 ] q = %.0e deg^2/s^3: mean Kalman angle RMSE %.2f deg\n", q, kf);
+  }
   const ClmeParams<S> p = params_from_fit<S>(f, 1e5);
   for (const SagittalTrial& t : trials) {
     const eval::ClmeOfflineResult r = eval::run_clme_offline(p, t.t, t.H);
