@@ -20,6 +20,13 @@ const char* fault_name(std::uint32_t bit) {
     case kFaultEstop: return "estop";
     case kFaultNonFiniteOutput: return "non_finite_output";
     case kFaultLimitViolation: return "limit_violation";
+    case kFaultSensorFrozen: return "sensor_frozen";
+    case kFaultSensorJump: return "sensor_jump";
+    case kFaultAngleLimit: return "angle_limit";
+    case kFaultVelocityLimit: return "velocity_limit";
+    case kFaultTorqueRateLimited: return "torque_rate_limited";
+    case kFaultThermalLimit: return "thermal_limit";
+    case kFaultFallback: return "fallback";
     default: return "unknown";
   }
 }

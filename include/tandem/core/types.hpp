@@ -85,8 +85,16 @@ enum Fault : std::uint32_t {
   kFaultEstop = 1u << 13,             ///< emergency stop input active
   kFaultNonFiniteOutput = 1u << 14,   ///< an internal value went non-finite (caught, safe state)
   kFaultLimitViolation = 1u << 15,    ///< a supervisor limit (angle, velocity, rate, thermal) hit
+  // Safety supervisor (supervisor.hpp). Each comes with kFaultLimitViolation where it is a limit.
+  kFaultSensorFrozen = 1u << 16,      ///< encoder angle or velocity bit-identical while the other says moving
+  kFaultSensorJump = 1u << 17,        ///< encoder angle or velocity changed faster than physically plausible
+  kFaultAngleLimit = 1u << 18,        ///< joint inside a soft-limit zone (restoring torque applied)
+  kFaultVelocityLimit = 1u << 19,     ///< joint faster than the velocity limit (braking applied)
+  kFaultTorqueRateLimited = 1u << 20, ///< command torque change limited by the torque-rate limit
+  kFaultThermalLimit = 1u << 21,      ///< i^2 t estimate over the continuous rating: current folded back
+  kFaultFallback = 1u << 22,          ///< a fallback controller (not the primary) is driving the joint
 };
-inline constexpr int kFaultBitCount = 16;
+inline constexpr int kFaultBitCount = 23;
 
 /// Human-readable name of a single fault bit (static storage), for logs and reports.
 const char* fault_name(std::uint32_t single_bit);
