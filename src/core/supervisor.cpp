@@ -259,15 +259,18 @@ Command<S> supervise(const SupervisorParams<S>& p, SupervisorState<S>& s, const 
       sens_ok = false;
       value = dom;
     } else {
-      // Frozen: one channel bit-identical while the other says the joint moves.
-      const bool angle_stuck = theta == s.angle_valid && absv(omega) > p.frozen_velocity;
-      const bool velocity_stuck = omega == s.velocity_valid && absv(dth) > p.frozen_velocity * el;
-      if (angle_stuck || velocity_stuck) {
+      // Frozen: one channel bit-identical while the two channels disagree about the motion by more
+      // than frozen_velocity (angle stuck while the velocity says moving; velocity stuck while the
+      // angle moves at another rate). A constant velocity at constant speed is not frozen.
+      const bool angle_stuck = theta == s.angle_valid;
+      const bool velocity_stuck = omega == s.velocity_valid;
+      const bool disagree = absv(dth - omega * el) > p.frozen_velocity * el;
+      if ((angle_stuck || velocity_stuck) && disagree) {
         s.frozen_timer += dt;
         if (s.frozen_timer > p.frozen_time) {
           f |= kFaultSensorFrozen;
           sens_ok = false;
-          value = angle_stuck ? theta : omega;
+          value = angle_stuck ? omega : dth / el;
         }
       } else {
         s.frozen_timer = S(0);
@@ -293,6 +296,8 @@ Command<S> supervise(const SupervisorParams<S>& p, SupervisorState<S>& s, const 
   if (!cmd_ok) {
     f |= kFaultNonFiniteOutput;
     value = proposed.torque;
+  } else {
+    s.proposed_prev = clamp(proposed.torque, -p.torque_limit, p.torque_limit);
   }
 
   // ---- 4. persistence, rising edges, latch -----------------------------------------------------------
@@ -364,10 +369,11 @@ Command<S> supervise(const SupervisorParams<S>& p, SupervisorState<S>& s, const 
     case SupervisorMode::kSoftStart:
     case SupervisorMode::kActive:
     case SupervisorMode::kFadeOut:
-      if (!usable || !cmd_ok) {
+      if (!usable) {
         target = s.torque_prev;  // transient fault: hold the last command (at most fault_latch_time)
       } else {
-        target = proposed.torque;
+        // a transient command fault with a trusted encoder uses the last finite proposed torque
+        target = cmd_ok ? proposed.torque : s.proposed_prev;
         apply_velocity_limit(p, omega, target, f);
         restoring = apply_soft_limits(p, theta, omega, target, f);
         target *= s.scale;

@@ -161,7 +161,9 @@ TYPED_TEST(ChainTyped, SkipsAFailingFallbackAndEndsInTheSafeState) {
   // the last one fails as well: the supervisor's safe state (damping), cause logged
   c3.faults = kFaultStaleInput;
   Command<S> out;
-  for (int k = 0; k < 15; ++k, ++i) out = sc.step(sample_at<S>(i, 0.5 + 0.01 * (k + 1), 1.0));
+  for (int k = 0; k < 15; ++k, ++i) {
+    out = sc.step(sample_at<S>(i, 0.5 + 0.01 * (k + 1), 1.0));
+  }
   EXPECT_EQ(sc.supervisor().mode, SupervisorMode::kFaulted);
   EXPECT_TRUE(sc.supervisor().latched_cause & kFaultStaleInput);
   EXPECT_TRUE(sc.supervisor().latched_cause & kFaultFallback);
@@ -311,7 +313,11 @@ TYPED_TEST(ChainTyped, ClmePrimaryFallsBackToDampingWhenTheHipSensorFails) {
   }
   EXPECT_NEAR(double(c.torque), 0.0, 1e-4);  // the damping controller at rest, offset decayed
   EXPECT_EQ(sc.supervisor().mode, SupervisorMode::kActive);
-  EXPECT_GT(sc.counters().count[0], 100u);  // kFaultNonFiniteInput counted by the chain
+  // the chain counts the bits of what it sent: CLME's kFaultNonFiniteInput only until the switch
+  EXPECT_GE(sc.counters().count[0], 10u);
+  EXPECT_LE(sc.counters().count[0], 12u);
+  // hot standby: CLME was stepped on every sample and saw all 140 bad ones
+  EXPECT_EQ(clme.counters().count[0], 140u);
 }
 
 TYPED_TEST(ChainTyped, ChainStepDoesNotAllocate) {

@@ -35,7 +35,7 @@ struct Stats {
 };
 
 template <typename S>
-Stats run_stream(std::uint64_t seed, SafeState safe, EstopAction ea, int n_steps) {
+void run_stream(std::uint64_t seed, SafeState safe, EstopAction ea, int n_steps, Stats& st) {
   SupervisorParams<S> p;
   p.safe_state = safe;
   p.estop_action = ea;
@@ -49,7 +49,6 @@ Stats run_stream(std::uint64_t seed, SafeState safe, EstopAction ea, int n_steps
   const double gear = double(p.gear_ratio);
   const double lo = double(p.angle_min), hi = double(p.angle_max);
 
-  Stats st;
   double t = 0, phase = 0, torque_walk = 0;
   std::uint32_t seq = 0;
   Episode ep = Episode::kNone;
@@ -163,8 +162,12 @@ Stats run_stream(std::uint64_t seed, SafeState safe, EstopAction ea, int n_steps
         ++st.usable_at_stop;
         ASSERT_LE(tau, std::max(base - r, 0.0) + eps) << "step " << k << " theta " << theta;
       }
-      if (theta < lo + double(p.soft_zone)) ASSERT_GE(double(s.soft_limit_torque), 0.0);
-      if (theta > hi - double(p.soft_zone)) ASSERT_LE(double(s.soft_limit_torque), 0.0);
+      if (theta < lo + double(p.soft_zone)) {
+        ASSERT_GE(double(s.soft_limit_torque), 0.0);
+      }
+      if (theta > hi - double(p.soft_zone)) {
+        ASSERT_LE(double(s.soft_limit_torque), 0.0);
+      }
       if (s.soft_limit_torque != S(0)) ++st.zone;
     }
     if (s.mode == SupervisorMode::kFaulted || s.mode == SupervisorMode::kEstop) {
@@ -175,9 +178,10 @@ Stats run_stream(std::uint64_t seed, SafeState safe, EstopAction ea, int n_steps
     if (c.faults & kFaultTorqueRateLimited) ++st.rate_limited;
     prev_torque = tau;
     // 0 torque with the zero-torque safe state and estop action once latched
-    if (s.mode == SupervisorMode::kEstop && ea == EstopAction::kZeroTorque) ASSERT_EQ(tau, 0.0);
+    if (s.mode == SupervisorMode::kEstop && ea == EstopAction::kZeroTorque) {
+      ASSERT_EQ(tau, 0.0);
+    }
   }
-  return st;
 }
 
 template <typename S>
@@ -191,8 +195,9 @@ TYPED_TEST(SupervisorProperty, AdversarialStreamsNeverBreakTheInvariants) {
   for (std::uint64_t seed = 1; seed <= 6; ++seed) {
     for (SafeState safe : safes) {
       const EstopAction ea = seed % 2 ? EstopAction::kZeroTorque : EstopAction::kSafeState;
-      const Stats st = run_stream<S>(seed * 7919 + static_cast<std::uint64_t>(safe), safe, ea, 20000);
-      if (HasFatalFailure()) return;
+      Stats st;
+      run_stream<S>(seed * 7919 + static_cast<std::uint64_t>(safe), safe, ea, 20000, st);
+      if (::testing::Test::HasFatalFailure()) return;
       total.steps += st.steps;
       total.usable_at_stop += st.usable_at_stop;
       total.latched += st.latched;

@@ -394,6 +394,20 @@ TYPED_TEST(SupervisorTyped, FrozenEncoderIsDetectedAfterFrozenTime) {
   Rig<S> rest;
   rest.start();
   for (int k = 0; k < 50; ++k) EXPECT_FALSE(rest.step(5).faults & kFaultSensorFrozen);
+  // nor a joint at constant speed whose velocity reading is bit-identical but consistent
+  Rig<S> cruise;
+  cruise.start();
+  for (int k = 0; k < 50; ++k) EXPECT_FALSE(cruise.step(5, 2.0).faults & kFaultSensorFrozen);
+  // a velocity stuck at 1 rad/s while the angle moves at 3 rad/s is frozen
+  Rig<S> v;
+  v.start();
+  bool seen = false;
+  for (int k = 0; k < 12; ++k) {
+    Sample<S> in = v.sample(1.0);
+    v.theta += 3.0 * v.dt;
+    seen = seen || (v.run(in, 5).faults & kFaultSensorFrozen);
+  }
+  EXPECT_TRUE(seen);
 }
 
 TYPED_TEST(SupervisorTyped, RepeatedReversedMissingAndLateSamples) {
@@ -455,7 +469,9 @@ TYPED_TEST(SupervisorTyped, SafeStatesByHand) {
     r.start();
     supervisor_latch(r.p, r.s, kFaultLoadCellStuck, S(0), 0u, S(0));
     EXPECT_NEAR(double(r.step(50, 3.0).torque), -6.0, 1e-4);
-    // 12 rad/s: -24 capped at safe_torque_limit -20, then the velocity limit brakes 5 * (12 - 10)
+    // 12 rad/s: -24 capped at safe_torque_limit -20, then the velocity limit brakes 5 * (12 - 10):
+    // -30, reached from -6 at 20 N m per step
+    EXPECT_NEAR(double(r.step(50, 12.0).torque), -26.0, 1e-4);
     EXPECT_NEAR(double(r.step(50, 12.0).torque), -30.0, 1e-4);
   }
   {  // hold at the angle of the latch with limited stiffness

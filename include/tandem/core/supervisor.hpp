@@ -182,6 +182,7 @@ struct SupervisorVars {
   SupervisorMode mode = SupervisorMode::kDisabled;
   S scale = S(0);               ///< soft-start / fade-out factor 0..1
   S torque_prev = S(0);         ///< N m, the last command sent
+  S proposed_prev = S(0);       ///< N m, the last finite proposed torque (clamped to torque_limit)
   S dt = S(0);                  ///< s, dt used in the last step (see the guarantees above)
   // time
   bool has_prev = false;
