@@ -1,0 +1,49 @@
+// Safety supervisor cost: one supervise() call per iteration (limits, plausibility, i^2 t, rate limit)
+// on a gait-like encoder stream with proposed torques that hit the soft limits, the torque limit and
+// the rate limit; float and double. Run: ./build/bench/tandem_bench --benchmark_filter=Supervis
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+
+#include "tandem/core/supervisor.hpp"
+
+namespace {
+
+template <typename S>
+void BM_Supervise(benchmark::State& state) {
+  tandem::SupervisorParams<S> p;
+  p.soft_start_time = S(0);
+  if (!p.validate().ok()) {
+    state.SkipWithError("validate failed");
+    return;
+  }
+  tandem::SupervisorState<S> s;
+  tandem::supervisor_enable(s);
+  // Precomputed inputs so that the loop measures supervise() only. The knee sweeps -8..118 deg (both
+  // soft zones) at 100 Hz; the proposed torque swings +-150 N m (torque and rate limits active).
+  constexpr int kN = 1024;
+  static tandem::Sample<S> in[kN];
+  static tandem::Command<S> prop[kN];
+  const double w = 2 * M_PI / 1.1;
+  for (int i = 0; i < kN; ++i) {
+    const double t = i * 0.01;
+    in[i].motor_angle = S(50 * (0.96 + 1.1 * std::sin(w * t)));
+    in[i].motor_velocity = S(50 * 1.1 * w * std::cos(w * t));
+    prop[i].torque = S(150 * std::sin(3 * w * t));
+  }
+  std::uint32_t seq = 0;
+  for (auto _ : state) {
+    tandem::Sample<S>& x = in[seq & (kN - 1)];
+    x.t = S(seq * 0.01);
+    x.seq = seq;
+    auto c = tandem::supervise(p, s, x, prop[seq & (kN - 1)]);
+    ++seq;
+    benchmark::DoNotOptimize(c);
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()));
+}
+
+BENCHMARK_TEMPLATE(BM_Supervise, float);
+BENCHMARK_TEMPLATE(BM_Supervise, double);
+
+}  // namespace
