@@ -24,7 +24,7 @@ void BM_Supervise(benchmark::State& state) {
   constexpr int kN = 1024;
   static tandem::Sample<S> in[kN];
   static tandem::Command<S> prop[kN];
-  const double w = 2 * M_PI / 1.1;
+  const double w = 2 * M_PI * 9 / (kN * 0.01);  // 9 gait cycles of 1.14 s per table: no jump at the wrap
   for (int i = 0; i < kN; ++i) {
     const double t = i * 0.01;
     in[i].motor_angle = S(50 * (0.96 + 1.1 * std::sin(w * t)));

@@ -585,8 +585,31 @@ TYPED_TEST(SupervisorTyped, ResetKeepsTheLogAndClearsEverythingElse) {
   EXPECT_EQ(r.s.log.size(), 1u);
   supervisor_reset(r.s);
   EXPECT_EQ(r.s.mode, SupervisorMode::kDisabled);
+  EXPECT_EQ(r.s.latched_cause, 0u);
   EXPECT_EQ(r.s.counters.steps, 0u);
   EXPECT_EQ(r.s.log.size(), 1u);
+}
+
+TYPED_TEST(SupervisorTyped, ResetWhileDrivenRampsDownAndKeepsTheThermalEstimate) {
+  using S = TypeParam;
+  Rig<S> r;
+  r.start();
+  for (int k = 0; k < 100; ++k) (void)r.step(100);
+  const double i2 = double(r.s.i2);
+  ASSERT_GT(i2, 0.0);
+  supervisor_reset(r.s);
+  EXPECT_EQ(double(r.s.i2), i2);
+  // disabled after the reset: 100 N m ramps to zero at 20 N m per step, no step to zero
+  EXPECT_NEAR(double(r.step(100).torque), 80.0, 1e-4);
+  EXPECT_NEAR(double(r.step(100).torque), 60.0, 1e-4);
+}
+
+TEST(FaultBits, EveryBitHasANameAndTheCountMatches) {
+  for (int b = 0; b < kFaultBitCount; ++b) EXPECT_STRNE(fault_name(1u << b), "unknown") << b;
+  EXPECT_STREQ(fault_name(1u << kFaultBitCount), "unknown");
+  EXPECT_STREQ(fault_name(kFaultSensorFrozen), "sensor_frozen");
+  EXPECT_EQ(std::uint32_t(kFaultFallback), 1u << 22);
+  EXPECT_EQ(std::uint32_t(kFaultLimitViolation), 1u << 15);  // the existing bits keep their values
 }
 
 TEST(FaultLog, FullLogDropsAndCountsNewEntries) {

@@ -225,11 +225,19 @@ template <typename S>
 [[nodiscard]] Command<S> supervise(const SupervisorParams<S>& p, SupervisorState<S>& s, const Sample<S>& in,
                                    const Command<S>& proposed);
 
-/// Back to the initial state (disabled, nothing latched, counters zero). The fault log keeps its
-/// entries (a consumer may be reading it). Call from the control thread.
+/// Back to the initial state (disabled, nothing latched, counters zero, time history forgotten).
+/// Kept on purpose: the last command torque (so the torque still ramps down at the rate limit, never
+/// steps, if the motor was driven) and the i^2 t estimate with its foldback (a reset must not make a
+/// hot motor look cold). The fault log keeps its entries (a consumer may be reading it). Call from
+/// the control thread.
 template <typename S>
 void supervisor_reset(SupervisorState<S>& s) {
+  const S torque = s.torque_prev, i2 = s.i2;
+  const bool foldback = s.foldback;
   static_cast<SupervisorVars<S>&>(s) = SupervisorVars<S>{};
+  s.torque_prev = torque;
+  s.i2 = i2;
+  s.foldback = foldback;
 }
 /// Disabled or fading out -> soft start (from the current scale: bumpless). No effect when latched.
 template <typename S>

@@ -1,4 +1,4 @@
-// The "supervisor" block of a parameter file (docs/safety.md, docs/parameter_files.md).
+// The "supervisor" block of a parameter file (docs/safety.md, "Parameter file block").
 //
 // Units are in the field names, in the papers' units: deg, deg/s, deg/s^2, N m, N m/s, N m/deg,
 // N m/(deg/s), A, N m/A, s. Every field is optional (defaults: SupervisorParams / FallbackParams,
