@@ -47,3 +47,62 @@ BENCHMARK_TEMPLATE(BM_Supervise, float);
 BENCHMARK_TEMPLATE(BM_Supervise, double);
 
 }  // namespace
+
+#include "tandem/core/supervised_controller.hpp"
+
+namespace {
+
+// A controller of negligible cost, so that the chain benchmark measures the chain and the supervisor.
+template <typename S>
+class ConstController final : public tandem::Controller<S> {
+ public:
+  const char* name() const override { return "const"; }
+  void reset() override {}
+  tandem::Command<S> step(const tandem::Sample<S>& in) override {
+    tandem::Command<S> c;
+    c.torque = S(0.01) * in.motor_angle;
+    return c;
+  }
+  const tandem::FaultCounters& counters() const override { return counters_; }
+
+ private:
+  tandem::FaultCounters counters_;
+};
+
+// SupervisedController::step with two trivial controllers in hot standby: the chain's own overhead
+// (two virtual steps, health timers, offset) plus supervise().
+template <typename S>
+void BM_SupervisedChain(benchmark::State& state) {
+  ConstController<S> a, b;
+  tandem::Controller<S>* chain[] = {&a, &b};
+  tandem::SupervisorParams<S> p;
+  p.soft_start_time = S(0);
+  tandem::SupervisedController<S> sc;
+  if (!sc.configure(p, tandem::FallbackParams<S>{}, chain, 2).ok()) {
+    state.SkipWithError("configure failed");
+    return;
+  }
+  sc.enable();
+  constexpr int kN = 1024;
+  static tandem::Sample<S> in[kN];
+  const double w = 2 * M_PI * 9 / (kN * 0.01);
+  for (int i = 0; i < kN; ++i) {
+    const double t = i * 0.01;
+    in[i].motor_angle = S(50 * (0.96 + 1.1 * std::sin(w * t)));
+    in[i].motor_velocity = S(50 * 1.1 * w * std::cos(w * t));
+  }
+  std::uint32_t seq = 0;
+  for (auto _ : state) {
+    tandem::Sample<S>& x = in[seq & (kN - 1)];
+    x.t = S(seq * 0.01);
+    x.seq = seq++;
+    auto c = sc.step(x);
+    benchmark::DoNotOptimize(c);
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()));
+}
+
+BENCHMARK_TEMPLATE(BM_SupervisedChain, float);
+BENCHMARK_TEMPLATE(BM_SupervisedChain, double);
+
+}  // namespace

@@ -207,6 +207,17 @@ Command<S> supervise(const SupervisorParams<S>& p, SupervisorState<S>& s, const 
   std::uint32_t f = 0;
   S value = S(0);  // offending value for the log
 
+  // A clear request while latched also forgets the time and encoder history: the clock re-anchors at
+  // this sample, so a latched time fault (e.g. one garbage timestamp far in the future, after which
+  // every true sample looks reversed) can be cleared.
+  const bool clearing =
+      s.clear_requested && (s.mode == SupervisorMode::kFaulted || s.mode == SupervisorMode::kEstop);
+  if (clearing) {
+    s.has_prev = false;
+    s.has_valid = false;
+    s.frozen_timer = S(0);
+  }
+
   // ---- 1. time: dt from timestamps; an unusable timestamp gets nominal_dt --------------------------
   bool time_ok = true;
   S dt = p.nominal_dt;

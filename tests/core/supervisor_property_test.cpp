@@ -127,7 +127,8 @@ void run_stream(std::uint64_t seed, SafeState safe, EstopAction ea, int n_steps,
     if (u > 0.996) supervisor_enable(s);
     if (u > 0.4995 && u < 0.5005) supervisor_disable(s);
 
-    // dt of the documented rule, from the stream
+    // dt of the documented rule, from the stream; a clear request while latched re-anchors the clock
+    if (s.clear_requested && (s.mode == SupervisorMode::kFaulted || s.mode == SupervisorMode::kEstop)) has_prev = false;
     double dt_rule = double(p.nominal_dt);
     if (std::isfinite(double(in.t)) && has_prev && in.t - t_prev > S(0)) {
       dt_rule = std::min(double(in.t - t_prev), double(p.max_dt));

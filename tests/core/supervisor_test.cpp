@@ -445,6 +445,33 @@ TYPED_TEST(SupervisorTyped, RepeatedReversedMissingAndLateSamples) {
   EXPECT_NEAR(double(c.torque), 30.0 - 100.0, 1e-3);
 }
 
+TYPED_TEST(SupervisorTyped, AGarbageFutureTimestampLatchesAndAClearReAnchorsTheClock) {
+  using S = TypeParam;
+  Rig<S> r;
+  r.start();
+  for (int k = 0; k < 5; ++k) (void)r.step(10);
+  Sample<S> in = r.sample(0);
+  in.t = S(1e6);  // one corrupt timestamp far ahead: stale, accepted as the newest time
+  Command<S> p;
+  p.torque = S(10);
+  EXPECT_TRUE(supervise(r.p, r.s, in, p).faults & kFaultStaleInput);
+  ++r.i;
+  // every true sample now looks reversed: held, then latched
+  Command<S> c;
+  for (int k = 0; k < 10; ++k) c = r.step(10);
+  EXPECT_TRUE(c.faults & kFaultTimeNonMonotonic);
+  EXPECT_EQ(r.s.mode, SupervisorMode::kFaulted);
+  // a clear re-anchors the clock at the next sample and is granted; then enable and run again
+  supervisor_request_clear(r.s);
+  c = r.step(10);
+  EXPECT_EQ(r.s.mode, SupervisorMode::kDisabled);
+  EXPECT_EQ(c.faults & kSupervisorLatching, 0u);
+  supervisor_enable(r.s);
+  for (int k = 0; k < 5; ++k) c = r.step(10);
+  EXPECT_EQ(c.faults & kSupervisorLatching, 0u);
+  EXPECT_NEAR(double(c.torque), 10.0, 1e-4);
+}
+
 TYPED_TEST(SupervisorTyped, NonFiniteProposedTorqueIsHeldThenLatches) {
   using S = TypeParam;
   Rig<S> r;

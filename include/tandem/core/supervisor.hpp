@@ -249,9 +249,10 @@ template <typename S>
 void supervisor_disable(SupervisorState<S>& s) {
   if (s.mode == SupervisorMode::kSoftStart || s.mode == SupervisorMode::kActive) s.mode = SupervisorMode::kFadeOut;
 }
-/// Asks to clear a latched fault or estop at the next supervise(): granted (mode -> disabled, logged
-/// kCleared) only if that sample has no estop and no latching-class fault; otherwise refused (logged
-/// kClearRefused) and the request is dropped.
+/// Asks to clear a latched fault or estop at the next supervise(): that sample is judged without
+/// history (the clock and the encoder checks re-anchor at it, as for a first sample); the clear is
+/// granted (mode -> disabled, logged kCleared) only if the sample has no estop and no latching-class
+/// fault, otherwise refused (logged kClearRefused). The request is consumed either way.
 template <typename S>
 void supervisor_request_clear(SupervisorState<S>& s) {
   s.clear_requested = true;
