@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "json_fields.hpp"
+#include "tandem/io/params_mlcm.hpp"
 
 namespace tandem::io {
 
@@ -211,6 +212,11 @@ template <typename S>
 std::unique_ptr<Controller<S>> load_controller(const std::string& path) {
   const ParamInfo info = read_param_info(path);
   if (info.method == "clme") return std::make_unique<ClmeController<S>>(load_clme<S>(path).params);
+  if (info.method == "mlcm") {
+    auto c = std::make_unique<MlcmController<S>>(load_mlcm<S>(path).params);
+    if (!c->init_status().ok()) throw ParamError(path + ": " + c->init_status().error);
+    return c;
+  }
   throw ParamError(path + ": field method: \"" + info.method + "\" is not available in this build");
 }
 

@@ -1,0 +1,206 @@
+#include "tandem/io/params_mlcm.hpp"
+
+#include "json_fields.hpp"
+
+namespace tandem::io {
+
+using detail::Field;
+using detail::json;
+
+namespace {
+
+struct Range {
+  double lo, hi;
+};
+
+// [min, max] with min < max, in the file's unit.
+Range range(const Field& f) {
+  const std::vector<double> v = f.vec(2);
+  if (!(v[0] < v[1])) f.fail("[min, max] with min < max");
+  return {v[0], v[1]};
+}
+
+double num_field(const Field& obj, const char* key, double def) { return obj.has(key) ? obj[key].num() : def; }
+double pos_field(const Field& obj, const char* key, double def) { return obj.has(key) ? obj[key].positive() : def; }
+double nonneg_field(const Field& obj, const char* key, double def) {
+  return obj.has(key) ? obj[key].non_negative() : def;
+}
+
+// A gain: one number (both phases) or [stance, swing].
+std::pair<double, double> gain_pair(const Field& f, bool& two) {
+  if (f.value().is_array()) {
+    const std::vector<double> v = f.vec(2);
+    for (std::size_t i = 0; i < 2; ++i)
+      if (!(v[i] >= 0)) f.at(i).fail("a number >= 0");
+    two = true;
+    return {v[0], v[1]};
+  }
+  const double x = f.non_negative();
+  return {x, x};
+}
+
+}  // namespace
+
+template <typename S>
+LoadedMlcm<S> load_mlcm(const std::string& path) {
+  const json j = detail::parse_json_file(path);
+  const Field root(j, path, "");
+  LoadedMlcm<S> out;
+  out.info = read_param_info(path);
+  if (out.info.method != "mlcm") root["method"].fail("\"mlcm\"");
+
+  const Field units = root["units"];
+  const double ang = angle_to_rad(parse_angle_unit(units["angle"].str(), path + ": field units.angle"));
+  const double spd = speed_to_ms(parse_speed_unit(units["speed"].str(), path + ": field units.speed"));
+  auto expect_unit = [&](const char* key, const char* want) {
+    const std::string u = units[key].str();
+    if (u != want)
+      throw ParamError(path + ": field units." + key + ": unknown unit \"" + u + "\" (expected \"" + want + "\")");
+  };
+  expect_unit("time", "s");
+  expect_unit("length", "m");
+  expect_unit("force", "N");
+  expect_unit("torque", "N m");
+
+  MlcmParams<S>& p = out.params;
+  p.control_rate = S(root["control_rate"].positive());
+
+  // ---- Eq. 1-3 ----------------------------------------------------------------------------
+  const Field mapping = root["mapping"];
+  const Field phi_f = mapping["phi"];
+  const std::vector<double> phi = phi_f.vec(6);  // (B00 B10 B01 B11 B02 B12), Eq. 6
+  for (int m = 0; m < 3; ++m) {
+    p.mapping.b0[m] = S(phi[static_cast<std::size_t>(2 * m)]);
+    // C_m = B0m + B1m v_file = B0m + (B1m / spd) v_ms
+    p.mapping.b1[m] = S(phi[static_cast<std::size_t>(2 * m + 1)] / spd);
+  }
+  const Range hip = range(mapping["hip_range"]);
+  const Range knee = range(mapping["knee_range"]);
+  p.mapping.hip_min = S(hip.lo * ang);
+  p.mapping.hip_max = S(hip.hi * ang);
+  p.mapping.knee_min = S(knee.lo * ang);
+  p.mapping.knee_max = S(knee.hi * ang);
+
+  // ---- Eq. 9 ------------------------------------------------------------------------------
+  const Field lag = root["lag"];
+  p.lag.a0 = S(lag["A0"].positive());
+  p.lag.a1 = S(lag["A1"].num() / spd);  // s per (speed unit x s) -> s/m
+  p.lag.a2 = S(lag["A2"].num());
+  if (lag.has("rate_max")) {
+    const double r = lag["rate_max"].positive();
+    if (!(r < 1)) lag["rate_max"].fail("a number in (0, 1) s/s");
+    p.lag.rate_max = S(r);
+  }
+
+  // ---- gait estimators (Sec. III-A.2, A.3) --------------------------------------------------
+  const Field gait = root["gait"];
+  GaitEstimatorParams<S>& g = p.gait;
+  g.leg_length = S(gait["leg_length"].positive());
+  if (gait.has("period_range")) {
+    const Range r = range(gait["period_range"]);
+    if (!(r.lo > 0)) gait["period_range"].fail("[min, max] with 0 < min < max");
+    g.period_min = S(r.lo);
+    g.period_max = S(r.hi);
+  }
+  g.period_fallback = gait.has("period_fallback") ? S(gait["period_fallback"].positive()) : g.period_min;
+  if (gait.has("hip_max_range")) {
+    const Range r = range(gait["hip_max_range"]);
+    g.hip_max_lo = S(r.lo * ang);
+    g.hip_max_hi = S(r.hi * ang);
+  }
+  if (gait.has("hip_min_range")) {
+    const Range r = range(gait["hip_min_range"]);
+    g.hip_min_lo = S(r.lo * ang);
+    g.hip_min_hi = S(r.hi * ang);
+  }
+  if (gait.has("speed_range")) {
+    const Range r = range(gait["speed_range"]);
+    if (!(r.lo > 0)) gait["speed_range"].fail("[min, max] with 0 < min < max");
+    g.speed_min = S(r.lo * spd);
+    g.speed_max = S(r.hi * spd);
+  }
+  if (gait.has("moving_range")) g.moving_range = S(gait["moving_range"].positive() * ang);
+
+  // ---- heel strikes ------------------------------------------------------------------------
+  if (root.has("heel_strike")) {
+    const Field hs = root["heel_strike"];
+    HeelStrikeParams<S>& h = p.heel;
+    h.on_delta = S(pos_field(hs, "on_delta", double(h.on_delta)));
+    h.off_delta = S(num_field(hs, "off_delta", double(h.off_delta)));
+    if (!(double(h.off_delta) < double(h.on_delta))) hs["off_delta"].fail("a number < on_delta (hysteresis)");
+    h.release_time = S(nonneg_field(hs, "release_time", double(h.release_time)));
+    h.min_interval = S(pos_field(hs, "min_interval", double(h.min_interval)));
+    if (hs.has("fz0_mode")) {
+      const std::string m = hs["fz0_mode"].str();
+      if (m == "fixed")
+        h.fz0_mode = Fz0Mode::kFixed;
+      else if (m == "startup")
+        h.fz0_mode = Fz0Mode::kStartup;
+      else
+        hs["fz0_mode"].fail("\"fixed\" or \"startup\"");
+    }
+    h.fz0 = S(num_field(hs, "fz0", double(h.fz0)));
+    h.calibration_time = S(pos_field(hs, "calibration_time", double(h.calibration_time)));
+    h.calibration_max_spread = S(pos_field(hs, "calibration_max_spread", double(h.calibration_max_spread)));
+    h.calibration_max_abs = S(pos_field(hs, "calibration_max_abs", double(h.calibration_max_abs)));
+    if (hs.has("fz_range")) {
+      const Range r = range(hs["fz_range"]);
+      h.fz_min = S(r.lo);
+      h.fz_max = S(r.hi);
+    }
+    h.stuck_time = S(pos_field(hs, "stuck_time", double(h.stuck_time)));
+  }
+
+  // ---- filters, rate limits, plausibility, safe state --------------------------------------
+  if (root.has("hip_filter")) p.hip_filter_window = S(root["hip_filter"]["window"].non_negative());
+  if (root.has("speed_rate_max")) p.speed_rate_max = S(root["speed_rate_max"].positive() * spd);
+  if (root.has("delay")) p.rate_headroom = S(pos_field(root["delay"], "rate_headroom", double(p.rate_headroom)));
+  if (root.has("limits")) {
+    const Field lim = root["limits"];
+    if (lim.has("hip")) {
+      const Range r = range(lim["hip"]);
+      p.hip_abs_min = S(r.lo * ang);
+      p.hip_abs_max = S(r.hi * ang);
+    }
+    if (lim.has("hip_rate_max")) p.hip_rate_max = S(lim["hip_rate_max"].positive() * ang);
+    if (lim.has("max_dt")) p.max_dt = S(lim["max_dt"].positive());
+    if (lim.has("knee_reference")) {
+      const Range r = range(lim["knee_reference"]);
+      p.ref_min = S(r.lo * ang);
+      p.ref_max = S(r.hi * ang);
+    }
+  }
+  if (root.has("safe")) {
+    const Field sf = root["safe"];
+    if (sf.has("angle")) p.safe_angle = S(sf["angle"].num() * ang);
+    p.hold_time = S(nonneg_field(sf, "hold_time", double(p.hold_time)));
+    p.safe_tau = S(pos_field(sf, "tau", double(p.safe_tau)));
+  }
+
+  // ---- Eq. 13 --------------------------------------------------------------------------------
+  const Field ctl = root["controller"];
+  bool two_kp = false, two_kd = false;
+  const auto kp = gain_pair(ctl["kp"], two_kp);
+  const auto kd = gain_pair(ctl["kd"], two_kd);
+  if (two_kp != two_kd) ctl["kd"].fail(two_kp ? "[stance, swing] like kp" : "one number like kp");
+  out.stance_swing_gains = two_kp;
+  const double torque_limit = ctl["torque_limit"].positive();
+  const double ratio = ctl["transmission_ratio"].num();
+  if (ratio == 0) ctl["transmission_ratio"].fail("a non-zero number");
+  p.stance.kp = S(kp.first / ang);   // N m per angle unit -> N m/rad
+  p.swing.kp = S(kp.second / ang);
+  p.stance.kd = S(kd.first / ang);   // N m s per angle unit -> N m s/rad
+  p.swing.kd = S(kd.second / ang);
+  p.stance.torque_limit = p.swing.torque_limit = S(torque_limit);
+  p.stance.transmission_ratio = p.swing.transmission_ratio = S(ratio);
+  p.gain_blend_time = S(nonneg_field(ctl, "gain_blend_time", double(p.gain_blend_time)));
+
+  const Status st = p.configure();
+  if (!st.ok()) throw ParamError(path + ": " + st.error);
+  return out;
+}
+
+template LoadedMlcm<float> load_mlcm<float>(const std::string&);
+template LoadedMlcm<double> load_mlcm<double>(const std::string&);
+
+}  // namespace tandem::io
