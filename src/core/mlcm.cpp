@@ -272,9 +272,17 @@ Command<S> mlcm_step(const MlcmParams<S>& p, MlcmState<S>& s, const Sample<S>& i
   const S h_prev = s.delay.at(lag_samples + S(1));
   const S h_now = s.delay.at(lag_samples);
   const S h_next = s.delay.at(lag_samples - S(1));
-  const S r_prev = clamp(mlcm_map(p.mapping, h_prev, s.speed), p.ref_min, p.ref_max);
-  const S r_now = clamp(mlcm_map(p.mapping, h_now, s.speed), p.ref_min, p.ref_max);
-  const S r_next = clamp(mlcm_map(p.mapping, h_next, s.speed), p.ref_min, p.ref_max);
+  // Eq. 1-3 for the three delayed samples with one set of C_m(v) (same as mlcm_map)
+  const MlcmMapping<S>& m = p.mapping;
+  const S c0 = m.b0[0] + m.b1[0] * s.speed, c1 = m.b0[1] + m.b1[1] * s.speed, c2 = m.b0[2] + m.b1[2] * s.speed;
+  const S hs_scale = S(2) / (m.hip_max - m.hip_min), ks_scale = S(0.5) * (m.knee_max - m.knee_min);
+  auto map3 = [&](S hip_angle) {
+    const S h = (hip_angle - m.hip_min) * hs_scale - S(1);
+    return clamp(m.knee_min + (c0 + h * (c1 + h * c2) + S(1)) * ks_scale, p.ref_min, p.ref_max);
+  };
+  const S r_prev = map3(h_prev);
+  const S r_now = map3(h_now);
+  const S r_next = map3(h_next);
   S ref = r_now;
   S ref_vel = (r_next - r_prev) / (S(2) * dts);
   c.raw_angle = ref;
