@@ -119,6 +119,19 @@ TYPED_TEST(MlcmControl, ReferenceIsTheMappingOfTheLaggedHipAtAnySampleRate) {
   }
 }
 
+TYPED_TEST(MlcmControl, RateFarAboveTheSizedHeadroomSaturatesTheLagWithAFault) {
+  using S = TypeParam;
+  const MlcmParams<S> p = subject1<S>();  // sized for 100 Hz x rate_headroom 2
+  MlcmController<S> c(p);
+  test::GaitSim g;
+  g.t0 = 0.3;
+  g.hip_amp = 17;
+  std::uint32_t seq = 0;
+  const std::vector<Rec> r = run<S>(c, g, 0.0, 6.0, 1000.0, seq);  // 1 kHz
+  expect_bounded(r, "1 kHz");
+  EXPECT_TRUE(faults_in(r, 3.0, 6.0) & kFaultLimitViolation);
+}
+
 TYPED_TEST(MlcmControl, AveragingFilterDelayIsTakenOutOfTheLag) {
   using S = TypeParam;
   const MlcmParams<S> p = subject1<S>(S(0.05));  // 5 samples: (5 - 1)/2 = 2 samples of delay

@@ -53,6 +53,10 @@ TYPED_TEST(MlcmGait, HeelStrikesOnRealTreadmillDataMatchTheCheckedStrideTimes) {
   using S = TypeParam;
   const char* files[4] = {"T05", "T06", "T07", "T08"};
   const double medians[4] = {1.013, 0.953, 0.908, 0.883};  // shared data README, checked independently
+  // Golden heel-strike counts of this detector (change indication). 30 s / median stride allows
+  // 29.6, 31.5, 33.0, 34.0 strides; each file starts in mid-stance of belt 1, and that first,
+  // already loaded contact is (rightly) not a heel strike.
+  const std::size_t counts[4] = {29, 31, 33, 34};
   for (int decimation : {1, 3}) {  // 300 Hz as recorded, and 100 Hz (the paper's control rate)
     for (int k = 0; k < 4; ++k) {
       const std::vector<double> fy =
@@ -72,13 +76,12 @@ TYPED_TEST(MlcmGait, HeelStrikesOnRealTreadmillDataMatchTheCheckedStrideTimes) {
       for (std::size_t i = 1; i < hs.size(); ++i) periods.push_back(hs[i] - hs[i - 1]);
       const std::string what = std::string(files[k]) + " at " + std::to_string(300 / decimation) + " Hz";
       EXPECT_EQ(faults, 0) << what;
-      EXPECT_GE(hs.size(), 29u) << what;  // 30 s of walking at 0.88..1.01 s per stride
-      EXPECT_LE(hs.size(), 35u) << what;
-      EXPECT_GE(periods.size(), 28u) << what;
+      EXPECT_EQ(hs.size(), counts[k]) << what;
+      EXPECT_GT(hs.front(), 0.0) << what;
       EXPECT_NEAR(median(periods), medians[k], 0.01 * medians[k]) << what;
       // never one contact counted twice: every period is a whole stride
-      EXPECT_GT(*std::min_element(periods.begin(), periods.end()), 0.6) << what;
-      EXPECT_LT(*std::max_element(periods.begin(), periods.end()), 1.2) << what;
+      EXPECT_GT(*std::min_element(periods.begin(), periods.end()), 0.8) << what;
+      EXPECT_LT(*std::max_element(periods.begin(), periods.end()), 1.1) << what;
     }
   }
 }
