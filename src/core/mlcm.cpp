@@ -113,6 +113,8 @@ void mlcm_reset(const MlcmParams<S>& p, MlcmState<S>& s) {
   s.t_hip_last = S(0);
   s.hip_filtered = S(0);
   s.invalid_time = S(0);
+  s.invalid_count = 0;
+  s.flush_time = S(0);
   s.lag_target = clamp(mlcm_lag(p.lag, s.gait.est.speed, s.gait.est.period), p.lag_min, p.lag_max);
   s.lag = s.lag_target;
   s.speed = s.gait.est.speed;
@@ -141,6 +143,26 @@ S hip_filter_push(const MlcmParams<S>& p, MlcmState<S>& s, S x) {
   S sum = S(0);
   for (int i = 0; i < s.filt_count; ++i) sum += s.filt_buf[i];
   return sum / S(s.filt_count);
+}
+
+// A short hip dropout (<= hold_time) has put `gap` held samples into the averaging filter and the
+// delay line. Now that the hip is back (`hip`), replace them by the straight line from the last
+// valid sample to this one, so the delayed hip (read a lag later) shows no step. O(gap), bounded by
+// hold_time x rate; runs once per dropout. Returns the filtered value of this sample.
+template <typename S>
+S patch_dropout(const MlcmParams<S>& p, MlcmState<S>& s, S hip, int gap) {
+  const S a = s.hip_last, d = hip - s.hip_last, inv = S(1) / S(gap + 1);
+  const S f_before = s.delay.back(gap);  // filtered value of the last valid sample
+  const int n = p.filter_window;
+  const int in_filter = gap < s.filt_count ? gap : s.filt_count;
+  for (int j = 0; j < in_filter; ++j) {  // j = 0: the most recent held sample
+    int pos = s.filt_head - 1 - j;
+    if (pos < 0) pos += n;
+    s.filt_buf[pos] = a + d * S(gap - j) * inv;
+  }
+  const S f_now = hip_filter_push(p, s, hip);
+  for (int k = 0; k < gap; ++k) s.delay.set_back(k, f_before + (f_now - f_before) * S(gap - k) * inv);
+  return f_now;
 }
 
 template <typename S>
@@ -231,14 +253,23 @@ Command<S> mlcm_step(const MlcmParams<S>& p, MlcmState<S>& s, const Sample<S>& i
     }
   }
   if (hip_ok) {
+    const int gap = s.invalid_count;
+    if (gap > 0 && s.has_hip && s.invalid_time <= p.hold_time && gap < s.delay.size()) {
+      s.hip_filtered = patch_dropout(p, s, hip, gap);  // short dropout: bridged
+    } else {
+      if (s.invalid_time > p.hold_time) s.flush_time = s.lag + S(p.filter_window + 1) * s.dt_est;
+      s.hip_filtered = hip_filter_push(p, s, hip);
+    }
     s.hip_last = hip;
     s.t_hip_last = t;
     s.has_hip = true;
     s.invalid_time = S(0);
+    s.invalid_count = 0;
   } else {
     s.invalid_time += dt;
+    if (s.invalid_count < kMaxDelayLineCapacity) ++s.invalid_count;
+    s.hip_filtered = hip_filter_push(p, s, s.hip_last);  // held: the last valid sample
   }
-  s.hip_filtered = hip_filter_push(p, s, s.hip_last);  // an invalid sample is replaced by the last valid
   s.delay.push(s.hip_filtered);
 
   // ---- gait estimators -> lag and speed targets --------------------------------------------
@@ -289,7 +320,9 @@ Command<S> mlcm_step(const MlcmParams<S>& p, MlcmState<S>& s, const Sample<S>& i
   c.raw_velocity = ref_vel;
 
   // ---- safe state after hold_time of invalid hip input (linear blend, both ways) -----------
-  const S w_target = s.invalid_time > p.hold_time ? S(1) : S(0);
+  // After a safe state the held samples must leave the delay line before the mapping returns.
+  const S w_target = s.invalid_time > p.hold_time || s.flush_time > S(0) ? S(1) : S(0);
+  s.flush_time = s.flush_time > dt ? s.flush_time - dt : S(0);
   const S w_old = s.safe_weight;
   s.safe_weight = move_towards(s.safe_weight, w_target, dt / p.safe_tau);
   if (s.safe_weight > S(0)) {

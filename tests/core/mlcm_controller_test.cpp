@@ -267,13 +267,32 @@ std::vector<Rec> walk_with(const Hook<S>& hook, double dur = 14.0, MlcmParams<S>
 TYPED_TEST(MlcmControl, HipNanShortIsHeldLongGoesToTheSafeReferenceAndBack) {
   using S = TypeParam;
   const S nan = std::numeric_limits<S>::quiet_NaN();
-  // 0.1 s burst: held (no safe state)
+  // 0.15 s bursts (shorter than hold_time): held, then bridged by a straight line in the delay line
+  // when the hip returns, so the reference (read a lag later) barely differs from a clean run
+  const std::vector<Rec> clean = walk_with<S>({});
   std::vector<Rec> r = walk_with<S>([&](Sample<S>& in, double t) {
-    if (t >= 6.0 && t < 6.1) in.thigh_angle = nan;
+    if ((t >= 6.0 && t < 6.15) || (t >= 7.3 && t < 7.45) || (t >= 9.1 && t < 9.25)) in.thigh_angle = nan;
   });
   expect_bounded(r, "nan burst");
   EXPECT_TRUE(faults_in(r, 6.0, 6.1) & kFaultNonFiniteInput);
   EXPECT_EQ(faults_in(r) & kFaultSafeState, 0u);
+  // against the mapping of the true lagged hip (the estimates differ a little from the clean run,
+  // because the dropouts remove samples from the cycles' extremes)
+  test::GaitSim g;
+  g.t0 = 0.3;
+  const MlcmMapping<double> m;
+  double worst = 0, worst_clean = 0;
+  for (std::size_t k = 0; k < r.size(); ++k) {
+    if (r[k].t < 5.0) continue;
+    worst = std::max(worst, std::abs(r[k].ref - map_deg(m, g.hip_deg(r[k].t - r[k].lag), r[k].speed_used)));
+    worst_clean = std::max(worst_clean,
+                           std::abs(clean[k].ref - map_deg(m, g.hip_deg(clean[k].t - clean[k].lag), clean[k].speed_used)));
+  }
+  EXPECT_LT(worst_clean, 0.5);
+  // A straight line through 0.16 s of this gait errs by at most hip'' h^2 / 8 = 652 deg/s^2 x
+  // 0.16^2 / 8 = 2.1 deg of hip, times the mapping's slope (< 4 deg/deg): 8.4 deg of knee.
+  // (Holding the last value instead would err by up to 7 deg of hip, i.e. ~28 deg of knee.)
+  EXPECT_LT(worst, 8.4);
   // 2 s outage: after hold_time (0.2 s) the reference ramps to the safe angle (0 deg) within
   // safe_tau (0.5 s), then back to the mapping when the hip returns, without a jump
   r = walk_with<S>([&](Sample<S>& in, double t) {

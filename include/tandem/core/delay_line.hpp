@@ -59,6 +59,14 @@ class DelayLine {
     if (i < 0) i += capacity();
     return buf_[static_cast<std::size_t>(i)];
   }
+  /// Overwrites the sample k steps back (0 = newest) if it is stored; O(1). Used to patch a short
+  /// input dropout once the input returns.
+  void set_back(int k, S x) {
+    if (k < 0 || k >= count_) return;
+    int i = head_ - k;
+    if (i < 0) i += capacity();
+    buf_[static_cast<std::size_t>(i)] = x;
+  }
   /// The signal `lag` samples back, linearly interpolated for fractional lags; lag clamped to
   /// 0..max_lag() (a non-finite lag reads the newest sample). O(1).
   S at(S lag) const {

@@ -101,6 +101,8 @@ struct MlcmState {
   S t_hip_last = S(0);
   S hip_filtered = S(0);            ///< rad
   S invalid_time = S(0);            ///< s of continuous invalid hip input
+  int invalid_count = 0;            ///< samples of continuous invalid hip input
+  S flush_time = S(0);              ///< s, after a safe state: held samples still in the delay line
   S lag = S(0);                     ///< s, motion lag in use (slew-limited)
   S lag_target = S(0);              ///< s, Eq. 9 of the current estimates
   S speed = S(0);                   ///< m/s, speed in use in C_m(v) (slew-limited)
