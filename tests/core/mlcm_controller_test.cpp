@@ -2,7 +2,10 @@
 // start/stop, faults on every input, stance/swing gains, allocation.
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <functional>
+#include <sstream>
+#include <string>
 #include <vector>
 
 #include "mlcm_test_gait.hpp"
@@ -251,6 +254,36 @@ TYPED_TEST(MlcmControl, AfterWalkingStopsTheEstimatesFallBackAndTheKneeStaysNear
   const std::vector<Rec> r3 = run<S>(c, again, 18.0, 8.0, 100.0, seq);
   EXPECT_NEAR(r3.back().period, 1.1, 0.011);
   EXPECT_EQ(faults_in(r3) & (kFaultHeelStrikeMissing | kFaultLoadCellStuck), 0u);
+}
+
+TYPED_TEST(MlcmControl, ControllerPeriodOnRealTreadmillLoadDataMatchesTheCheckedMedian) {
+  // The vendored vertical force of belt 1 (data/fukuchi2018, 300 Hz) decimated to 100 Hz as the
+  // controller's load cell, with a synthetic thigh angle: the controller's own period estimate.
+  using S = TypeParam;
+  const char* files[2] = {"T05", "T06"};       // (T07, T08 have strides below the 0.9 s limit)
+  const double medians[2] = {1.013, 0.953};
+  for (int f = 0; f < 2; ++f) {
+    std::ifstream in(test::repo_path(std::string("data/fukuchi2018/WBDS04walk") + files[f] + "_Fy1.txt"));
+    std::string line;
+    std::getline(in, line);
+    std::vector<double> fy;
+    double frame = 0, v = 0;
+    while (in >> frame >> v) fy.push_back(v);
+    ASSERT_EQ(fy.size(), 9000u);
+    MlcmController<S> c(subject1<S>());
+    std::vector<double> periods;
+    std::uint32_t seq = 0;
+    for (std::size_t i = 0; i < fy.size(); i += 3, ++seq) {
+      const double t = double(i) / 300.0;
+      Sample<S> x = test::make_sample<S>(t, seq, 5 + 17 * std::cos(2 * M_PI * t / medians[f]), fy[i]);
+      const Command<S> cmd = c.step(x);
+      ASSERT_TRUE(std::isfinite(double(cmd.torque)));
+      if (cmd.heel_strike && c.state().gait.cycles > 0) periods.push_back(double(cmd.period));
+    }
+    ASSERT_GE(periods.size(), 25u) << files[f];
+    std::sort(periods.begin(), periods.end());
+    EXPECT_NEAR(periods[periods.size() / 2], medians[f], 0.01 * medians[f]) << files[f];
+  }
 }
 
 // ---- bad input -------------------------------------------------------------------------------

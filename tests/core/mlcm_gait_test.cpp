@@ -62,13 +62,12 @@ TYPED_TEST(MlcmGait, HeelStrikesOnRealTreadmillDataMatchTheCheckedStrideTimes) {
       const std::vector<double> fy =
           read_fy1(test::repo_path(std::string("data/fukuchi2018/WBDS04walk") + files[k] + "_Fy1.txt"));
       ASSERT_EQ(fy.size(), 9000u);
-      const HeelStrikeParams<S> p = treadmill_params<S>();
-      HeelStrikeState<S> s;
+      HeelStrikeDetector<S> det(treadmill_params<S>());  // heel_strike_step(), as in mlcm_step()
       std::vector<double> hs;
       int faults = 0;
       for (std::size_t i = 0; i < fy.size(); i += static_cast<std::size_t>(decimation)) {
         const double t = double(i) / 300.0;
-        const HeelStrikeOutput o = heel_strike_step(p, s, S(t), S(fy[i]));
+        const HeelStrikeOutput o = det.step(S(t), S(fy[i]));
         if (o.heel_strike) hs.push_back(t);
         if (o.faults) ++faults;
       }

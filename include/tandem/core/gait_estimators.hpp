@@ -77,6 +77,22 @@ struct HeelStrikeOutput {
 template <typename S>
 [[nodiscard]] HeelStrikeOutput heel_strike_step(const HeelStrikeParams<S>& p, HeelStrikeState<S>& s, S t, S fz);
 
+/// The detector as one object (parameters + state); the MLCM controller runs the same
+/// heel_strike_step() on its own state.
+template <typename S>
+class HeelStrikeDetector {
+ public:
+  explicit HeelStrikeDetector(const HeelStrikeParams<S>& validated) : p_(validated) {}
+  [[nodiscard]] HeelStrikeOutput step(S t, S fz) { return heel_strike_step(p_, s_, t, fz); }
+  void reset() { s_ = HeelStrikeState<S>{}; }
+  const HeelStrikeParams<S>& params() const { return p_; }
+  const HeelStrikeState<S>& state() const { return s_; }
+
+ private:
+  HeelStrikeParams<S> p_;
+  HeelStrikeState<S> s_;
+};
+
 // ---------------------------------------------------------------------------------------------
 // Gait period and walking speed
 // ---------------------------------------------------------------------------------------------
