@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "json_fields.hpp"
+#include "tandem/io/params_fsm.hpp"
 
 namespace tandem::io {
 
@@ -211,6 +212,7 @@ template <typename S>
 std::unique_ptr<Controller<S>> load_controller(const std::string& path) {
   const ParamInfo info = read_param_info(path);
   if (info.method == "clme") return std::make_unique<ClmeController<S>>(load_clme<S>(path).params);
+  if (info.method == "fsm") return std::make_unique<FsmController<S>>(load_fsm<S>(path).params);
   throw ParamError(path + ": field method: \"" + info.method + "\" is not available in this build");
 }
 

@@ -6,6 +6,7 @@
 #pragma once
 
 #include "tandem/core/clme.hpp"
+#include "tandem/core/fsm.hpp"
 #include "tandem/core/types.hpp"
 
 namespace tandem {
@@ -38,6 +39,25 @@ class ClmeController final : public Controller<S> {
  private:
   ClmeParams<S> params_;
   ClmeState<S> state_;
+};
+
+/// Finite-state-machine impedance controller of the knee (paper 2's FSMIC benchmark) behind the
+/// common interface.
+template <typename S>
+class FsmController final : public Controller<S> {
+ public:
+  /// `configured` must have passed FsmParams::configure().
+  explicit FsmController(const FsmParams<S>& configured) : params_(configured) {}
+  const char* name() const override { return "fsm"; }
+  void reset() override { fsm_reset(state_); }
+  Command<S> step(const Sample<S>& in) override { return fsm_step(params_, state_, in); }
+  const FaultCounters& counters() const override { return state_.counters; }
+  const FsmParams<S>& params() const { return params_; }
+  const FsmState<S>& state() const { return state_; }
+
+ private:
+  FsmParams<S> params_;
+  FsmState<S> state_;
 };
 
 }  // namespace tandem
