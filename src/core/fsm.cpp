@@ -133,13 +133,9 @@ bool monitor_load(const FsmParams<S>& p, FsmState<S>& s, S raw, S dt, bool time_
       const S change = raw > s.load_last ? raw - s.load_last : s.load_last - raw;
       if (elapsed > S(0) && change > p.load_rate_max * elapsed) sample_ok = false;
     }
+    s.has_load = true;
     s.load_last = raw;
     s.load_last_clock = s.clock;
-    if (!s.has_load) {
-      s.has_load = true;
-      s.load_anchor = raw;
-      s.load_frozen_time = S(0);
-    }
   }
   if (!time_ok) {
     // No time step: keep the monitor as it is; this sample is usable only if it is plausible itself.
@@ -151,13 +147,18 @@ bool monitor_load(const FsmParams<S>& p, FsmState<S>& s, S raw, S dt, bool time_
     s.load_latched = true;
     s.load_moved = false;
     s.load_ok_time = S(0);
-    if (is_finite(raw)) {  // restart the stuck-band check from the implausible value
-      s.load_anchor = raw;
-      s.load_frozen_time = S(0);
-    }
+    // Restart the stuck-band check from the implausible value (a jump to a value that then stays
+    // put never counts as moving); after a non-finite value from the next plausible one.
+    s.load_anchor_valid = is_finite(raw);
+    s.load_anchor = s.load_anchor_valid ? raw : S(0);
+    s.load_frozen_time = S(0);
   } else {
     const S d = raw > s.load_anchor ? raw - s.load_anchor : s.load_anchor - raw;
-    if (d > p.load_stuck_band) {
+    if (!s.load_anchor_valid) {
+      s.load_anchor = raw;
+      s.load_anchor_valid = true;
+      s.load_frozen_time = S(0);
+    } else if (d > p.load_stuck_band) {
       s.load_anchor = raw;
       s.load_frozen_time = S(0);
       if (s.load_latched) s.load_moved = true;

@@ -15,7 +15,8 @@ json parse_json_file(const std::string& path) {
   ss << f.rdbuf();
   try {
     return json::parse(ss.str());
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
+    // parse_error, and out_of_range for a number literal that overflows (e.g. 1e400)
     throw ParamError(path + ": not valid JSON (" + std::string(e.what()) + ")");
   }
 }

@@ -137,6 +137,7 @@ struct FsmState {
   S load_last = S(0);         ///< N, last finite in-range raw reading
   S load_last_clock = S(0);   ///< s, its clock
   S load_anchor = S(0);       ///< N, reference of the stuck-band check
+  bool load_anchor_valid = false;
   S load_frozen_time = S(0);  ///< s, time within the stuck band
   bool load_latched = false;  ///< load is being ignored
   bool load_moved = false;    ///< left the stuck band since the latch
