@@ -1,6 +1,8 @@
 #include "tandem/io/params_fsm.hpp"
 
 #include <atomic>
+#include <cctype>
+#include <ostream>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -135,6 +137,14 @@ struct Bad {
   const char* message;  // expected in the error, after "<file>: "
 };
 
+void PrintTo(const Bad& b, std::ostream* os) { *os << b.pointer << " = " << (b.value ? b.value : "(removed)"); }
+
+std::string bad_name(const ::testing::TestParamInfo<Bad>& info) {
+  std::string n = std::to_string(info.index) + "_";
+  for (const char* c = info.param.pointer; *c; ++c) n += std::isalnum(static_cast<unsigned char>(*c)) ? *c : '_';
+  return n;
+}
+
 class ParamsFsmMalformed : public ::testing::TestWithParam<Bad> {};
 
 TEST_P(ParamsFsmMalformed, MessageNamesTheField) {
@@ -215,7 +225,8 @@ INSTANTIATE_TEST_SUITE_P(
         Bad{"/controller", nullptr, "field controller: missing"},
         Bad{"/controller/torque_limit", "0", "field controller.torque_limit: expected a number > 0, got 0"},
         Bad{"/controller/transmission_ratio", "0", "field controller.transmission_ratio: expected a non-zero number"},
-        Bad{"/controller/kp", "1", "field controller.kp: unknown field"}));
+        Bad{"/controller/kp", "1", "field controller.kp: unknown field"}),
+    bad_name);
 
 TEST(ParamsFsm, OverflowingNumberIsAParamErrorNotAStrayException) {
   std::ifstream f(kDefaultFile);
