@@ -8,6 +8,7 @@
 
 #include "json_fields.hpp"
 #include "tandem/io/params_mlcm.hpp"
+#include "tandem/io/params_fsm.hpp"
 
 namespace tandem::io {
 
@@ -217,6 +218,7 @@ std::unique_ptr<Controller<S>> load_controller(const std::string& path) {
     if (!c->init_status().ok()) throw ParamError(path + ": " + c->init_status().error);
     return c;
   }
+  if (info.method == "fsm") return std::make_unique<FsmController<S>>(load_fsm<S>(path).params);
   throw ParamError(path + ": field method: \"" + info.method + "\" is not available in this build");
 }
 
