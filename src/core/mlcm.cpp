@@ -80,7 +80,7 @@ Status MlcmParams<S>::configure() {
     return Status::fail("hip_filter.window: expected at most 32 samples at the control rate");
   const double cap = std::ceil(double(lag_max) * double(control_rate) * double(rate_headroom)) + 3.0;
   if (cap > double(kMaxDelayLineCapacity))
-    return Status::fail("delay: max lag x control rate x rate_headroom exceeds 10000 samples");
+    return Status::fail("delay: max lag x control rate x rate_headroom exceeds the delay line's 1024 samples");
   delay_capacity = static_cast<int>(cap);
   return Status::success();
 }

@@ -2,8 +2,9 @@
 //
 // The paper keeps an array D of length L and copies D[1..L-1] to D[2..L] every control cycle (O(L)),
 // so that D_L is the hip angle (L-1) samples ago: tau = (L-1)/f_c. Here the same history lives in a
-// ring buffer whose storage is allocated once, at configure time, from the largest lag and the
-// control rate; push() and at() cost O(1) and never allocate.
+// ring buffer of fixed maximum storage (no heap at all: the core runs on a microcontroller) whose
+// used length is set at configure time from the largest lag and the control rate; push() and at()
+// cost O(1).
 //
 // at(k) returns the sample k steps back (k = 0 is the newest), so the paper's D_L is at(L-1).
 // Fractional k interpolates linearly between the two neighbouring samples, so a lag that changes
@@ -11,24 +12,26 @@
 #pragma once
 
 #include <cmath>
-#include <vector>
+#include <array>
 
 #include "tandem/core/types.hpp"
 
 namespace tandem {
 
-/// Largest capacity configure() accepts (samples): 10 s at 1 kHz. A guard against a nonsensical
-/// configuration, not a memory budget: the storage is exactly `capacity` values.
-inline constexpr int kMaxDelayLineCapacity = 10000;
+/// Largest capacity configure() accepts (samples), and the fixed storage of every delay line:
+/// 1.024 s at 1 kHz, i.e. the largest MLCM lag (0.39 s) with its 2x headroom up to 1.3 kHz control
+/// rates (4 KiB in float). Faster rates fail configure() with a clear message.
+inline constexpr int kMaxDelayLineCapacity = 1024;
 
 template <typename S>
 class DelayLine {
  public:
-  /// Allocates `capacity` samples (>= 2). The only allocation of the delay line. Not real-time.
+  /// Uses `capacity` samples (2..kMaxDelayLineCapacity) of the fixed storage. Not real-time.
   Status configure(int capacity) {
     if (capacity < 2 || capacity > kMaxDelayLineCapacity)
-      return Status::fail("delay line capacity: expected 2..10000 samples (max lag x control rate)");
-    buf_.assign(static_cast<std::size_t>(capacity), S(0));
+      return Status::fail("delay line capacity: expected 2..1024 samples (max lag x control rate)");
+    capacity_ = capacity;
+    buf_.fill(S(0));
     reset();
     return Status::success();
   }
@@ -37,7 +40,7 @@ class DelayLine {
     head_ = capacity() - 1;
     count_ = 0;
   }
-  int capacity() const { return static_cast<int>(buf_.size()); }
+  int capacity() const { return capacity_; }
   /// Samples stored so far (saturates at capacity).
   int size() const { return count_; }
   bool empty() const { return count_ == 0; }
@@ -46,7 +49,7 @@ class DelayLine {
 
   /// Appends the newest sample, overwriting the oldest when full. O(1).
   void push(S x) {
-    if (buf_.empty()) return;  // not configured: ignored (configure() is checked at configure time)
+    if (capacity_ == 0) return;  // not configured: ignored (configure() is checked at configure time)
     head_ = head_ + 1 == capacity() ? 0 : head_ + 1;
     buf_[static_cast<std::size_t>(head_)] = x;
     if (count_ < capacity()) ++count_;
@@ -81,7 +84,8 @@ class DelayLine {
   }
 
  private:
-  std::vector<S> buf_;
+  std::array<S, kMaxDelayLineCapacity> buf_{};
+  int capacity_ = 0;
   int head_ = -1;  // index of the newest sample
   int count_ = 0;
 };
