@@ -31,3 +31,12 @@ if(NOT TANDEM_SANITIZE)
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/package_consumer/run.cmake)
   set_tests_properties(package.find_package_consumer PROPERTIES TIMEOUT 600)
 endif()
+
+if(NOT TANDEM_SANITIZE)
+  # The core on a Cortex-M4F: cross build (cmake/arm-none-eabi.cmake) + QEMU netduinoplus2, outputs
+  # compared with the host float build (docs/firmware.md). Skipped (77) only without the cross tools.
+  add_subdirectory(${PROJECT_SOURCE_DIR}/firmware/host ${PROJECT_BINARY_DIR}/firmware-host)
+  add_test(NAME firmware.qemu_cortex_m4f_matches_host_float
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/firmware/run_firmware_test.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+  set_tests_properties(firmware.qemu_cortex_m4f_matches_host_float PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
+endif()

@@ -1,0 +1,46 @@
+// What the firmware runs: a recorded input stream and a table of configured controllers, both compiled
+// into the image by a generated source (tandem_fwgen writes it on the host from parameter files and a
+// recorded CSV; docs/firmware.md). The target does no file I/O and no JSON parsing.
+//
+// The same generated source and the same run loop (run.hpp) are compiled for the Cortex-M4F image and
+// for the host reference program, so the two print comparable outputs for the same inputs.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "tandem/core/controller.hpp"
+#include "tandem/core/types.hpp"
+
+namespace tandem::fw {
+
+/// One recorded sample in SI units (compact: the full Sample<float> is built from it at run time).
+struct InputRecord {
+  float t;                  ///< s
+  std::uint32_t seq;        ///< consecutive
+  float human_angle[2];     ///< rad, sound hip, sound knee (flexion positive)
+  float human_velocity[2];  ///< rad/s, central differences of the angles
+  float thigh_angle;        ///< rad, prosthetic-side hip joint angle (MLCM input)
+  float load_fz;            ///< N, prosthetic-side axial load (synthetic: stance from the gait events)
+  float knee_angle;         ///< rad, recorded prosthetic-side knee (stands in for the joint encoder)
+  float knee_velocity;      ///< rad/s
+};
+
+/// One controller of the table. `make` fills the controller's parameters (generated, SI, float),
+/// calls their configure() on the target and constructs the controller in static storage (no heap).
+/// On a configure error it returns nullptr and sets `status`.
+struct ControllerEntry {
+  const char* name;    ///< "<method>/<preset name>"
+  const char* source;  ///< parameter file the entry was generated from (repository-relative)
+  Controller<float>* (*make)(Status& status);
+  float transmission_ratio;  ///< motor rad per joint rad: motor encoder = knee_angle * ratio
+};
+
+// Defined by the generated source.
+extern const InputRecord kInputs[];
+extern const std::size_t kInputCount;
+extern const ControllerEntry kControllers[];
+extern const std::size_t kControllerCount;
+extern const char* const kInputSource;  ///< recorded file the stream was generated from
+
+}  // namespace tandem::fw
