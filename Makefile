@@ -1,6 +1,8 @@
 # tandem: the two commands of the README, on a fresh Debian 12 machine (as root, apt reachable):
 #   make demo   set up everything (apt packages, configure, build) and run the main job on bundled data
 #   make test   set up everything and run the whole test suite (also under ASan + UBSan)
+#   make firmware  cross-build the core for a Cortex-M4F, run it on QEMU (netduinoplus2), compare with
+#                  the host float build, print sizes and instructions per step (docs/firmware.md)
 # Both are idempotent and fast when nothing changed.
 
 BUILD        ?= build
@@ -10,7 +12,7 @@ CMAKE_FLAGS  ?=
 GENERATOR    := $(shell command -v ninja >/dev/null 2>&1 && echo "-G Ninja")
 SETUP_STAMP  := $(BUILD)/.setup-$(shell cat scripts/setup.sh | cksum | cut -d' ' -f1)
 
-.PHONY: all setup configure build demo test test-release test-asan bench clean
+.PHONY: all setup configure build demo test test-release test-asan bench firmware clean
 
 all: build
 
@@ -49,6 +51,10 @@ test: test-release test-asan
 
 bench: build
 	./$(BUILD)/bench/tandem_bench
+
+firmware: $(BUILD)/CMakeCache.txt
+	cmake --build $(BUILD) -j $(JOBS) --target tandem_fwref tandem_fw_data
+	JOBS=$(JOBS) bash tests/firmware/run_firmware_test.sh . $(BUILD)
 
 clean:
 	rm -rf $(BUILD) $(BUILD_ASAN)

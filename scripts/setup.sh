@@ -11,6 +11,7 @@ PACKAGES=(
   gnuplot-nox                    # figures for reports
   libmujoco-dev libqhull-dev libgl-dev   # level-2 simulation (qhull/gl: Debian's mujoco CMake config needs them)
   gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm   # Cortex-M4F build of the core, run under QEMU
+  libstdc++-arm-none-eabi-newlib  # C++ headers (<cmath>, ...) for the Cortex-M4F build: Eigen needs them
 )
 
 missing=()
