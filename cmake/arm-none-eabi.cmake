@@ -23,8 +23,12 @@ set(CMAKE_TRY_COMPILE_TARGET_TYPE STATIC_LIBRARY)
 # --gc-sections drops what the image does not use. No exceptions, no RTTI anywhere on the target.
 set(TANDEM_ARM_CPU_FLAGS "-mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard")
 set(CMAKE_C_FLAGS_INIT "${TANDEM_ARM_CPU_FLAGS} -ffunction-sections -fdata-sections")
+# EIGEN_ALLOCA: Eigen takes the scratch buffers of its dynamic-size kernels (triangular solves, GEMV
+# with a strided destination, GEMM blocking) from alloca only where it knows alloca (Linux, macOS,
+# MSVC); on bare metal it would call malloc for them instead. The core's matrices have fixed maximum
+# sizes, so these buffers are a few dozen bytes: on the stack, as on the host.
 set(CMAKE_CXX_FLAGS_INIT
-    "${TANDEM_ARM_CPU_FLAGS} -ffunction-sections -fdata-sections -fno-exceptions -fno-rtti -fno-threadsafe-statics")
+    "${TANDEM_ARM_CPU_FLAGS} -ffunction-sections -fdata-sections -fno-exceptions -fno-rtti -fno-threadsafe-statics -DEIGEN_ALLOCA=__builtin_alloca")
 set(CMAKE_ASM_FLAGS_INIT "${TANDEM_ARM_CPU_FLAGS}")
 set(CMAKE_EXE_LINKER_FLAGS_INIT "${TANDEM_ARM_CPU_FLAGS} -Wl,--gc-sections")
 

@@ -41,7 +41,7 @@ function(tandem_fw_image name data)
   set_target_properties(${name} PROPERTIES SUFFIX .elf LINK_DEPENDS ${_ld})
   target_link_libraries(${name} PRIVATE tandem_fw_harness tandem_core tandem_warnings)
   target_link_options(${name} PRIVATE -T${_ld} --specs=rdimon.specs -Wl,-Map=$<TARGET_FILE_DIR:${name}>/${name}.map
-                      -Wl,--print-memory-usage)
+                      -Wl,--print-memory-usage -Wl,--wrap=malloc)
   add_custom_command(TARGET ${name} POST_BUILD COMMAND ${CMAKE_SIZE} -A $<TARGET_FILE:${name}>
                      > $<TARGET_FILE_DIR:${name}>/${name}.size VERBATIM)
 endfunction()

@@ -7,6 +7,7 @@
 // (docs/firmware.md). Without -icount the ticks follow the host's wall clock and mean nothing.
 // Stack: painted before each measured phase, so the report gives the peak stack of configure() and
 // of step() (below the run loop's frame, plus kStackGuard bytes of the caller's own that are not seen).
+#include <cstddef>
 #include <cstdint>
 #include <cstdio>
 
@@ -64,7 +65,17 @@ void write_line(const char* line) {
   std::fputc('\n', stdout);
 }
 
+volatile std::uint32_t g_mallocs = 0;
+std::uint32_t heap_allocations() { return g_mallocs; }
+
 }  // namespace
+
+// Linked with -Wl,--wrap=malloc: every malloc() call of the core (and of Eigen inside it) is counted.
+extern "C" void* __real_malloc(std::size_t n);
+extern "C" void* __wrap_malloc(std::size_t n) {
+  g_mallocs = g_mallocs + 1u;
+  return __real_malloc(n);
+}
 
 extern "C" void SysTick_Handler() { g_wraps = g_wraps + 1u; }
 
@@ -72,7 +83,7 @@ int main() {
   static char buf[2048];
   std::setvbuf(stdout, buf, _IOFBF, sizeof buf);  // fewer semihosting calls
   systick_start();
-  const tandem::fw::Platform pf{&write_line, &timer_now, &stack_paint, &stack_peak};
+  const tandem::fw::Platform pf{&write_line, &timer_now, &stack_paint, &stack_peak, &heap_allocations};
   const int rc = tandem::fw::run_all(pf);
   std::fflush(stdout);
   return rc;  // newlib exit -> semihosting SYS_EXIT: QEMU's exit status

@@ -36,12 +36,15 @@ int run_all(const Platform& pf) {
     const ControllerEntry& e = kControllers[i];
     Status st;
     pf.stack_paint();
+    const std::uint32_t a0 = pf.heap_allocations();
     const std::uint64_t c0 = pf.timer_now();
     Controller<float>* c = e.make(st);
     const std::uint64_t c1 = pf.timer_now();
     const std::uint32_t cstack = pf.stack_peak();
-    std::snprintf(line, sizeof line, "C %u %s configure=%s ticks=%" PRIu64 " stack=%" PRIu32, static_cast<unsigned>(i),
-                  e.name, c != nullptr ? "ok" : (st.error != nullptr ? st.error : "error"), c1 - c0, cstack);
+    const std::uint32_t callocs = pf.heap_allocations() - a0;
+    std::snprintf(line, sizeof line, "C %u %s configure=%s ticks=%" PRIu64 " stack=%" PRIu32 " allocs=%" PRIu32,
+                  static_cast<unsigned>(i), e.name, c != nullptr ? "ok" : (st.error != nullptr ? st.error : "error"),
+                  c1 - c0, cstack, callocs);
     pf.write_line(line);
     if (c == nullptr) {
       status = 1;
@@ -51,6 +54,7 @@ int run_all(const Platform& pf) {
     c->reset();
     std::uint64_t tmin = UINT64_MAX, tmax = 0, tsum = 0;
     pf.stack_paint();
+    const std::uint32_t a1 = pf.heap_allocations();
     for (std::size_t n = 0; n < kInputCount; ++n) {
       const Sample<float> s = to_sample(kInputs[n], e.transmission_ratio);
       const std::uint64_t t0 = pf.timer_now();
@@ -63,9 +67,12 @@ int run_all(const Platform& pf) {
       if (cmd.faults == 0xFFFFFFFFu) status = 1;  // keeps the call observable; never true
     }
     const std::uint32_t sstack = pf.stack_peak();
+    const std::uint32_t sallocs = pf.heap_allocations() - a1;
     std::snprintf(line, sizeof line,
-                  "T %u steps=%u min=%" PRIu64 " max=%" PRIu64 " sum=%" PRIu64 " overhead=%" PRIu64 " stack=%" PRIu32,
-                  static_cast<unsigned>(i), static_cast<unsigned>(kInputCount), tmin, tmax, tsum, overhead, sstack);
+                  "T %u steps=%u min=%" PRIu64 " max=%" PRIu64 " sum=%" PRIu64 " overhead=%" PRIu64 " stack=%" PRIu32
+                  " allocs=%" PRIu32,
+                  static_cast<unsigned>(i), static_cast<unsigned>(kInputCount), tmin, tmax, tsum, overhead, sstack,
+                  sallocs);
     pf.write_line(line);
     // Printing pass: the outputs, from the same initial state.
     c->reset();

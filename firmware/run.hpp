@@ -3,10 +3,10 @@
 //
 // Output protocol (one line each, parsed by the comparison in host/fwref_main.cpp):
 //   TANDEM-FW begin controllers=<n> samples=<N>
-//   C <i> <name> configure=<ok|error message> ticks=<configure timer ticks> stack=<bytes>
-//   T <i> steps=<N> min=<ticks> max=<ticks> sum=<ticks> overhead=<ticks> stack=<bytes>
+//   C <i> <name> configure=<ok|error message> ticks=<configure timer ticks> stack=<bytes> allocs=<n>
+//   T <i> steps=<N> min=<ticks> max=<ticks> sum=<ticks> overhead=<ticks> stack=<bytes> allocs=<n>
 //       a silent pass over the stream (no printing): timer ticks per step() and the peak stack
-//       depth of step() below the caller
+//       depth of step() below the caller; allocs = malloc calls during configure() / all step()s
 //   S <i> <seq> <faults hex> <torque> <ref_angle> <ref_velocity> <raw_angle> <raw_velocity>
 //       the printing pass (after reset()); floats as the 8 hex digits of their IEEE-754 bits
 //   TANDEM-FW end status=<0|1>
@@ -40,6 +40,7 @@ struct Platform {
   std::uint64_t (*timer_now)();          ///< a free-running tick counter (0 where there is none)
   void (*stack_paint)();                 ///< fills the free stack below the caller with a pattern
   std::uint32_t (*stack_peak)();         ///< bytes of it used since the paint (0 where unmeasured)
+  std::uint32_t (*heap_allocations)();   ///< malloc calls so far (the target wraps malloc; host: 0)
 };
 
 /// Runs the whole table; returns 0 when every controller configured.

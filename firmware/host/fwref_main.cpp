@@ -57,6 +57,7 @@ void capture(const char* line) { g_lines.emplace_back(line); }
 std::uint64_t no_timer() { return 0; }
 void no_paint() {}
 std::uint32_t no_peak() { return 0; }
+std::uint32_t no_allocs() { return 0; }
 
 bool parse_row(const std::string& line, Row& r) {
   if (line.rfind("S ", 0) != 0) return false;
@@ -118,7 +119,7 @@ int main(int argc, char** argv) {
     }
   }
 
-  const tandem::fw::Platform pf{&capture, &no_timer, &no_paint, &no_peak};
+  const tandem::fw::Platform pf{&capture, &no_timer, &no_paint, &no_peak, &no_allocs};
   const int host_status = tandem::fw::run_all(pf);
   if (compare.empty()) {
     for (const std::string& l : g_lines) std::cout << l << "\n";
@@ -233,14 +234,17 @@ int main(int argc, char** argv) {
                   maxd[k], maxulp[k], scale[i][k]);
     if (!pass) ++failures;
     if (timing.count(unsigned(i)) && configure.count(unsigned(i))) {
-      unsigned steps = 0, sstack = 0, cstack = 0;
+      unsigned steps = 0, sstack = 0, cstack = 0, sallocs = 0, callocs = 0;
       unsigned long long tmin = 0, tmax = 0, sum = 0, over = 0, cticks = 0;
-      std::sscanf(timing[unsigned(i)].c_str(), "T %*u steps=%u min=%llu max=%llu sum=%llu overhead=%llu stack=%u", &steps,
-                  &tmin, &tmax, &sum, &over, &sstack);
+      std::sscanf(timing[unsigned(i)].c_str(), "T %*u steps=%u min=%llu max=%llu sum=%llu overhead=%llu stack=%u allocs=%u",
+                  &steps, &tmin, &tmax, &sum, &over, &sstack, &sallocs);
       const std::string& cl = configure[unsigned(i)];
       const std::size_t pos = cl.find(" ticks=");
-      if (pos != std::string::npos) std::sscanf(cl.c_str() + pos, " ticks=%llu stack=%u", &cticks, &cstack);
-      std::printf("      peak stack on the target: step() %u bytes, configure() %u bytes\n", sstack, cstack);
+      if (pos != std::string::npos) std::sscanf(cl.c_str() + pos, " ticks=%llu stack=%u allocs=%u", &cticks, &cstack, &callocs);
+      std::printf("      peak stack on the target: step() %u bytes, configure() %u bytes; malloc calls: %u in %u "
+                  "step()s%s, %u in configure()\n",
+                  sstack, cstack, sallocs, steps, sallocs == 0 ? "" : "  <-- FAIL (heap in the real-time step)", callocs);
+      if (sallocs != 0) ++failures;
       if (shift >= 0 && steps > 0) {
         // One instruction advances the virtual clock by 2^shift ns; SysTick counts cpu_hz of it.
         const double tpi = cpu_hz * std::ldexp(1.0, shift) * 1e-9;

@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # The tandem core on a Cortex-M4F (docs/firmware.md): cross-builds the firmware image
 # (cmake/arm-none-eabi.cmake, firmware/), runs it on QEMU's netduinoplus2 (STM32F405) and compares its
-# outputs with the host float build sample by sample (tandem_fwref). Two images:
-#   default (GCC's -ffp-contract=fast: fused multiply-add)  within tol = 1e-5 x max(1, channel max)
-#   -ffp-contract=off                                         bit-identical to the host float build
-# and prints the flash/RAM sizes of each controller and the instructions per step.
+# outputs with the host float build sample by sample (tandem_fwref). Two cross builds:
+#   firmware-arm        MinSizeRel (-Os), GCC's default -ffp-contract=fast (fused multiply-add): the
+#                       MCU configuration; within tol = 1e-5 x max(1, channel max); sizes from it
+#   firmware-arm-exact  Release (-O3, as the host), -ffp-contract=off: bit-identical to the host
+# and prints the flash/RAM sizes of each controller and the instructions per step of both.
 #   usage: run_firmware_test.sh SOURCE_DIR HOST_BUILD_DIR
 # Exit 77 (ctest: skipped) only when the cross tools are not installed.
 set -euo pipefail
@@ -40,17 +41,18 @@ t0=$(date +%s)
 ARM=$BIN/firmware-arm
 ARM_EXACT=$BIN/firmware-arm-exact
 mkdir -p "$ARM" "$ARM_EXACT"
-cross_build "$ARM" ""                                   # every image: sizes
-cross_build "$ARM_EXACT" "--target tandem_fw" -DTANDEM_FW_FP_CONTRACT=off
+cross_build "$ARM" "" -DCMAKE_BUILD_TYPE=MinSizeRel    # every image: sizes
+cross_build "$ARM_EXACT" "--target tandem_fw" -DCMAKE_BUILD_TYPE=Release -DTANDEM_FW_FP_CONTRACT=off
 run_qemu "$ARM/tandem_fw.elf" "$ARM/tandem_fw.out"
 run_qemu "$ARM_EXACT/tandem_fw.elf" "$ARM_EXACT/tandem_fw.out"
 
 status=0
-echo "== firmware (default: -ffp-contract=fast, build type $(sed -n 's/^CMAKE_BUILD_TYPE:STRING=//p' "$ARM/CMakeCache.txt")) vs host float"
+echo "== firmware ($(sed -n 's/^CMAKE_BUILD_TYPE:STRING=//p' "$ARM/CMakeCache.txt"), -ffp-contract=fast) vs host float"
 "$HOST/tandem_fwref" --root "$SRC" --compare "$ARM/tandem_fw.out" --tol 1e-5 --icount-shift $SHIFT || status=1
-echo "== firmware (-ffp-contract=off) vs host float: must be bit-identical"
-"$HOST/tandem_fwref" --root "$SRC" --compare "$ARM_EXACT/tandem_fw.out" --tol 0 | grep -E 'firmware \(|FIRMWARE|FAIL' || true
-"$HOST/tandem_fwref" --root "$SRC" --compare "$ARM_EXACT/tandem_fw.out" --tol 0 > /dev/null || status=1
+echo "== firmware (Release -O3, -ffp-contract=off) vs host float: must be bit-identical"
+"$HOST/tandem_fwref" --root "$SRC" --compare "$ARM_EXACT/tandem_fw.out" --tol 0 --icount-shift $SHIFT \
+  > "$ARM_EXACT/compare.txt" || status=1
+grep -E 'firmware \(|instructions per step|budget|FIRMWARE|FAIL' "$ARM_EXACT/compare.txt" || true
 
 # Sizes: flash = everything loaded into flash (vectors, code, constants, .data's initial values);
 # RAM = .data + .bss (static; the stack comes on top, see "peak stack" above).
@@ -62,7 +64,7 @@ sizes() {
     END { print flash, ram }'
 }
 read -r base_flash base_ram < <(sizes "$ARM/tandem_fw_none.elf")
-echo "== sizes (arm-none-eabi-size; image minus the image without controllers = the controller's cost)"
+echo "== sizes, $(sed -n 's/^CMAKE_BUILD_TYPE:STRING=//p' "$ARM/CMakeCache.txt") (arm-none-eabi-size; image minus the image without controllers = the controller's cost)"
 printf '  %-40s %8s %8s\n' "image" "flash B" "RAM B"
 printf '  %-40s %8d %8d\n' "tandem_fw_none (harness + input stream)" "$base_flash" "$base_ram"
 for elf in "$ARM"/tandem_fw_*.elf; do
