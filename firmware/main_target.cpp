@@ -83,6 +83,17 @@ int main() {
   static char buf[2048];
   std::setvbuf(stdout, buf, _IOFBF, sizeof buf);  // fewer semihosting calls
   systick_start();
+  {
+    // Calibration of the instruction count: 1000 NOPs between two timer reads, and the two reads alone.
+    // The report checks that (ticks - overhead) converts back to 1000 instructions.
+    const std::uint64_t a = timer_now();
+    const std::uint64_t b = timer_now();
+    const std::uint64_t c = timer_now();
+    __asm__ volatile(".rept 1000\n\tnop\n\t.endr" ::: "memory");
+    const std::uint64_t d = timer_now();
+    std::printf("K nops=1000 ticks=%llu overhead=%llu\n", static_cast<unsigned long long>(d - c),
+                static_cast<unsigned long long>(b - a));
+  }
   const tandem::fw::Platform pf{&write_line, &timer_now, &stack_paint, &stack_peak, &heap_allocations};
   const int rc = tandem::fw::run_all(pf);
   std::fflush(stdout);

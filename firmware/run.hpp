@@ -2,6 +2,7 @@
 // program (host/fwref_main.cpp): every controller of the table over the whole recorded stream.
 //
 // Output protocol (one line each, parsed by the comparison in host/fwref_main.cpp):
+//   K nops=1000 ticks=<t> overhead=<t>   (target only, before begin: instruction-count calibration)
 //   TANDEM-FW begin controllers=<n> samples=<N>
 //   C <i> <name> configure=<ok|error message> ticks=<configure timer ticks> stack=<bytes> allocs=<n>
 //   T <i> steps=<N> min=<ticks> max=<ticks> sum=<ticks> overhead=<ticks> stack=<bytes> allocs=<n>

@@ -180,6 +180,7 @@ int main(int argc, char** argv) {
   }
   std::map<std::pair<unsigned, std::uint32_t>, Row> fw;
   std::map<unsigned, std::string> timing, configure;
+  std::string calibration;
   bool begin = false, end_ok = false;
   std::string line;
   while (std::getline(f, line)) {
@@ -188,6 +189,7 @@ int main(int argc, char** argv) {
     if (parse_row(line, r)) fw[{r.ctrl, r.seq}] = r;
     else if (line.rfind("TANDEM-FW begin", 0) == 0) begin = true;
     else if (line == "TANDEM-FW end status=0") end_ok = true;
+    else if (line.rfind("K nops=", 0) == 0) calibration = line;
     else if (line.rfind("T ", 0) == 0) timing[unsigned(std::stoul(line.substr(2)))] = line;
     else if (line.rfind("C ", 0) == 0) configure[unsigned(std::stoul(line.substr(2)))] = line;
     else if (line.rfind("TANDEM-FW fault", 0) == 0) std::printf("firmware: %s\n", line.c_str());
@@ -200,6 +202,21 @@ int main(int argc, char** argv) {
   if (fw.size() != host.size()) {
     std::printf("firmware printed %zu samples, host %zu  <-- FAIL\n", fw.size(), host.size());
     ++failures;
+  }
+  if (shift >= 0) {
+    // 1000 NOPs must convert back to 1000 instructions, or the instruction counts below mean nothing.
+    unsigned long long nops = 0, ticks = 0, over = 0;
+    const double tpi = cpu_hz * std::ldexp(1.0, shift) * 1e-9;
+    if (std::sscanf(calibration.c_str(), "K nops=%llu ticks=%llu overhead=%llu", &nops, &ticks, &over) == 3) {
+      const double got = (double(ticks) - double(over)) / tpi;
+      const bool ok = std::fabs(got - double(nops)) <= 0.01 * double(nops);
+      std::printf("instruction-count calibration: %llu NOPs measured as %.1f instructions%s\n", nops, got,
+                  ok ? "" : "  <-- FAIL (wrong -icount shift or clock?)");
+      if (!ok) ++failures;
+    } else {
+      std::printf("instruction-count calibration line missing  <-- FAIL\n");
+      ++failures;
+    }
   }
   for (std::size_t i = 0; i < kControllerCount; ++i) {
     std::size_t n = 0, exact = 0, fault_mismatch = 0, out_of_tol = 0, missing = 0;
