@@ -78,8 +78,9 @@ if(NOT TANDEM_CORE_ONLY)
   install(DIRECTORY include/tandem/fit include/tandem/io DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/tandem)
   list(APPEND TANDEM_EXPORTED_TARGETS tandem_fit tandem_io)
 
-  # ---- tandem::eval / tandem::sim (later issues add sources here) ---------------------------
-  foreach(lib eval sim)
+  # ---- tandem::eval / tandem::sim / tandem::runtime (later issues add sources here) ----------
+  find_package(Threads REQUIRED)
+  foreach(lib eval sim runtime)
     file(GLOB _srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/${lib}/*.cpp)
     if(_srcs)
       add_library(tandem_${lib} STATIC ${_srcs})
@@ -88,6 +89,10 @@ if(NOT TANDEM_CORE_ONLY)
       target_link_libraries(tandem_${lib} PUBLIC tandem_core tandem_io PRIVATE $<BUILD_INTERFACE:tandem_warnings>)
       if(lib STREQUAL "sim" AND TARGET tandem_eval)
         target_link_libraries(tandem_sim PUBLIC tandem_eval)
+      endif()
+      if(lib STREQUAL "runtime")
+        # not real-time core: threads, POSIX clocks; the loop, the log, the HAL and `tandem run`
+        target_link_libraries(tandem_runtime PUBLIC tandem_sim Threads::Threads PRIVATE nlohmann_json::nlohmann_json)
       endif()
       if(EXISTS ${PROJECT_SOURCE_DIR}/include/tandem/${lib})
         install(DIRECTORY include/tandem/${lib} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/tandem)
@@ -105,6 +110,26 @@ if(NOT TANDEM_CORE_ONLY)
                                              tandem_warnings)
     target_compile_definitions(tandem_cli PRIVATE TANDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
     install(TARGETS tandem_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  endif()
+
+  # ---- C ABI: libtandem_capi.so (controller + supervisor behind extern "C", plain structs) ----
+  if(TARGET tandem_runtime)
+    add_library(tandem_capi SHARED src/capi/capi.cpp)
+    target_include_directories(tandem_capi PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>)
+    target_link_libraries(tandem_capi PRIVATE tandem_runtime $<BUILD_INTERFACE:tandem_warnings>)
+    set_target_properties(tandem_capi PROPERTIES C_VISIBILITY_PRESET hidden CXX_VISIBILITY_PRESET hidden
+                                                 VISIBILITY_INLINES_HIDDEN ON)
+    target_compile_definitions(tandem_capi PRIVATE TANDEM_CAPI_BUILD)
+    # only the tandem_* C functions are exported; the static libraries inside stay private
+    target_link_options(tandem_capi PRIVATE -Wl,--exclude-libs,ALL)
+    install(TARGETS tandem_capi LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+    install(FILES include/tandem/capi/tandem.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/tandem/capi)
+    # the C example (examples/capi): a plain C program against the shared library
+    add_executable(tandem_capi_example examples/capi/example.c)
+    target_link_libraries(tandem_capi_example PRIVATE tandem_capi m)
+    target_compile_options(tandem_capi_example PRIVATE -Wall -Wextra -Wpedantic $<$<BOOL:${TANDEM_WERROR}>:-Werror>)
+    set_target_properties(tandem_capi_example PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON
+                                                         RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
   endif()
 
   install(DIRECTORY params/ DESTINATION ${CMAKE_INSTALL_DATADIR}/tandem/params)

@@ -19,6 +19,12 @@ if(TARGET tandem_cli)
   add_dependencies(tandem_tests tandem_cli)
   target_compile_definitions(tandem_tests PRIVATE TANDEM_CLI="$<TARGET_FILE:tandem_cli>")
 endif()
+if(TARGET tandem_capi)
+  # the C ABI: its test links the shared library and runs the C example program
+  target_link_libraries(tandem_tests PRIVATE tandem_capi)
+  add_dependencies(tandem_tests tandem_capi_example)
+  target_compile_definitions(tandem_tests PRIVATE TANDEM_CAPI_EXAMPLE="$<TARGET_FILE:tandem_capi_example>")
+endif()
 gtest_discover_tests(tandem_tests WORKING_DIRECTORY ${PROJECT_BINARY_DIR} DISCOVERY_TIMEOUT 60
                      PROPERTIES TIMEOUT 600)
 

@@ -1,0 +1,123 @@
+// `tandem run`: a controller with its parameter file, behind the safety supervisor, on a backend
+// (the level-1 simulator by default, or a log replay), at a given rate for a given time; prints the
+// timing statistics and writes the log (docs/runtime.md).
+#include <cstdio>
+#include <nlohmann/json.hpp>
+
+#include "command.hpp"
+#include "tandem/core/supervisor.hpp"
+#include "tandem/runtime/runner.hpp"
+
+namespace tandem::app {
+namespace {
+
+struct RunOptions {
+  runtime::RunConfig cfg;
+  std::string trial = "data/btk_plugingait/PiG_Motion3_FF_angles.csv";
+  bool json = false;
+  bool no_rt = false;
+  bool rate_given = false, duration_given = false;
+};
+
+nlohmann::json timing_json(const runtime::TimingStats& s) {
+  nlohmann::json h = nlohmann::json::array();
+  for (std::size_t b = 0; b < s.histogram.size(); ++b)
+    if (s.histogram[b]) h.push_back({{"bin_start_ns", static_cast<std::int64_t>(b) * s.bin_width_ns}, {"count", s.histogram[b]}});
+  return {{"nominal_period_ns", s.nominal_ns},  {"ticks", s.ticks},
+          {"overruns", s.overruns},             {"missed_deadlines", s.missed_deadlines},
+          {"jitter_p50_ns", s.jitter_p50_ns},   {"jitter_p99_ns", s.jitter_p99_ns},
+          {"jitter_p999_ns", s.jitter_p999_ns}, {"jitter_max_ns", s.jitter_max_ns},
+          {"latency_p50_ns", s.latency_p50_ns}, {"latency_p99_ns", s.latency_p99_ns},
+          {"latency_p999_ns", s.latency_p999_ns}, {"latency_max_ns", s.latency_max_ns},
+          {"period_mean_ns", s.period_mean_ns}, {"period_min_ns", s.period_min_ns},
+          {"period_max_ns", s.period_max_ns},   {"histogram_bin_width_ns", s.bin_width_ns},
+          {"histogram", h}};
+}
+
+int run_cmd(RunOptions& o) {
+  runtime::RunConfig cfg = o.cfg;
+  cfg.params = resource_path(cfg.params);
+  cfg.trial_csv = resource_path(o.trial);
+  cfg.realtime = !o.no_rt;
+  if (cfg.backend == "replay") {
+    if (!o.rate_given) cfg.rate_hz = 0;         // the log's rate
+    if (!o.duration_given) cfg.duration_s = -1;  // the whole log
+  }
+  const runtime::RunSummary s = runtime::run(cfg);
+  for (const std::string& w : s.loop.warnings) std::fprintf(stderr, "tandem run: warning: %s\n", w.c_str());
+  if (o.json) {
+    nlohmann::json j;
+    j["controller"] = s.controller;
+    j["backend"] = s.backend;
+    j["params"] = {{"path", o.cfg.params}, {"hash", s.params_hash}};
+    j["rate_hz"] = s.rate_hz;
+    j["virtual_clock"] = cfg.virtual_clock;
+    j["steps"] = s.ticks;
+    j["timing"] = timing_json(s.loop.timing);
+    j["warnings"] = s.loop.warnings;
+    j["faulty_steps"] = s.counters.faulty_steps;
+    nlohmann::json fc = nlohmann::json::object();
+    for (int b = 0; b < kFaultBitCount; ++b)
+      if (s.counters.count[b]) fc[fault_name(1u << b)] = s.counters.count[b];
+    j["fault_counts"] = fc;
+    j["fault_events"] = s.fault_events;
+    j["max_abs_torque_nm"] = s.max_abs_torque;
+    j["final_supervisor_mode"] = to_string(s.final_mode);
+    j["log"] = {{"path", cfg.log_path}, {"records", s.log_records}, {"dropped", s.log_dropped}};
+    if (cfg.backend == "replay")
+      j["replay"] = {{"samples", s.replay_samples}, {"torque_mismatches", s.replay_mismatches},
+                     {"first_mismatch", s.replay_first_mismatch}};
+    std::printf("%s\n", j.dump(2).c_str());
+  } else {
+    std::printf("tandem run: %s (supervised) on %s, %.1f Hz, %s clock, %llu steps\n", s.controller.c_str(),
+                s.backend.c_str(), s.rate_hz, cfg.virtual_clock ? "virtual" : "real",
+                static_cast<unsigned long long>(s.ticks));
+    std::printf("%s", runtime::format_timing(s.loop.timing).c_str());
+    std::printf("faults: %llu of %llu steps faulty", static_cast<unsigned long long>(s.counters.faulty_steps),
+                static_cast<unsigned long long>(s.counters.steps));
+    for (int b = 0; b < kFaultBitCount; ++b)
+      if (s.counters.count[b]) std::printf(", %s %u", fault_name(1u << b), s.counters.count[b]);
+    std::printf("\nsupervisor: final mode %s, %llu fault-log events, max |torque| %.3f N m\n", to_string(s.final_mode),
+                static_cast<unsigned long long>(s.fault_events), s.max_abs_torque);
+    if (!cfg.log_path.empty())
+      std::printf("log: %s, %llu records, %llu dropped\n", cfg.log_path.c_str(),
+                  static_cast<unsigned long long>(s.log_records), static_cast<unsigned long long>(s.log_dropped));
+    if (cfg.backend == "replay")
+      std::printf("replay: %zu logged samples, %llu torques differ from the log (first at %lld)\n", s.replay_samples,
+                  static_cast<unsigned long long>(s.replay_mismatches), static_cast<long long>(s.replay_first_mismatch));
+  }
+  if (s.log_dropped > 0) {
+    std::fprintf(stderr, "tandem run: error: %llu log records were dropped (queue full)\n",
+                 static_cast<unsigned long long>(s.log_dropped));
+    return 3;
+  }
+  if (cfg.backend == "replay" && s.replay_mismatches > 0) return 4;
+  return 0;
+}
+
+const RegisterCommand reg("run", [](CLI::App& app) -> std::function<int()> {
+  auto o = std::make_shared<RunOptions>();
+  CLI::App* sub = app.add_subcommand("run", "Run a controller (behind the supervisor) on a backend at a fixed rate");
+  sub->add_option("--params", o->cfg.params, "Controller parameter file")->required();
+  sub->add_option("--supervisor", o->cfg.supervisor, "Supervisor file (default: the params file's block, else defaults)");
+  sub->add_option("--backend", o->cfg.backend, "sim (level-1 knee plant) or replay")
+      ->check(CLI::IsMember({"sim", "replay"}))
+      ->capture_default_str();
+  sub->add_option("--input", o->cfg.input_log, "Replay backend: the log to feed");
+  sub->add_option("--trial", o->trial, "Sim backend: recorded trial (angle CSV)")->capture_default_str();
+  sub->add_option_function<double>("--rate", [o](double v) { o->cfg.rate_hz = v; o->rate_given = true; },
+                                   "Control rate, Hz (default 1000; replay: the log's)");
+  sub->add_option_function<double>("--duration", [o](double v) { o->cfg.duration_s = v; o->duration_given = true; },
+                                   "Run time, s (default 10; replay: the whole log)");
+  sub->add_option("--slow-rate", o->cfg.slow_rate_hz, "Rate of the slow task (fault-log drain), Hz")->capture_default_str();
+  sub->add_flag("--virtual-clock", o->cfg.virtual_clock, "As fast as possible, deterministic (no sleeping)");
+  sub->add_flag("--no-rt", o->no_rt, "Do not try SCHED_FIFO / mlockall");
+  sub->add_option("--priority", o->cfg.rt.priority, "SCHED_FIFO priority")->capture_default_str();
+  sub->add_option("--cpu", o->cfg.rt.cpu, "Pin the loop to this CPU (-1: no)")->capture_default_str();
+  sub->add_option("--log", o->cfg.log_path, "Write the binary log here");
+  sub->add_flag("--json", o->json, "Machine-readable output");
+  return [o] { return run_cmd(*o); };
+});
+
+}  // namespace
+}  // namespace tandem::app

@@ -1,0 +1,93 @@
+/* tandem C ABI: a knee controller (from its parameter file) behind the safety supervisor, callable
+ * from C, Python (ctypes / cffi, e.g. the Open Source Leg library's compiled-controller loader) or
+ * any language with a C FFI. Plain structs in and out, SI units, no exceptions across the boundary.
+ * See docs/runtime.md, "C ABI", and examples/capi/.
+ *
+ *   tandem_controller* c = tandem_create("params/clme/vallery2009_level.json", 1000.0);
+ *   if (!c) { fprintf(stderr, "%s\n", tandem_last_error()); return 1; }
+ *   tandem_enable(c);                        // soft start (the torque ramps in over 1 s)
+ *   for (;;) { read sensors into s; tandem_step(c, &s, &cmd); send cmd.torque; }
+ *   tandem_destroy(c);
+ *
+ * Threading: one handle is used by one thread at a time. tandem_last_error() is per thread.
+ * tandem_step() does not allocate, lock or block (the real-time path).
+ */
+#ifndef TANDEM_CAPI_TANDEM_H
+#define TANDEM_CAPI_TANDEM_H
+
+#include <stdint.h>
+
+#if defined(TANDEM_CAPI_BUILD)
+#define TANDEM_API __attribute__((visibility("default")))
+#else
+#define TANDEM_API
+#endif
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define TANDEM_ABI_VERSION 1
+#define TANDEM_MAX_HUMAN_JOINTS 6
+
+/* One sensor sample (mirrors tandem::Sample<double>). SI units: s, rad, rad/s, rad/s^2, N. */
+typedef struct tandem_sample {
+  double t;                                       /* s, timestamp (increasing) */
+  uint32_t seq;                                   /* sequence number (+1 per sample) */
+  uint32_t estop;                                 /* non-zero: emergency stop active */
+  double human_angle[TANDEM_MAX_HUMAN_JOINTS];    /* rad, observed human joints (CLME: [0] hip, [1] knee) */
+  double human_velocity[TANDEM_MAX_HUMAN_JOINTS]; /* rad/s */
+  double human_accel[TANDEM_MAX_HUMAN_JOINTS];    /* rad/s^2 */
+  double thigh_angle;                             /* rad, prosthetic-side thigh (MLCM input) */
+  double load_fz;                                 /* N, load cell axial force, compression positive */
+  double motor_angle;                             /* rad, motor side (before the transmission) */
+  double motor_velocity;                          /* rad/s, motor side */
+} tandem_sample;
+
+/* What one step produces (mirrors tandem::Command<double>). torque is what to send to the motor. */
+typedef struct tandem_command {
+  double torque;        /* N m at the knee joint, after the supervisor's limits */
+  double ref_angle;     /* rad */
+  double ref_velocity;  /* rad/s */
+  double raw_angle;     /* rad, diagnostics */
+  double raw_velocity;  /* rad/s */
+  double speed;         /* m/s */
+  double period;        /* s */
+  double lag;           /* s */
+  uint32_t faults;      /* fault bits (tandem/core/types.hpp) */
+  int32_t phase;        /* -1 when not applicable */
+  int32_t heel_strike;  /* 1 when a heel strike was detected in this step */
+  int32_t supervisor_mode; /* 0 disabled, 1 soft start, 2 active, 3 fade-out, 4 faulted, 5 estop */
+} tandem_command;
+
+typedef struct tandem_controller tandem_controller;
+
+/* ABI version of the loaded library (TANDEM_ABI_VERSION it was built with). */
+TANDEM_API int tandem_abi_version(void);
+
+/* Loads the controller of `param_path` and its supervisor (the file's "supervisor" block, else the
+ * defaults), for a control rate of rate_hz. NULL on any error: see tandem_last_error(). The
+ * supervisor starts disabled (zero torque) until tandem_enable(). */
+TANDEM_API tandem_controller* tandem_create(const char* param_path, double rate_hz);
+
+/* One control step. Returns 0, or -1 for a NULL argument (then *out, if given, is a zero-torque
+ * command). Bad sensor values never fail the call: they give fault bits and the safe state. */
+TANDEM_API int tandem_step(tandem_controller* c, const tandem_sample* in, tandem_command* out);
+
+/* Back to the initial state (disabled, primary controller, filters reset). */
+TANDEM_API void tandem_reset(tandem_controller* c);
+/* Soft start / fade-out / ask to clear a latched fault or estop (docs/safety.md). */
+TANDEM_API void tandem_enable(tandem_controller* c);
+TANDEM_API void tandem_disable(tandem_controller* c);
+TANDEM_API void tandem_request_clear(tandem_controller* c);
+
+TANDEM_API void tandem_destroy(tandem_controller* c);
+
+/* The message of the last failed call on this thread ("" if none). Valid until the next call. */
+TANDEM_API const char* tandem_last_error(void);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* TANDEM_CAPI_TANDEM_H */

@@ -1,0 +1,76 @@
+// What `tandem run` does, as a library call (docs/runtime.md): a controller from its parameter
+// file, always behind the safety supervisor (SupervisedController), stepped by the fixed-rate loop
+// on a backend, every tick logged through the lock-free queue.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "tandem/core/controller.hpp"
+#include "tandem/core/supervised_controller.hpp"
+#include "tandem/io/params.hpp"
+#include "tandem/runtime/hal.hpp"
+#include "tandem/runtime/loop.hpp"
+
+namespace tandem::runtime {
+
+/// A controller and the supervisor wrapping it. Not copyable or movable (the supervisor holds a
+/// pointer to the controller).
+struct ControllerStack {
+  std::unique_ptr<Controller<double>> primary;
+  SupervisedController<double> supervised;
+  io::ParamInfo info;
+  SupervisorParams<double> supervisor_params;
+  double transmission_ratio = 1;  ///< motor rad per joint rad of the controller (and the supervisor)
+  ControllerStack() = default;
+  ControllerStack(const ControllerStack&) = delete;
+  ControllerStack& operator=(const ControllerStack&) = delete;
+};
+
+/// Loads the controller (io::load_controller) and the supervisor: from `supervisor_path` if not
+/// empty, else the "supervisor" block of the parameter file if it has one, else the defaults of
+/// SupervisorParams with gear_ratio set to the controller's transmission ratio. The supervisor's
+/// nominal_dt is set to 1/rate_hz (max_dt raised to at least 2/rate_hz). Throws io::ParamError when a
+/// file is bad or the supervisor's gear_ratio differs from the controller's transmission ratio.
+/// The stack is configured and disabled: call supervised.enable() to start (soft start).
+std::unique_ptr<ControllerStack> make_controller_stack(const std::string& params_path, double rate_hz,
+                                                       const std::string& supervisor_path = "");
+
+struct RunConfig {
+  std::string params;             ///< controller parameter file
+  std::string supervisor;         ///< optional supervisor file (see make_controller_stack)
+  std::string backend = "sim";    ///< "sim" or "replay"
+  std::string input_log;          ///< replay backend: the log to feed
+  std::string trial_csv;          ///< sim backend: recorded trial driving the thigh and human inputs
+  double rate_hz = 1000;          ///< control rate; replay: <= 0 takes the log's rate
+  double duration_s = 10;         ///< replay: < 0 runs the whole log
+  double slow_rate_hz = 100;      ///< the slow task (drains the supervisor's fault log into the log)
+  bool virtual_clock = false;
+  bool realtime = true;           ///< try SCHED_FIFO / mlockall (degrade with a warning)
+  RtOptions rt;
+  std::string log_path;           ///< empty: no log
+  std::size_t log_queue = 1 << 14;
+};
+
+struct RunSummary {
+  LoopResult loop;
+  std::string controller, backend, params_hash;
+  double rate_hz = 0;
+  std::uint64_t ticks = 0;             ///< controller steps
+  std::uint64_t fault_events = 0;      ///< supervisor fault-log entries moved to the log
+  std::uint64_t log_records = 0;       ///< written to the file
+  std::uint64_t log_dropped = 0;       ///< lost because the queue was full (also in the log header)
+  FaultCounters counters;              ///< of the supervised controller
+  double max_abs_torque = 0;           ///< N m
+  SupervisorMode final_mode = SupervisorMode::kDisabled;
+  // replay only
+  std::size_t replay_samples = 0;
+  std::uint64_t replay_mismatches = 0; ///< ticks whose torque differs bitwise from the logged one
+  std::int64_t replay_first_mismatch = -1;
+};
+
+/// Runs one configuration. Throws (io::ParamError, io::DataError, std::invalid_argument) with a
+/// clear message on bad files or options.
+RunSummary run(const RunConfig& cfg);
+
+}  // namespace tandem::runtime

@@ -1,0 +1,113 @@
+// The C ABI of include/tandem/capi/tandem.h: a ControllerStack (controller + supervisor) behind an
+// opaque handle. No exception crosses the boundary.
+#include "tandem/capi/tandem.h"
+
+#include <cstring>
+#include <exception>
+#include <memory>
+#include <new>
+#include <string>
+
+#include "tandem/runtime/runner.hpp"
+
+static_assert(TANDEM_MAX_HUMAN_JOINTS == tandem::kMaxHumanJoints);
+
+struct tandem_controller {
+  std::unique_ptr<tandem::runtime::ControllerStack> stack;
+};
+
+namespace {
+thread_local std::string g_error;
+
+void set_error(const std::string& e) {
+  try {
+    g_error = e;
+  } catch (...) {
+    // no memory for the message: keep the previous one
+  }
+}
+
+tandem::Sample<double> to_sample(const tandem_sample& s) {
+  tandem::Sample<double> o;
+  o.t = s.t;
+  o.seq = s.seq;
+  for (int j = 0; j < tandem::kMaxHumanJoints; ++j) {
+    o.human_angle[j] = s.human_angle[j];
+    o.human_velocity[j] = s.human_velocity[j];
+    o.human_accel[j] = s.human_accel[j];
+  }
+  o.thigh_angle = s.thigh_angle;
+  o.load_fz = s.load_fz;
+  o.motor_angle = s.motor_angle;
+  o.motor_velocity = s.motor_velocity;
+  o.estop = s.estop != 0;
+  return o;
+}
+}  // namespace
+
+extern "C" {
+
+int tandem_abi_version(void) { return TANDEM_ABI_VERSION; }
+
+tandem_controller* tandem_create(const char* param_path, double rate_hz) {
+  if (!param_path) {
+    set_error("tandem_create: param_path is NULL");
+    return nullptr;
+  }
+  try {
+    auto c = std::make_unique<tandem_controller>();
+    c->stack = tandem::runtime::make_controller_stack(param_path, rate_hz);
+    set_error("");
+    return c.release();
+  } catch (const std::exception& e) {
+    set_error(std::string("tandem_create: ") + e.what());
+  } catch (...) {
+    set_error("tandem_create: unknown error");
+  }
+  return nullptr;
+}
+
+int tandem_step(tandem_controller* c, const tandem_sample* in, tandem_command* out) {
+  if (!c || !in || !out) {
+    if (out) {
+      std::memset(out, 0, sizeof(*out));
+      out->faults = tandem::kFaultSafeState;
+      out->phase = -1;
+    }
+    set_error("tandem_step: NULL argument");
+    return -1;
+  }
+  tandem::SupervisedController<double>& sc = c->stack->supervised;
+  const tandem::Command<double> k = sc.step(to_sample(*in));
+  out->torque = k.torque;
+  out->ref_angle = k.ref_angle;
+  out->ref_velocity = k.ref_velocity;
+  out->raw_angle = k.raw_angle;
+  out->raw_velocity = k.raw_velocity;
+  out->speed = k.speed;
+  out->period = k.period;
+  out->lag = k.lag;
+  out->faults = k.faults;
+  out->phase = k.phase;
+  out->heel_strike = k.heel_strike ? 1 : 0;
+  out->supervisor_mode = static_cast<int32_t>(sc.supervisor().mode);
+  return 0;
+}
+
+void tandem_reset(tandem_controller* c) {
+  if (c) c->stack->supervised.reset();
+}
+void tandem_enable(tandem_controller* c) {
+  if (c) c->stack->supervised.enable();
+}
+void tandem_disable(tandem_controller* c) {
+  if (c) c->stack->supervised.disable();
+}
+void tandem_request_clear(tandem_controller* c) {
+  if (c) c->stack->supervised.request_clear();
+}
+void tandem_destroy(tandem_controller* c) { delete c; }
+
+const char* tandem_last_error(void) { return g_error.c_str(); }
+
+}  // extern "C"

@@ -1,0 +1,142 @@
+#include "tandem/runtime/runner.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "tandem/io/errors.hpp"
+#include "test_util.hpp"
+
+namespace tandem::runtime {
+namespace {
+
+std::string tmp(const std::string& name) {
+  return (std::filesystem::temp_directory_path() / ("tandem_run_test_" + name)).string();
+}
+std::string bytes_of(const std::string& p) {
+  std::ifstream f(p, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(f)), {});
+}
+
+RunConfig sim_config(const std::string& log) {
+  RunConfig c;
+  c.params = test::repo_path("params/clme/vallery2009_level.json");
+  c.trial_csv = test::repo_path("data/btk_plugingait/PiG_Motion3_FF_angles.csv");
+  c.rate_hz = 1000;
+  c.duration_s = 4;  // longer than the 2.9 s trial: it repeats
+  c.virtual_clock = true;
+  c.log_path = log;
+  return c;
+}
+
+TEST(Run, VirtualClockRunsTwiceGiveBitIdenticalLogs) {
+  const RunSummary a = run(sim_config(tmp("a.tlog")));
+  const RunSummary b = run(sim_config(tmp("b.tlog")));
+  EXPECT_EQ(a.ticks, 4000u);
+  EXPECT_EQ(a.log_dropped, 0u);
+  EXPECT_EQ(a.log_records, a.ticks + a.fault_events);
+  const std::string ba = bytes_of(tmp("a.tlog")), bb = bytes_of(tmp("b.tlog"));
+  ASSERT_EQ(ba.size(), 256u + a.log_records * 312u);
+  EXPECT_TRUE(ba == bb) << "two virtual-clock runs differ";
+  const Log log = read_log(tmp("a.tlog"));
+  EXPECT_STREQ(log.header.backend, "sim");
+  EXPECT_STREQ(log.header.controller, "clme");
+  EXPECT_EQ(log.header.flags, kLogFlagVirtualClock);
+  // the supervisor's guarantees hold on the logged commands, and time is the tick's nominal time
+  std::uint64_t k = 0;
+  for (const LogRecord& r : log.records) {
+    if (r.kind != 0) continue;
+    ASSERT_TRUE(std::isfinite(r.torque));
+    ASSERT_LE(std::fabs(r.torque), 110.0);
+    ASSERT_EQ(r.tick, k);
+    ASSERT_EQ(r.t, static_cast<double>(k) / 1000.0);
+    ASSERT_EQ(r.seq, k);
+    ++k;
+  }
+  EXPECT_EQ(k, 4000u);
+  EXPECT_GT(a.max_abs_torque, 0.0) << "the supervisor was enabled: the controller drives the knee";
+}
+
+TEST(Run, ReplayOfASimLogReproducesEveryTorqueBitExactly) {
+  const std::string in = tmp("replay_in.tlog"), out = tmp("replay_out.tlog");
+  const RunSummary a = run(sim_config(in));
+  RunConfig r;
+  r.params = test::repo_path("params/clme/vallery2009_level.json");
+  r.backend = "replay";
+  r.input_log = in;
+  r.rate_hz = 0;      // the log's
+  r.duration_s = -1;  // the whole log
+  r.virtual_clock = true;
+  r.log_path = out;
+  const RunSummary b = run(r);
+  EXPECT_EQ(b.replay_samples, a.ticks);
+  EXPECT_EQ(b.ticks, a.ticks);
+  EXPECT_EQ(b.replay_mismatches, 0u) << "first at " << b.replay_first_mismatch;
+  // the replayed log has the same tick records (the header differs: backend "replay")
+  const Log la = read_log(in), lb = read_log(out);
+  ASSERT_EQ(la.records.size(), lb.records.size());
+  for (std::size_t i = 0; i < la.records.size(); ++i)
+    ASSERT_EQ(std::memcmp(&la.records[i], &lb.records[i], sizeof(LogRecord)), 0) << "record " << i;
+}
+
+TEST(Run, ReplayDetectsADifferentController) {
+  const std::string in = tmp("replay_in2.tlog");
+  RunConfig c = sim_config(in);
+  c.duration_s = 2;
+  (void)run(c);
+  RunConfig r;
+  r.params = test::repo_path("params/clme/vallery2009_stair_ascent.json");  // another mapping
+  r.backend = "replay";
+  r.input_log = in;
+  r.rate_hz = 0;
+  r.duration_s = -1;
+  r.virtual_clock = true;
+  const RunSummary b = run(r);
+  EXPECT_GT(b.replay_mismatches, 0u);
+  EXPECT_GE(b.replay_first_mismatch, 0);
+}
+
+TEST(Run, SupervisorWithAnotherGearRatioThanTheControllerIsRejected) {
+  RunConfig c = sim_config("");
+  c.supervisor = test::repo_path("params/supervisor/lv2024_knee.json");  // ratio 50; the CLME preset: 91
+  try {
+    (void)run(c);
+    ADD_FAILURE() << "accepted";
+  } catch (const io::ParamError& e) {
+    EXPECT_NE(std::string(e.what()).find("supervisor.gear_ratio"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Run, BadOptionsGiveClearErrors) {
+  RunConfig c = sim_config("");
+  c.backend = "hardware";
+  EXPECT_THROW((void)run(c), std::invalid_argument);
+  c = sim_config("");
+  c.backend = "replay";
+  EXPECT_THROW((void)run(c), std::invalid_argument);  // no input log
+  c.input_log = tmp("missing.tlog");
+  EXPECT_THROW((void)run(c), io::DataError);
+  c = sim_config("");
+  c.trial_csv = tmp("missing.csv");
+  EXPECT_THROW((void)run(c), io::DataError);
+}
+
+#ifdef TANDEM_CLI
+TEST(Run, CommandLineRunsAndWritesAReadableLog) {
+  const std::string log = tmp("cli.tlog"), out = tmp("cli.json");
+  const std::string cmd = std::string(TANDEM_CLI) + " run --params " +
+                          test::repo_path("params/clme/vallery2009_level.json") +
+                          " --rate 500 --duration 1 --virtual-clock --json --log " + log + " > " + out;
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  const std::string j = bytes_of(out);
+  EXPECT_NE(j.find("\"steps\": 500"), std::string::npos) << j;
+  EXPECT_NE(j.find("\"jitter_p999_ns\""), std::string::npos) << j;
+  EXPECT_EQ(read_log(log).header.rate_hz, 500.0);
+}
+#endif
+
+}  // namespace
+}  // namespace tandem::runtime
