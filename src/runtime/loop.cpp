@@ -187,7 +187,26 @@ LoopResult Loop::run() {
       }
     }
   } else {
+    // the calling thread gets its scheduling, affinity and memory locking back after the run
+    int old_policy = SCHED_OTHER;
+    sched_param old_param{};
+    const bool have_sched = pthread_getschedparam(pthread_self(), &old_policy, &old_param) == 0;
+    cpu_set_t old_set;
+    CPU_ZERO(&old_set);
+    const bool have_affinity = pthread_getaffinity_np(pthread_self(), sizeof(old_set), &old_set) == 0;
     if (cfg_.realtime) res.warnings = apply_realtime(cfg_.rt);
+    struct Restore {
+      bool sched, affinity, unlock;
+      int policy;
+      sched_param param;
+      cpu_set_t set;
+      ~Restore() {
+        if (sched) pthread_setschedparam(pthread_self(), policy, &param);
+        if (affinity) pthread_setaffinity_np(pthread_self(), sizeof(set), &set);
+        if (unlock) munlockall();
+      }
+    } restore{have_sched && cfg_.realtime, have_affinity && cfg_.realtime && cfg_.rt.cpu >= 0,
+              cfg_.realtime && cfg_.rt.lock_memory, old_policy, old_param, old_set};
     const std::int64_t start = now_ns() + period_ns_;  // first deadline one period ahead
     std::uint64_t k = 0;
     std::int64_t prev_wake = 0, prev_finish = 0;

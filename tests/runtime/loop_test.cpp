@@ -155,3 +155,24 @@ TEST(TimingStats, PercentileOfNoValuesIsZeroAndOfOneIsIt) {
 
 }  // namespace
 }  // namespace tandem::runtime
+
+namespace tandem::runtime {
+namespace {
+
+TEST(RealtimeSetup, ARefusedPartIsAWarningNotAFailure) {
+  RtOptions o;
+  o.fifo = false;
+  o.lock_memory = false;
+  o.cpu = 1000;  // no such CPU on this machine (below CPU_SETSIZE): the kernel refuses the pinning
+  const std::vector<std::string> w = apply_realtime(o);
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_NE(w[0].find("cannot pin to cpu 1000"), std::string::npos) << w[0];
+  o.cpu = 1 << 20;  // beyond CPU_SETSIZE
+  const std::vector<std::string> w2 = apply_realtime(o);
+  ASSERT_EQ(w2.size(), 1u);
+  EXPECT_NE(w2[0].find("out of range"), std::string::npos) << w2[0];
+  EXPECT_TRUE(apply_realtime(RtOptions{false, 1, false, -1}).empty()) << "nothing requested: nothing to warn about";
+}
+
+}  // namespace
+}  // namespace tandem::runtime

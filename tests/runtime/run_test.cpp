@@ -3,9 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 
 #include "tandem/io/errors.hpp"
 #include "test_util.hpp"
@@ -122,6 +124,50 @@ TEST(Run, BadOptionsGiveClearErrors) {
   c = sim_config("");
   c.trial_csv = tmp("missing.csv");
   EXPECT_THROW((void)run(c), io::DataError);
+}
+
+// The control thread's whole path (loop dispatch, sim backend, supervised CLME, log push) allocates
+// nothing once running: counted from tick 10 to tick 1990 of a virtual-clock loop.
+TEST(Run, ControlThreadTickPathDoesNotAllocate) {
+  auto stack = make_controller_stack(test::repo_path("params/clme/vallery2009_level.json"), 1000);
+  stack->supervised.enable();
+  SimBackendConfig sc;
+  sc.trial_csv = test::repo_path("data/btk_plugingait/PiG_Motion3_FF_angles.csv");
+  sc.actuator.transmission_ratio = stack->transmission_ratio;
+  SimBackend be(sc);
+  LogWriter w(tmp("alloc.tlog"), make_header(1000, true, "clme", "sim", "", ""));
+  LoopConfig lc;
+  lc.duration_s = 2;
+  lc.virtual_clock = true;
+  Loop loop(lc);
+  std::optional<test::AllocationCounter> counter;
+  std::size_t allocations = 99999;
+  std::uint32_t seq = 0;
+  loop.add_task("control", 1, [&](const Tick& tk) {
+    if (tk.index == 10) counter.emplace();
+    be.begin_tick(tk.t);
+    const Sample<double> in = be.read_sample(tk.t, seq++);
+    const Command<double> c = stack->supervised.step(in);
+    be.actuator().command(c.torque);
+    LogRecord r;
+    fill_sample(r, in);
+    fill_command(r, c);
+    (void)w.push(r);
+    if (tk.index == 1990) {
+      allocations = counter->count();
+      counter.reset();
+    }
+    return true;
+  });
+  loop.add_task("slow", 10, [&](const Tick&) {
+    FaultLogEntry<double> e;
+    while (stack->supervised.supervisor().log.pop(e)) {
+    }
+    return true;
+  });
+  (void)loop.run();
+  w.close();
+  EXPECT_EQ(allocations, 0u);
 }
 
 #ifdef TANDEM_CLI
