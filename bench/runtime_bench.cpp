@@ -53,6 +53,18 @@ void BM_SpscQueuePushLogRecord(benchmark::State& st) {
 }
 BENCHMARK(BM_SpscQueuePushLogRecord);
 
+// push + pop of one 312-byte record on one thread: the cost without contention or a full queue
+void BM_SpscQueuePushPopSameThread(benchmark::State& st) {
+  SpscQueue<LogRecord> q(1 << 10);
+  LogRecord r, out;
+  for (auto _ : st) {
+    r.tick++;
+    benchmark::DoNotOptimize(q.push(r));
+    benchmark::DoNotOptimize(q.pop(out));
+  }
+}
+BENCHMARK(BM_SpscQueuePushPopSameThread);
+
 void BM_SimulatedSupervisedClmeTick(benchmark::State& st) {
   auto stack = make_controller_stack(TANDEM_SOURCE_DIR "/params/clme/vallery2009_level.json", 1000);
   stack->supervised.enable();

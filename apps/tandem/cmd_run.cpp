@@ -55,6 +55,7 @@ int run_cmd(RunOptions& o) {
     j["steps"] = s.ticks;
     j["timing"] = timing_json(s.loop.timing);
     j["warnings"] = s.loop.warnings;
+    j["realtime_applied"] = s.loop.applied;
     j["faulty_steps"] = s.counters.faulty_steps;
     nlohmann::json fc = nlohmann::json::object();
     for (int b = 0; b < kFaultBitCount; ++b)
@@ -72,6 +73,11 @@ int run_cmd(RunOptions& o) {
     std::printf("tandem run: %s (supervised) on %s, %.1f Hz, %s clock, %llu steps\n", s.controller.c_str(),
                 s.backend.c_str(), s.rate_hz, cfg.virtual_clock ? "virtual" : "real",
                 static_cast<unsigned long long>(s.ticks));
+    if (!cfg.virtual_clock) {
+      std::string a;
+      for (const std::string& x : s.loop.applied) a += (a.empty() ? "" : ", ") + x;
+      std::printf("real-time set-up: %s\n", a.empty() ? "none (normal scheduler)" : a.c_str());
+    }
     std::printf("%s", runtime::format_timing(s.loop.timing).c_str());
     std::printf("faults: %llu of %llu steps faulty", static_cast<unsigned long long>(s.counters.faulty_steps),
                 static_cast<unsigned long long>(s.counters.steps));

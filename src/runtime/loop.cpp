@@ -14,11 +14,18 @@
 
 namespace tandem::runtime {
 
-std::vector<std::string> apply_realtime(const RtOptions& o) {
+std::vector<std::string> apply_realtime(const RtOptions& o, std::vector<std::string>* applied) {
   std::vector<std::string> w;
-  if (o.lock_memory && mlockall(MCL_CURRENT | MCL_FUTURE) != 0)
-    w.push_back(std::string("mlockall not permitted (") + std::strerror(errno) +
-                "): memory may be paged out; continuing without locked memory");
+  auto ok = [&](const std::string& what) {
+    if (applied) applied->push_back(what);
+  };
+  if (o.lock_memory) {
+    if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0)
+      w.push_back(std::string("mlockall not permitted (") + std::strerror(errno) +
+                  "): memory may be paged out; continuing without locked memory");
+    else
+      ok("mlockall");
+  }
   if (o.cpu >= 0) {
     cpu_set_t set;
     CPU_ZERO(&set);
@@ -29,6 +36,8 @@ std::vector<std::string> apply_realtime(const RtOptions& o) {
       const int rc = pthread_setaffinity_np(pthread_self(), sizeof(set), &set);
       if (rc != 0)
         w.push_back("cannot pin to cpu " + std::to_string(o.cpu) + " (" + std::strerror(rc) + "); not pinned");
+      else
+        ok("pinned to cpu " + std::to_string(o.cpu));
     }
   }
   if (o.fifo) {
@@ -38,6 +47,8 @@ std::vector<std::string> apply_realtime(const RtOptions& o) {
     if (rc != 0)
       w.push_back(std::string("SCHED_FIFO not permitted (") + std::strerror(rc) +
                   "): running with the normal scheduler; expect larger jitter");
+    else
+      ok("SCHED_FIFO priority " + std::to_string(sp.sched_priority));
   }
   return w;
 }
@@ -194,7 +205,7 @@ LoopResult Loop::run() {
     cpu_set_t old_set;
     CPU_ZERO(&old_set);
     const bool have_affinity = pthread_getaffinity_np(pthread_self(), sizeof(old_set), &old_set) == 0;
-    if (cfg_.realtime) res.warnings = apply_realtime(cfg_.rt);
+    if (cfg_.realtime) res.warnings = apply_realtime(cfg_.rt, &res.applied);
     struct Restore {
       bool sched, affinity, unlock;
       int policy;

@@ -31,8 +31,9 @@ struct RtOptions {
 };
 
 /// Applies the options to the calling thread. Returns one warning per part that was not permitted
-/// or failed (empty: all applied). Never throws for a permission problem.
-std::vector<std::string> apply_realtime(const RtOptions& o);
+/// or failed (empty: all applied); `applied`, if given, gets one line per part that took effect.
+/// Never throws for a permission problem.
+std::vector<std::string> apply_realtime(const RtOptions& o, std::vector<std::string>* applied = nullptr);
 
 struct TimingStats {
   std::int64_t nominal_ns = 0;
@@ -82,6 +83,7 @@ struct LoopResult {
   TimingStats timing;
   std::vector<std::uint64_t> task_calls;  ///< per task
   std::vector<std::string> warnings;      ///< real-time set-up that degraded
+  std::vector<std::string> applied;       ///< real-time set-up that took effect
   bool stopped_by_task = false;           ///< a task returned false (e.g. end of a replay)
 };
 
