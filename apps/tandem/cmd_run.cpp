@@ -1,6 +1,8 @@
 // `tandem run`: a controller with its parameter file, behind the safety supervisor, on a backend
 // (the level-1 simulator by default, or a log replay), at a given rate for a given time; prints the
 // timing statistics and writes the log (docs/runtime.md).
+#include <atomic>
+#include <csignal>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
@@ -10,6 +12,10 @@
 
 namespace tandem::app {
 namespace {
+
+std::atomic<bool> g_stop{false};
+static_assert(std::atomic<bool>::is_always_lock_free, "the signal handler needs a lock-free flag");
+extern "C" void on_signal(int) { g_stop.store(true, std::memory_order_relaxed); }
 
 struct RunOptions {
   runtime::RunConfig cfg;
@@ -43,7 +49,14 @@ int run_cmd(RunOptions& o) {
     if (!o.rate_given) cfg.rate_hz = 0;         // the log's rate
     if (!o.duration_given) cfg.duration_s = -1;  // the whole log
   }
+  // Ctrl-C / SIGTERM: stop after the current tick and close the log properly
+  cfg.stop = &g_stop;
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
   const runtime::RunSummary s = runtime::run(cfg);
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  if (g_stop.load()) std::fprintf(stderr, "tandem run: interrupted after %llu steps\n", static_cast<unsigned long long>(s.ticks));
   for (const std::string& w : s.loop.warnings) std::fprintf(stderr, "tandem run: warning: %s\n", w.c_str());
   if (o.json) {
     nlohmann::json j;

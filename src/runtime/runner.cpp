@@ -105,7 +105,9 @@ RunSummary run(const RunConfig& cfg) {
   std::uint32_t seq = 0;
   double max_abs = 0;
   std::uint64_t steps = 0, events = 0;
+  const std::atomic<bool>* stop = cfg.stop;
   loop.add_task("control", 1, [&](const Tick& tk) {
+    if (stop && stop->load(std::memory_order_relaxed)) return false;
     if (!be.begin_tick(tk.t)) return false;
     const Sample<double> in = be.read_sample(tk.t, seq++);
     const Command<double> c = ctl.step(in);

@@ -3,6 +3,7 @@
 // on a backend, every tick logged through the lock-free queue.
 #pragma once
 
+#include <atomic>
 #include <memory>
 #include <string>
 
@@ -50,6 +51,9 @@ struct RunConfig {
   RtOptions rt;
   std::string log_path;           ///< empty: no log
   std::size_t log_queue = 1 << 14;
+  /// If set, the run stops after the tick in which it reads true (e.g. set by a SIGINT handler); the
+  /// log is still closed properly.
+  const std::atomic<bool>* stop = nullptr;
 };
 
 struct RunSummary {
