@@ -99,9 +99,13 @@ Table parse_table(const std::string& text, const std::string& path, const TableO
         throw DataError(path + ":" + std::to_string(lineno) + ": column \"" + t.names[c] + "\": non-finite value \"" + s + "\"");
       cells.push_back(v);
     }
+    t.lines.push_back(lineno);
     ++nrows;
   }
   if (nrows == 0) throw DataError(path + ": header but no data rows");
+  if (opt.require_final_newline && !text.empty() && text.back() != '\n')
+    throw DataError(path + ":" + std::to_string(t.lines.back()) +
+                    ": last line has no line end: the file may be truncated (cut in the middle of a row)");
   t.data.resize(static_cast<Eigen::Index>(nrows), static_cast<Eigen::Index>(ncol));
   for (std::size_t r = 0; r < nrows; ++r)
     for (std::size_t c = 0; c < ncol; ++c)

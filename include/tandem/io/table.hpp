@@ -15,6 +15,7 @@ struct Table {
   std::string path;
   std::vector<std::string> names;  ///< header, one per column
   Eigen::MatrixXd data;            ///< rows x columns
+  std::vector<std::size_t> lines;  ///< file line number (1-based) of each row, for messages
 
   Eigen::Index rows() const { return data.rows(); }
   /// Index of a column by exact name; DataError naming the file and the column if absent.
@@ -27,6 +28,9 @@ struct TableOptions {
   char delimiter = 0;            ///< 0: detect from the header (tab, comma or semicolon)
   bool allow_non_finite = false; ///< NaN cells ("nan", "NaN", empty) are an error unless allowed
   std::size_t skip_lines = 0;    ///< lines before the header (e.g. an OpenSim header)
+  /// A last line without a line end is an error (the file may have been cut in the middle of a
+  /// number, which would otherwise read as a shorter, valid value). The gait readers set this.
+  bool require_final_newline = false;
 };
 
 /// Reads a whole table. Every row must have as many cells as the header, every cell must parse as a

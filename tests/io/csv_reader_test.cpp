@@ -1,0 +1,159 @@
+#include "tandem/io/csv_reader.hpp"
+
+#include <cmath>
+
+#include "io/temp_files.hpp"
+#include "test_util.hpp"
+
+namespace tandem::io {
+namespace {
+
+using test::expect_error;
+using test::repo_path;
+using test::TempDir;
+
+constexpr double kD2R = 3.14159265358979323846 / 180.0;
+
+const char* kPigMap = R"({
+  "time": {"column": "time_s", "unit": "s"},
+  "columns": {
+    "hip_flexion_l_deg":  {"joint": "hip",  "side": "left",  "quantity": "angle", "unit": "deg", "sign": 1},
+    "knee_flexion_l_deg": {"joint": "knee", "side": "left",  "quantity": "angle", "unit": "deg", "sign": 1},
+    "hip_flexion_r_deg":  {"joint": "hip",  "side": "right", "quantity": "angle", "unit": "deg", "sign": 1},
+    "knee_flexion_r_deg": {"joint": "knee", "side": "right", "quantity": "angle", "unit": "deg", "sign": -1}
+  }
+})";
+
+TEST(CsvReader, ConvertsMappedColumnsToRadiansWithTheirSign) {
+  const ColumnMap m = parse_column_map(kPigMap, "pig_map");
+  const Trial t = read_csv(repo_path("data/btk_plugingait/PiG_Motion3_FF_angles.csv"), m);
+  ASSERT_EQ(t.time.size(), 293);  // 294 lines minus the header
+  EXPECT_DOUBLE_EQ(t.time(0), 7.24);
+  EXPECT_NEAR(t.rate(), 100.0, 1e-9);
+  // First data row: 7.2400,-20.0966,-4.0647,17.9372,-2.6050
+  EXPECT_DOUBLE_EQ(t.get(Joint::kHip, Side::kLeft).values(0), -20.0966 * kD2R);
+  EXPECT_DOUBLE_EQ(t.get(Joint::kKnee, Side::kLeft).values(0), -4.0647 * kD2R);
+  EXPECT_DOUBLE_EQ(t.get(Joint::kHip, Side::kRight).values(0), 17.9372 * kD2R);
+  EXPECT_DOUBLE_EQ(t.get(Joint::kKnee, Side::kRight).values(0), 2.6050 * kD2R);  // sign -1
+  EXPECT_EQ(t.get(Joint::kKnee, Side::kRight).source, "knee_flexion_r_deg");
+  EXPECT_FALSE(t.has(Joint::kAnkle, Side::kLeft));
+  expect_error<DataError>([&] { (void)t.get(Joint::kAnkle, Side::kLeft); }, {"PiG_Motion3_FF_angles.csv", "ankle", "left"});
+}
+
+TEST(CsvReader, FrameTimeUnitUsesRateAndFirstFrame) {
+  TempDir d;
+  const std::string p = d.write("f.csv", "Frame,Fz\n1,10\n2,20\n3,30\n");
+  const ColumnMap m = parse_column_map(R"({"time": {"column": "Frame", "unit": "frame", "rate": 300},
+      "columns": {"Fz": {"joint": "grf", "side": "left", "unit": "N", "sign": 1}}})", "m");
+  const Trial t = read_csv(p, m);
+  EXPECT_DOUBLE_EQ(t.time(0), 0.0);
+  EXPECT_DOUBLE_EQ(t.time(2), 2.0 / 300.0);
+  EXPECT_EQ(t.get(Joint::kGrf, Side::kLeft, Quantity::kForce).values(2), 30.0);
+}
+
+TEST(CsvReader, ColumnMapErrorsNameTheField) {
+  auto bad = [](const std::string& cols, std::initializer_list<std::string> frag) {
+    expect_error<ParamError>([&] { parse_column_map(R"({"time": {"column": "t"}, "columns": {)" + cols + "}}", "mymap.json"); },
+                             frag);
+  };
+  bad(R"("a": {"joint": "hip", "side": "left", "unit": "deg"})", {"mymap.json", "columns.a.sign", "missing"});
+  bad(R"("a": {"joint": "hip", "side": "left", "unit": "deg", "sign": 2})", {"columns.a.sign", "+1 or -1"});
+  bad(R"("a": {"joint": "hip", "side": "left", "unit": "N", "sign": 1})", {"columns.a.unit", "does not fit"});
+  bad(R"("a": {"joint": "elbow", "side": "left", "unit": "deg", "sign": 1})", {"columns.a.joint", "elbow"});
+  bad(R"("a": {"joint": "hip", "unit": "deg", "sign": 1})", {"columns.a.side", "left or right"});
+  bad(R"("a": {"joint": "hip", "side": "left", "unit": "deg", "sign": 1, "scale": 3})", {"columns.a.scale", "unknown key"});
+  bad(R"("a": {"joint": "hip", "side": "left", "unit": "deg", "sign": 1},
+         "b": {"joint": "hip", "side": "left", "unit": "rad", "sign": 1})", {"hip angle left", "already comes from column"});
+  bad(R"("a": {"joint": "hip", "side": "left", "unit": "deg/s", "sign": 1})", {"deg/s", "does not fit quantity angle"});
+  expect_error<ParamError>([] { parse_column_map("{not json", "x.json"); }, {"x.json", "not valid JSON"});
+  expect_error<ParamError>([] { load_column_map("/nonexistent/map.json"); }, {"/nonexistent/map.json", "cannot open"});
+}
+
+TEST(CsvReader, MalformedFilesGiveFileLineAndProblem) {
+  TempDir d;
+  const ColumnMap m = parse_column_map(kPigMap, "pig_map");
+  const std::string good = test::slurp(repo_path("data/btk_plugingait/PiG_Motion3_FF_angles.csv"));
+  const std::string head = "time_s,hip_flexion_l_deg,knee_flexion_l_deg,hip_flexion_r_deg,knee_flexion_r_deg\n";
+  // missing column
+  {
+    std::string s = good;
+    s.replace(s.find("knee_flexion_r_deg"), 18, "knee_r");
+    const std::string p = d.write("missing.csv", s);
+    expect_error<DataError>([&] { read_csv(p, m); }, {"missing.csv", "column \"knee_flexion_r_deg\"", "not in the file"});
+  }
+  // NaN in a mapped cell, empty cell; NaN in an unmapped column is fine
+  {
+    const std::string p = d.write("nan.csv", head + "0.00,1,2,3,4\n0.01,1,nan,3,4\n");
+    expect_error<DataError>([&] { read_csv(p, m); }, {"nan.csv:3", "knee_flexion_l_deg", "non-finite"});
+    const std::string q = d.write("empty.csv", head + "0.00,1,2,3,4\n0.01,1,2,,4\n0.02,1,2,3,4\n");
+    expect_error<DataError>([&] { read_csv(q, m); }, {"empty.csv:3", "hip_flexion_r_deg"});
+    const std::string r = d.write("unmapped_nan.csv", "time_s,hip_flexion_l_deg,x,knee_flexion_l_deg,hip_flexion_r_deg,knee_flexion_r_deg\n"
+                                                      "0,1,nan,2,3,4\n0.01,1,nan,2,3,4\n");
+    EXPECT_EQ(read_csv(r, m).time.size(), 2);
+  }
+  // duplicated and backwards time
+  {
+    const std::string p = d.write("dup.csv", head + "0.00,1,2,3,4\n0.01,1,2,3,4\n0.01,1,2,3,4\n");
+    expect_error<DataError>([&] { read_csv(p, m); }, {"dup.csv:4", "duplicates"});
+    const std::string q = d.write("back.csv", head + "0.00,1,2,3,4\n0.02,1,2,3,4\n0.01,1,2,3,4\n");
+    expect_error<DataError>([&] { read_csv(q, m); }, {"back.csv:4", "goes backwards"});
+  }
+  // truncated copies: cut inside the last number (5 cells that would parse), and before its last cells
+  {
+    const std::string p = d.write("truncated.csv", good.substr(0, good.size() - 5));
+    expect_error<DataError>([&] { read_csv(p, m); }, {"truncated.csv:294", "no line end", "truncated"});
+    const std::string q = d.write("truncated2.csv", good.substr(0, good.size() - 25));
+    expect_error<DataError>([&] { read_csv(q, m); }, {"truncated2.csv:294", "expected 5 cells, got 2"});
+  }
+  // text cell, header only, absent file
+  {
+    const std::string p = d.write("text.csv", head + "0.00,1,2,abc,4\n");
+    expect_error<DataError>([&] { read_csv(p, m); }, {"text.csv:2", "hip_flexion_r_deg", "not a number"});
+    const std::string q = d.write("header_only.csv", head);
+    expect_error<DataError>([&] { read_csv(q, m); }, {"header_only.csv", "no data rows"});
+    expect_error<DataError>([&] { read_csv(d.write("one.csv", head + "0,1,2,3,4\n"), m); }, {"one.csv", "need at least 2"});
+    expect_error<DataError>([&] { read_csv("/nonexistent/x.csv", m); }, {"/nonexistent/x.csv", "cannot open"});
+  }
+}
+
+TEST(CsvReader, EventsCsvOfPlugInGaitTrial) {
+  const auto ev = read_events_csv(repo_path("data/btk_plugingait/PiG_Motion3_FF_events.csv"));
+  ASSERT_EQ(ev.size(), 12u);
+  EXPECT_DOUBLE_EQ(ev[0].time, 7.31);
+  EXPECT_EQ(ev[0].side, Side::kRight);
+  EXPECT_EQ(ev[0].label, kFootStrike);
+  EXPECT_EQ(ev[1].side, Side::kLeft);
+  EXPECT_EQ(ev[1].label, kFootOff);
+  TempDir d;
+  expect_error<DataError>([&] { read_events_csv(d.write("e.csv", "time_s,side,event\n1.0,Up,Foot Strike\n")); },
+                          {"e.csv:2", "side", "Up"});
+  expect_error<DataError>([&] { read_events_csv(d.write("f.csv", "time_s,side,event\n2.0,Left,Foot Strike\n1.0,Left,Foot Off\n")); },
+                          {"f.csv:3", "not sorted"});
+}
+
+TEST(CsvReaderShared, FukuchiTreadmillGrfWithFrameTime) {
+  TANDEM_REQUIRE_SHARED(p, "fukuchi2018_wbds04_treadmill_grf/WBDS04walkT05grf.txt");
+  const ColumnMap m = parse_column_map(R"({"time": {"column": "Time", "unit": "frame", "rate": 300, "first_frame": 1},
+      "columns": {"Fy1": {"joint": "grf", "side": "left", "unit": "N", "sign": 1},
+                  "Fy2": {"joint": "grf", "side": "right", "unit": "N", "sign": 1}}})", "fukuchi map");
+  const Trial t = read_csv(p, m);
+  ASSERT_EQ(t.time.size(), 9000);
+  EXPECT_DOUBLE_EQ(t.time(0), 0.0);
+  EXPECT_NEAR(t.time(8999), 8999.0 / 300.0, 1e-12);
+  EXPECT_DOUBLE_EQ(t.get(Joint::kGrf, Side::kLeft, Quantity::kForce).values(0), 325.47);
+}
+
+TEST(CsvReaderShared, LauflaborVelocitiesInDegPerSecond) {
+  TANDEM_REQUIRE_SHARED(p, "lauflabor_walk_1p5ms/walk_1p5ms_400hz.csv");
+  const ColumnMap m = parse_column_map(R"({"time": {"column": "time_s"},
+      "columns": {"knee_flexion_r_deg": {"joint": "knee", "side": "right", "unit": "deg", "sign": 1},
+                  "knee_flexion_vel_r_degps": {"joint": "knee", "side": "right", "quantity": "velocity", "unit": "deg/s", "sign": 1}}})",
+                                       "lauflabor map");
+  const Trial t = read_csv(p, m);
+  ASSERT_EQ(t.time.size(), 7877);
+  EXPECT_NEAR(t.get(Joint::kKnee, Side::kRight, Quantity::kVelocity).values(0), 169.77919 * kD2R, 1e-12);
+  EXPECT_NEAR(t.rate(), 400.0, 1.0);
+}
+
+}  // namespace
+}  // namespace tandem::io
