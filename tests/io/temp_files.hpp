@@ -51,7 +51,7 @@ template <typename E, typename Fn>
 void expect_error(Fn&& fn, std::initializer_list<std::string> fragments) {
   try {
     fn();
-    ADD_FAILURE() << "no exception thrown";
+    ADD_FAILURE() << "no exception thrown (expected one with \"" << *fragments.begin() << "\")";
   } catch (const E& e) {
     const std::string m = e.what();
     for (const auto& f : fragments) EXPECT_NE(m.find(f), std::string::npos) << "message \"" << m << "\" lacks \"" << f << "\"";

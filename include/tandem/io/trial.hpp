@@ -100,6 +100,13 @@ struct Trial {
   }
 };
 
+/// Renames event labels (e.g. a data set's "Foot Strike1" / "Foot Strike2" to kFootStrike): the
+/// mapping is explicit, labels not in it are kept.
+inline void rename_events(Trial& t, const std::map<std::string, std::string>& from_to) {
+  for (auto& e : t.events)
+    if (auto it = from_to.find(e.label); it != from_to.end()) e.label = it->second;
+}
+
 /// Checks what every reader guarantees and throws a DataError naming `trial.source` otherwise: time
 /// finite and strictly increasing (the sample index of a duplicated or backwards step is named), every
 /// channel as long as the time vector and finite (the first non-finite sample is named), analog
