@@ -156,6 +156,7 @@ std::vector<io::Event> detect_contacts(const Eigen::VectorXd& t, const Eigen::Ve
                                 num(p.off_n) + " N");
   if (p.min_contact_s < 0 || p.min_swing_s < 0) throw std::invalid_argument("detect_contacts: negative minimum duration");
   if (!fz_in.allFinite()) throw std::invalid_argument("detect_contacts: non-finite force sample");
+  if (p.smooth_hz > 0 && !is_uniform(t)) throw std::invalid_argument("detect_contacts: smoothing needs uniform sampling");
   const Eigen::VectorXd fz = p.smooth_hz > 0 ? lowpass(fz_in, static_cast<double>(t.size() - 1) / (t(t.size() - 1) - t(0)), p.smooth_hz)
                                             : fz_in;
   struct Contact {

@@ -404,7 +404,9 @@ C3dFile read_c3d(const std::string& path) {
     for (long p = 0; p < npoints; ++p, o += 4 * vsize) {
       const double x = value(o), y = value(o + vsize), z = value(o + 2 * vsize), w = value(o + 3 * vsize);
       const double word = f.float_storage ? std::nearbyint(w) : w;
-      const bool valid = std::isfinite(word) && word >= 0;
+      // the 4th word is a signed 16-bit integer (stored as a float in float files): anything outside
+      // [0, 32767] is an invalid point (negative) or garbage
+      const bool valid = std::isfinite(word) && word >= 0 && word <= 32767;
       const double k = f.float_storage ? 1.0 : f.point_scale;
       if (valid && std::isfinite(x) && std::isfinite(y) && std::isfinite(z)) {
         f.points(fr, 3 * p) = x * k;

@@ -1,6 +1,8 @@
 #include "tandem/io/c3d.hpp"
 
 #include <cmath>
+#include <cstring>
+#include <random>
 
 #include "io/c3d_writer.hpp"
 #include "io/temp_files.hpp"
@@ -272,6 +274,33 @@ TEST(C3dReader, CorruptedCopiesOfTheVendoredFileGiveTheProblemAndPlace) {
   expect_error<DataError>([&] { read_c3d("/nonexistent/x.c3d"); }, {"/nonexistent/x.c3d", "cannot open"});
 }
 
+TEST(C3dReader, RandomCorruptionOfHeaderAndParametersNeverCrashes) {
+  // Random bytes in the header and parameter section (and random truncation): every outcome is a
+  // clean read or a DataError; anything else (another exception, a crash, a sanitizer report) fails.
+  TempDir d;
+  const std::string good = test::slurp(repo_path(kPig));
+  const std::size_t data_at = 18 * 512;  // PiG_Motion3_FF: data from block 19
+  std::mt19937 rng(12345);
+  int errors = 0, reads = 0;
+  for (int it = 0; it < 150; ++it) {
+    std::string s = good;
+    const int nflip = 1 + static_cast<int>(rng() % 6);
+    for (int k = 0; k < nflip; ++k) s[rng() % data_at] = static_cast<char>(rng() & 0xFF);
+    if (it % 5 == 0) s.resize(rng() % s.size());
+    const std::string p = d.write("fuzz.c3d", s);
+    try {
+      const C3dFile f = read_c3d(p);
+      (void)c3d_to_trial(f, plugin_gait_map("V"));
+      ++reads;
+    } catch (const DataError& e) {
+      EXPECT_NE(std::string(e.what()).find("fuzz.c3d"), std::string::npos) << e.what();
+      ++errors;
+    }
+  }
+  EXPECT_EQ(errors + reads, 150);
+  EXPECT_GT(errors, 30);  // most corruptions are detected
+}
+
 TEST(C3dReader, SyntheticCorruptionsOfEventsAndRates) {
   TempDir d;
   test::SynthC3d s = test::synth(C3dProcessor::kIntel, false);
@@ -291,6 +320,11 @@ TEST(C3dReader, SyntheticCorruptionsOfEventsAndRates) {
     t.resize(start + data_bytes - 1);
     read_c3d(d.write("onebyte.c3d", t));
   }, {"onebyte.c3d", "needs 120 bytes for 5 frames", "holds 119", "4 complete frames", "truncated"});
+  // EVENT:USED claims more events than EVENT:TIMES holds
+  test::SynthC3d e = s;
+  e.event_used = 3;
+  expect_error<DataError>([&] { read_c3d(d.write("events.c3d", test::write_c3d(e))); },
+                          {"events.c3d", "EVENT:TIMES holds 2 events", "EVENT:USED says 3"});
 }
 
 }  // namespace

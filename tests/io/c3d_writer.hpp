@@ -36,6 +36,7 @@ struct SynthC3d {
   };
   std::vector<Ev> events{{0.12, "Left", "Foot Strike"}, {0.125, "Right", "Foot Off"}};
   double leg_length_mm = 905;
+  int event_used = -1;                 ///< EVENT:USED written (-1: the number of events)
 };
 
 class C3dBytes {
@@ -186,7 +187,7 @@ inline std::string write_c3d(const SynthC3d& s) {
   prm.chars(2, "LABELS", s.analog_labels);
   prm.chars(2, "UNITS", std::vector<std::string>(static_cast<std::size_t>(na), "N"));
   prm.group(3, "EVENT");
-  prm.i16(3, "USED", {static_cast<int>(s.events.size())}, true);
+  prm.i16(3, "USED", {s.event_used >= 0 ? s.event_used : static_cast<int>(s.events.size())}, true);
   std::vector<double> times;
   std::vector<std::string> ctx, lab;
   for (const auto& e : s.events) {

@@ -58,8 +58,8 @@ struct Event {
   Side side = Side::kNone;
   std::string label;
 };
-inline const char* kFootStrike = "Foot Strike";
-inline const char* kFootOff = "Foot Off";
+inline constexpr const char* kFootStrike = "Foot Strike";
+inline constexpr const char* kFootOff = "Foot Off";
 
 /// A raw analog channel (C3D ANALOG section) at its own rate, scaled to its unit.
 struct AnalogChannel {
