@@ -165,6 +165,18 @@ INSTANTIATE_TEST_SUITE_P(AllProcessorsAndStorages, C3dFormats,
                          ::testing::Combine(::testing::Values(C3dProcessor::kIntel, C3dProcessor::kDec, C3dProcessor::kMips),
                                             ::testing::Bool()));
 
+TEST(C3dReader, UnsignedIntegerAnalogAboveInt16Range) {
+  for (C3dProcessor proc : {C3dProcessor::kIntel, C3dProcessor::kMips}) {
+    test::SynthC3d s = test::synth(proc, false);
+    s.unsigned_analog = true;
+    s.analog_offset = {2048, 0};
+    for (auto& row : s.analog_raw) row[0] = 40000;  // above 32767: wrong if read as signed
+    TempDir d;
+    const C3dFile f = read_c3d(d.write("unsigned.c3d", test::write_c3d(s)));
+    EXPECT_NEAR(f.analog(0, 0), (40000.0 - 2048.0) * 2.0 * 0.25, 1e-9);
+  }
+}
+
 TEST(C3dReader, DecFloatDecodingOfKnownBitPatterns) {
   // VAX F_floating 1.0 is stored as bytes 80 40 00 00; -2.5 as 20 C1 00 00 (value = IEEE(bytes 2,3,0,1) / 4).
   test::SynthC3d s = test::synth(C3dProcessor::kDec, true);

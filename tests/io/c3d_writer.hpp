@@ -36,6 +36,7 @@ struct SynthC3d {
   };
   std::vector<Ev> events{{0.12, "Left", "Foot Strike"}, {0.125, "Right", "Foot Off"}};
   double leg_length_mm = 905;
+  bool unsigned_analog = false;        ///< ANALOG:FORMAT "UNSIGNED" (int16 storage: raw 0..65535)
   int event_used = -1;                 ///< EVENT:USED written (-1: the number of events)
 };
 
@@ -186,6 +187,7 @@ inline std::string write_c3d(const SynthC3d& s) {
   prm.f32(2, "GEN_SCALE", {s.gen_scale});
   prm.chars(2, "LABELS", s.analog_labels);
   prm.chars(2, "UNITS", std::vector<std::string>(static_cast<std::size_t>(na), "N"));
+  if (s.unsigned_analog) prm.chars(2, "FORMAT", {"UNSIGNED"});
   prm.group(3, "EVENT");
   prm.i16(3, "USED", {s.event_used >= 0 ? s.event_used : static_cast<int>(s.events.size())}, true);
   std::vector<double> times;

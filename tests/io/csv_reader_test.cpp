@@ -40,6 +40,18 @@ TEST(CsvReader, ConvertsMappedColumnsToRadiansWithTheirSign) {
   expect_error<DataError>([&] { (void)t.get(Joint::kAnkle, Side::kLeft); }, {"PiG_Motion3_FF_angles.csv", "ankle", "left"});
 }
 
+TEST(CsvReader, VendoredMapFileReadsBothPlugInGaitExports) {
+  const ColumnMap m = load_column_map(repo_path("data/btk_plugingait/angles_map.json"));
+  EXPECT_EQ(m.columns.size(), 4u);
+  for (const char* f : {"PiG_Motion3_FF_angles.csv", "PiG_Motion-FlatFoot-Full_angles.csv"}) {
+    const Trial t = read_csv(repo_path(std::string("data/btk_plugingait/") + f), m);
+    EXPECT_NEAR(t.rate(), 100.0, 1e-6) << f;
+    // knee flexion peaks of walking: 50-75 deg
+    EXPECT_GT(t.get(Joint::kKnee, Side::kLeft).values.maxCoeff(), 50 * kD2R) << f;
+    EXPECT_LT(t.get(Joint::kKnee, Side::kLeft).values.maxCoeff(), 75 * kD2R) << f;
+  }
+}
+
 TEST(CsvReader, FrameTimeUnitUsesRateAndFirstFrame) {
   TempDir d;
   const std::string p = d.write("f.csv", "Frame,Fz\n1,10\n2,20\n3,30\n");
