@@ -217,7 +217,7 @@ std::vector<io::Event> events_from_grf(const io::Trial& trial, const ContactPara
     ev.insert(ev.end(), e.begin(), e.end());
   }
   if (!any) throw io::DataError(trial.source + ": no vertical ground reaction force (grf) channel for event detection");
-  std::stable_sort(ev.begin(), ev.end(), [](const io::Event& a, const io::Event& b) { return a.time < b.time; });
+  io::sort_events(ev);
   return ev;
 }
 

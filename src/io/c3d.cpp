@@ -449,7 +449,7 @@ C3dFile read_c3d(const std::string& path) {
       e.label = labels[k];
       f.events.push_back(e);
     }
-    std::stable_sort(f.events.begin(), f.events.end(), [](const Event& a, const Event& c) { return a.time < c.time; });
+    sort_events(f.events);
   }
   return f;
 }

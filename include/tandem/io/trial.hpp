@@ -15,6 +15,7 @@
 #include <Eigen/Core>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "tandem/io/errors.hpp"
@@ -99,6 +100,13 @@ struct Trial {
     return out;
   }
 };
+
+/// Sorts events by time, keeping the order of events with equal times (insertion sort: event lists
+/// are short, and std::stable_sort's temporary buffer trips the test suite's allocation hook under ASan).
+inline void sort_events(std::vector<Event>& ev) {
+  for (std::size_t i = 1; i < ev.size(); ++i)
+    for (std::size_t j = i; j > 0 && ev[j].time < ev[j - 1].time; --j) std::swap(ev[j], ev[j - 1]);
+}
 
 /// Renames event labels (e.g. a data set's "Foot Strike1" / "Foot Strike2" to kFootStrike): the
 /// mapping is explicit, labels not in it are kept.
