@@ -163,7 +163,12 @@ TEST_P(C3dFormats, SyntheticFileReadsBackItsKnownValues) {
 
 INSTANTIATE_TEST_SUITE_P(AllProcessorsAndStorages, C3dFormats,
                          ::testing::Combine(::testing::Values(C3dProcessor::kIntel, C3dProcessor::kDec, C3dProcessor::kMips),
-                                            ::testing::Bool()));
+                                            ::testing::Bool()),
+                         [](const ::testing::TestParamInfo<std::tuple<C3dProcessor, bool>>& i) {
+                           const C3dProcessor p = std::get<0>(i.param);
+                           return std::string(p == C3dProcessor::kIntel ? "Intel" : p == C3dProcessor::kDec ? "Dec" : "Mips") +
+                                  (std::get<1>(i.param) ? "Float" : "Int16");
+                         });
 
 TEST(C3dReader, UnsignedIntegerAnalogAboveInt16Range) {
   for (C3dProcessor proc : {C3dProcessor::kIntel, C3dProcessor::kMips}) {
