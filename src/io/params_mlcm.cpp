@@ -200,6 +200,40 @@ LoadedMlcm<S> load_mlcm(const std::string& path) {
   return out;
 }
 
+void save_mlcm(const std::string& path, const MlcmMapping<double>& mapping, const MlcmLagParams<double>& lag,
+               const std::string& template_path, const std::string& name, const std::string& source) {
+  // The template must itself be a valid MLCM file; its fields other than the trained ones are kept.
+  LoadedMlcm<double> base = load_mlcm<double>(template_path);
+  base.params.mapping = mapping;
+  base.params.lag.a0 = lag.a0;
+  base.params.lag.a1 = lag.a1;
+  base.params.lag.a2 = lag.a2;
+  if (!(lag.a0 > 0)) throw ParamError(path + ": field lag.A0: expected a number > 0, got " + std::to_string(lag.a0));
+  const Status st = base.params.configure();
+  if (!st.ok()) throw ParamError(path + ": " + st.error);
+
+  json j = detail::parse_json_file(template_path);
+  const Field root(j, template_path, "");
+  const Field units = root["units"];
+  const double ang = angle_to_rad(parse_angle_unit(units["angle"].str(), template_path + ": field units.angle"));
+  const double spd = speed_to_ms(parse_speed_unit(units["speed"].str(), template_path + ": field units.speed"));
+  const std::string vu = units["speed"].str();
+  j["name"] = name;
+  j["source"] = source;
+  json& m = j["mapping"];
+  m["_phi_order"] = "B00 B10 B01 B11 B02 B12 (Eq. 6); B1m per " + vu;
+  // Loader: b1(SI) = phi / spd, so phi = b1(SI) spd.
+  m["phi"] = {mapping.b0[0], mapping.b1[0] * spd, mapping.b0[1], mapping.b1[1] * spd, mapping.b0[2], mapping.b1[2] * spd};
+  m["hip_range"] = {mapping.hip_min / ang, mapping.hip_max / ang};
+  m["knee_range"] = {mapping.knee_min / ang, mapping.knee_max / ang};
+  json& l = j["lag"];
+  l["_eq"] = "tau = A0 + A1 v T + A2 T (Eq. 9), v in " + vu;
+  l["A0"] = lag.a0;
+  l["A1"] = lag.a1 * spd;
+  l["A2"] = lag.a2;
+  detail::write_file_atomic(path, j.dump(2) + "\n");
+}
+
 template LoadedMlcm<float> load_mlcm<float>(const std::string&);
 template LoadedMlcm<double> load_mlcm<double>(const std::string&);
 

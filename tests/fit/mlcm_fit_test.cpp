@@ -1,0 +1,278 @@
+// MLCM training (paper 2, Eq. 1-9): round trips on data generated from the paper's Phi and A
+// (Sec. III-B), the lag search on a known shift, malformed inputs, save -> load, and (optional) the
+// Moissenet 2019 speed patterns.
+#include "tandem/fit/mlcm_fit.hpp"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <random>
+
+#include "tandem/io/mlcm_groups.hpp"
+#include "tandem/io/params_mlcm.hpp"
+#include "test_util.hpp"
+
+namespace tandem {
+namespace {
+
+using fit::MlcmGroup;
+using ::testing::HasSubstr;
+
+constexpr double kPiD = 3.14159265358979323846;
+// Paper Phi (Sec. III-B), B1m per m/s; paper A (Sec. III-B), A1 per m/s.
+const double kPhi[6] = {-0.7104, 0.0124 * 3.6, -0.8533, 0.0595 * 3.6, 1.7419, -0.0622 * 3.6};
+constexpr double kA0 = 0.2681, kA1 = -0.0310 * 3.6, kA2 = 0.1077;
+
+MlcmMapping<double> paper_mapping() {
+  MlcmMapping<double> m;
+  for (int k = 0; k < 3; ++k) {
+    m.b0[k] = kPhi[2 * k];
+    m.b1[k] = kPhi[2 * k + 1];
+  }
+  return m;
+}
+
+// A thigh-like cycle (two harmonics, so no half-cycle symmetry), phase in cycles.
+double hip_cycle_rad(double phase, double v) {
+  const double amp = 18 + 6 * v;
+  return deg2rad(8 + amp * std::cos(2 * kPiD * phase) + 4 * std::sin(4 * kPiD * phase + 0.5));
+}
+
+// A group at speed v whose Eq. 9 lag is exactly `k` of `n` samples: T follows from
+// k/n T = A0 + A1 v T + A2 T. Knee = Eq. 1-3 of the paper's Phi on hip(t - tau).
+MlcmGroup make_group(double v, int k, int n, const std::string& label) {
+  MlcmGroup g;
+  g.speed_ms = v;
+  g.period_s = kA0 / (static_cast<double>(k) / n - kA1 * v - kA2);
+  g.label = label;
+  g.hip_rad.resize(n);
+  g.knee_rad.resize(n);
+  const MlcmMapping<double> m = paper_mapping();
+  for (int i = 0; i < n; ++i) {
+    const double ph = static_cast<double>(i) / n;
+    g.hip_rad(i) = hip_cycle_rad(ph, v);
+    g.knee_rad(i) = mlcm_map(m, hip_cycle_rad(ph - static_cast<double>(k) / n, v), v);
+  }
+  return g;
+}
+
+// 7 speeds x 2 stride modes (periods), as the paper's 14 groups; returns the true lags in samples.
+std::vector<MlcmGroup> paper_groups(std::vector<int>* lags = nullptr, int n = 200) {
+  std::vector<MlcmGroup> gs;
+  for (int s = 0; s < 7; ++s) {
+    const double v = 0.4 + 0.14 * s;  // 0.4 .. 1.24 m/s (1.4 .. 4.5 km/h)
+    for (double d : {0.20, 0.24}) {
+      const int k = static_cast<int>(std::lround(n * (kA2 + kA1 * v + d)));
+      gs.push_back(make_group(v, k, n, "v" + std::to_string(s) + (d < 0.22 ? "_LS" : "_SS")));
+      if (lags) lags->push_back(k);
+    }
+  }
+  return gs;
+}
+
+TEST(MlcmFit, GeneratedGroupsHaveRealisticPeriods) {
+  for (const MlcmGroup& g : paper_groups()) {
+    EXPECT_GT(g.period_s, 0.9) << g.label;
+    EXPECT_LT(g.period_s, 1.7) << g.label;
+  }
+}
+
+TEST(MlcmFit, RecoversPaperPhiAndLagModelNoiseFree) {
+  std::vector<int> lags;
+  const auto gs = paper_groups(&lags);
+  const fit::MlcmFitResult r = fit::fit_mlcm(gs, fit::MlcmRanges{});
+  ASSERT_EQ(r.groups.size(), gs.size());
+  for (std::size_t i = 0; i < gs.size(); ++i) {
+    EXPECT_EQ(r.groups[i].search.lag_samples, lags[i]) << gs[i].label;
+    EXPECT_NEAR(r.groups[i].search.correlation, 1.0, 1e-12);
+    EXPECT_LT(r.groups[i].rmse_deg, 1e-9);
+  }
+  for (int k = 0; k < 6; ++k) EXPECT_NEAR(r.phi(k), kPhi[k], 1e-6) << "Phi " << k;
+  ASSERT_TRUE(r.lag_fitted);
+  EXPECT_NEAR(r.lag.a0, kA0, 1e-6);
+  EXPECT_NEAR(r.lag.a1, kA1, 1e-6);
+  EXPECT_NEAR(r.lag.a2, kA2, 1e-6);
+  EXPECT_LT(r.lag_rmse_s, 1e-9);
+  // The mapping struct holds the same numbers as phi.
+  EXPECT_EQ(r.mapping.b1[2], r.phi(5));
+}
+
+TEST(MlcmFit, NoisyDataWithinStatedTolerances) {
+  std::vector<int> lags;
+  auto gs = paper_groups(&lags);
+  std::mt19937 rng(42);
+  std::normal_distribution<double> noise(0.0, deg2rad(0.5));  // 0.5 deg on hip and knee
+  for (auto& g : gs)
+    for (Eigen::Index i = 0; i < g.hip_rad.size(); ++i) {
+      g.hip_rad(i) += noise(rng);
+      g.knee_rad(i) += noise(rng);
+    }
+  const fit::MlcmFitResult r = fit::fit_mlcm(gs, fit::MlcmRanges{});
+  for (std::size_t i = 0; i < gs.size(); ++i) {
+    EXPECT_LE(std::abs(r.groups[i].search.lag_samples - lags[i]), 1.0) << gs[i].label;
+    EXPECT_GT(r.groups[i].search.correlation, 0.99);
+    EXPECT_LT(r.groups[i].rmse_deg, 2.5);  // 0.5 deg knee noise + hip noise x mapping slope
+  }
+  for (int k = 0; k < 6; ++k) EXPECT_NEAR(r.phi(k), kPhi[k], 0.03) << "Phi " << k;
+  EXPECT_NEAR(r.lag.a0, kA0, 0.02);
+  EXPECT_NEAR(r.lag.a1, kA1, 0.01);
+  EXPECT_NEAR(r.lag.a2, kA2, 0.02);
+}
+
+TEST(MlcmFit, LagSearchFindsKnownShift) {
+  const int n = 101;
+  MlcmGroup g;
+  g.speed_ms = 1.0;
+  g.period_s = 1.1;
+  g.hip_rad.resize(n);
+  for (int i = 0; i < n; ++i) g.hip_rad(i) = hip_cycle_rad(static_cast<double>(i) / n, 1.0);
+  const MlcmMapping<double> m = paper_mapping();
+  // Integer shift of 27 samples.
+  g.knee_rad = fit::lagged_cyclic(g.hip_rad, 27).unaryExpr([&](double h) { return mlcm_map(m, h, 1.0); });
+  fit::MlcmLagSearch s = fit::search_lag(g, fit::MlcmRanges{});
+  EXPECT_EQ(s.lag_samples, 27);
+  EXPECT_NEAR(s.lag_s, 27 * 1.1 / n, 1e-12);
+  EXPECT_EQ(s.correlation_curve.size(), n);
+  EXPECT_NEAR(s.coeffs[0], kPhi[0] + kPhi[1], 1e-9);  // C_0(1 m/s)
+  EXPECT_NEAR(s.coeffs[2], kPhi[4] + kPhi[5], 1e-9);
+  // A fractional shift (27.25 samples of an interpolated hip): found at a quarter-sample resolution.
+  g.knee_rad = fit::lagged_cyclic(g.hip_rad, 27.25).unaryExpr([&](double h) { return mlcm_map(m, h, 1.0); });
+  s = fit::search_lag(g, fit::MlcmRanges{}, 4);
+  EXPECT_DOUBLE_EQ(s.lag_samples, 27.25);
+  EXPECT_NEAR(s.correlation, 1.0, 1e-12);
+}
+
+TEST(MlcmFit, LaggedCyclicWrapsAndInterpolates) {
+  Eigen::VectorXd x(5);
+  x << 0, 1, 2, 3, 4;
+  Eigen::VectorXd y = fit::lagged_cyclic(x, 2);  // out[i] = x[i - 2]
+  EXPECT_EQ(y(0), 3);
+  EXPECT_EQ(y(1), 4);
+  EXPECT_EQ(y(2), 0);
+  y = fit::lagged_cyclic(x, 0.5);  // halfway between x[i] and x[i-1]
+  EXPECT_DOUBLE_EQ(y(3), 2.5);
+  EXPECT_DOUBLE_EQ(y(0), 2.0);  // between x[0] = 0 and x[-1] = 4
+  EXPECT_EQ(fit::lagged_cyclic(x, 5), x);
+}
+
+void expect_invalid(const std::vector<MlcmGroup>& gs, const std::string& what) {
+  try {
+    (void)fit::fit_mlcm(gs, fit::MlcmRanges{});
+    ADD_FAILURE() << "no exception, expected: " << what;
+  } catch (const std::invalid_argument& e) {
+    EXPECT_THAT(e.what(), HasSubstr(what));
+  }
+}
+
+TEST(MlcmFit, MalformedInputsNameTheProblem) {
+  auto gs = paper_groups();
+  expect_invalid({gs[0], gs[1]}, "at least 3 groups");
+  auto bad = gs;
+  bad[3].knee_rad.conservativeResize(150);
+  expect_invalid(bad, "hip and knee lengths differ");
+  bad = gs;
+  bad[2].hip_rad(7) = std::nan("");
+  expect_invalid(bad, "hip angle: non-finite");
+  bad = gs;
+  bad[4].speed_ms = 0;
+  expect_invalid(bad, "speed");
+  bad = gs;
+  bad[1].period_s = -1;
+  expect_invalid(bad, "period");
+  bad = gs;
+  for (auto& g : bad) g.speed_ms = 1.0;
+  expect_invalid(bad, "same speed");
+  // Lag model with a single period: (1, vT, T) rank deficient.
+  bad = gs;
+  for (auto& g : bad) g.period_s = 1.1;
+  expect_invalid(bad, "Eq. 9");
+  fit::MlcmFitOptions keep;
+  keep.fit_lag_model = false;
+  const auto r = fit::fit_mlcm(bad, fit::MlcmRanges{}, keep);
+  EXPECT_FALSE(r.lag_fitted);
+  EXPECT_EQ(r.lag.a0, keep.lag_template.a0);
+  fit::MlcmRanges rr;
+  rr.hip_max = rr.hip_min;
+  EXPECT_THROW((void)fit::fit_mlcm(gs, rr), std::invalid_argument);
+}
+
+TEST(MlcmFit, SaveLoadRoundTrip) {
+  const fit::MlcmFitResult r = fit::fit_mlcm(paper_groups(), fit::MlcmRanges{});
+  const std::string tmpl = test::repo_path("params/mlcm/lv2024_subject1.json");
+  const std::string out = (std::filesystem::temp_directory_path() / "tandem_mlcm_fit_roundtrip.json").string();
+  io::save_mlcm(out, r.mapping, r.lag, tmpl, "fit_test", "tests/fit/mlcm_fit_test.cpp");
+  const io::LoadedMlcm<double> got = io::load_mlcm<double>(out);
+  const io::LoadedMlcm<double> base = io::load_mlcm<double>(tmpl);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(got.params.mapping.b0[k], r.mapping.b0[k], 1e-14);
+    EXPECT_NEAR(got.params.mapping.b1[k], r.mapping.b1[k], 1e-14);
+  }
+  EXPECT_NEAR(got.params.mapping.hip_min, r.mapping.hip_min, 1e-14);
+  EXPECT_NEAR(got.params.mapping.knee_max, r.mapping.knee_max, 1e-14);
+  EXPECT_NEAR(got.params.lag.a0, r.lag.a0, 1e-14);
+  EXPECT_NEAR(got.params.lag.a1, r.lag.a1, 1e-14);
+  EXPECT_NEAR(got.params.lag.a2, r.lag.a2, 1e-14);
+  EXPECT_EQ(got.info.name, "fit_test");
+  // Untrained fields come from the template.
+  EXPECT_EQ(got.params.stance.kp, base.params.stance.kp);
+  EXPECT_EQ(got.params.swing.kd, base.params.swing.kd);
+  EXPECT_EQ(got.params.gait.leg_length, base.params.gait.leg_length);
+  EXPECT_EQ(got.params.ref_max, base.params.ref_max);
+  EXPECT_TRUE(got.stance_swing_gains);
+  // Saving the paper's own values into a km/h file gives the printed numbers (B1m / 3.6).
+  io::save_mlcm(out, base.params.mapping, base.params.lag, tmpl, "same", "test");
+  const io::LoadedMlcm<double> same = io::load_mlcm<double>(out);
+  EXPECT_NEAR(same.params.mapping.b1[1], 0.0595 * 3.6, 1e-12);
+  EXPECT_NEAR(same.params.lag.a1, -0.0310 * 3.6, 1e-12);
+  std::filesystem::remove(out);
+}
+
+TEST(MlcmFit, SaveRejectsInvalidWithoutWriting) {
+  const std::string tmpl = test::repo_path("params/mlcm/lv2024_subject1.json");
+  const std::string out = (std::filesystem::temp_directory_path() / "tandem_mlcm_fit_invalid.json").string();
+  std::filesystem::remove(out);
+  MlcmLagParams<double> lag;
+  lag.a0 = -0.1;
+  EXPECT_THROW(io::save_mlcm(out, paper_mapping(), lag, tmpl, "x", "y"), io::ParamError);
+  MlcmMapping<double> m = paper_mapping();
+  m.b0[1] = std::nan("");
+  EXPECT_THROW(io::save_mlcm(out, m, MlcmLagParams<double>{}, tmpl, "x", "y"), io::ParamError);
+  EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+// Optional: the 15 speeds of Moissenet et al. 2019 (model predictions of the hip joint angle, not the
+// thigh inclination). Periods: the JSON's last 15 "Duration" values (pairing assumed, see
+// docs/training.md).
+TEST(MlcmFitSharedData, Moissenet15Speeds) {
+  TANDEM_REQUIRE_SHARED(csv, "moissenet2019_speed_patterns/speed_patterns.csv");
+  io::MlcmGroupColumns c;
+  c.group = "froude_speed";
+  c.froude = "froude_speed";
+  c.leg_length = 0.88;
+  c.phase = "cycle_percent";
+  c.hip_deg = "hip_flexion_r_deg";
+  c.knee_deg = "knee_flexion_r_deg";
+  c.period_table = {1.544500103, 1.478656341, 1.41281258,  1.346968819, 1.281125057,
+                    1.215281296, 1.149437535, 1.083593773, 1.017750012, 0.9519062507,
+                    0.8860624893, 0.820218728, 0.7543749667, 0.6885312053, 0.622687444};
+  const auto gs = io::read_mlcm_groups(csv, c);
+  ASSERT_EQ(gs.size(), 15u);
+  EXPECT_EQ(gs[0].hip_rad.size(), 100);  // 101 samples, the 100 % one dropped
+  const fit::MlcmFitResult r = fit::fit_mlcm(gs, fit::MlcmRanges{});
+  for (const auto& g : r.groups) {
+    std::printf("  Fr %-5s v %.3f m/s T %.3f s  lag %.3f s (%4.1f %%)  r %.4f  RMSE(Phi) %.2f deg\n", g.label.c_str(),
+                g.speed_ms, g.period_s, g.search.lag_s, 100 * g.search.lag_s / g.period_s, g.search.correlation,
+                g.rmse_deg);
+    EXPECT_GT(g.search.correlation, 0.9) << g.label;
+    EXPECT_GE(g.search.lag_s, 0);
+    EXPECT_LT(g.search.lag_s, g.period_s);
+  }
+  std::printf("  Phi = %.4f %.4f %.4f %.4f %.4f %.4f (B1m per m/s); A = %.4f %.4f %.4f\n", r.phi(0), r.phi(1), r.phi(2),
+              r.phi(3), r.phi(4), r.phi(5), r.lag.a0, r.lag.a1, r.lag.a2);
+}
+
+}  // namespace
+}  // namespace tandem
