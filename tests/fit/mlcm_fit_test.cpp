@@ -66,7 +66,9 @@ std::vector<MlcmGroup> paper_groups(std::vector<int>* lags = nullptr, int n = 20
     const double v = 0.4 + 0.14 * s;  // 0.4 .. 1.24 m/s (1.4 .. 4.5 km/h)
     for (double d : {0.20, 0.24}) {
       const int k = static_cast<int>(std::lround(n * (kA2 + kA1 * v + d)));
-      gs.push_back(make_group(v, k, n, "v" + std::to_string(s) + (d < 0.22 ? "_LS" : "_SS")));
+      std::string label(1, 'v');  // (no "literal" + std::string: GCC 12 -O3 -Wrestrict false positive)
+      label.append(std::to_string(s)).append(d < 0.22 ? "_LS" : "_SS");
+      gs.push_back(make_group(v, k, n, label));
       if (lags) lags->push_back(k);
     }
   }

@@ -5,6 +5,7 @@
 #include "tandem/eval/offline.hpp"
 #include "tandem/fit/clme_fit.hpp"
 #include "tandem/io/params.hpp"
+#include "tandem/io/table.hpp"
 #include "test_util.hpp"
 
 namespace tandem::sim {
