@@ -61,6 +61,7 @@ struct MlcmOptions {
   std::string tmpl = "params/mlcm/lv2024_subject1.json";
   std::string output;
   std::string name = "mlcm_fit";
+  std::string hip_angle_def;
   int lag_subdivisions = 1;
   bool no_lag_model = false;
   bool json = false;
@@ -113,7 +114,7 @@ int run_fit_mlcm(const MlcmOptions& o) {
   std::string source = "tandem fit mlcm on " + o.input + " (" + std::to_string(groups.size()) +
                        " groups; lag search at dt/" + std::to_string(o.lag_subdivisions) + "; Eq. 9 " +
                        (r.lag_fitted ? "fitted" : "from the template") + "); untrained fields from " + o.tmpl;
-  if (!o.output.empty()) io::save_mlcm(o.output, r.mapping, r.lag, tmpl, o.name, source);
+  if (!o.output.empty()) io::save_mlcm(o.output, r.mapping, r.lag, tmpl, o.name, source, o.hip_angle_def);
 
   const double r2d = 180.0 / kPi<double>;
   if (o.json) {
@@ -199,6 +200,10 @@ FitAction setup_mlcm(CLI::App& fit) {
   s->add_option("--template", o->tmpl, "MLCM parameter file giving every untrained field (gains, limits, units)")
       ->capture_default_str();
   s->add_option("--output", o->output, "Parameter file to write (atomically; nothing is written on error)");
+  s->add_option("--hip-angle-def", o->hip_angle_def,
+                "What the hip column is: hip_joint (motion capture) or thigh_inclination (thigh IMU, the paper); "
+                "written to the file (required with --output)")
+      ->check(CLI::IsMember({"hip_joint", "thigh_inclination"}));
   s->add_option("--name", o->name, "\"name\" of the written parameter file")->capture_default_str();
   s->add_option("--lag-subdivisions", o->lag_subdivisions,
                 "Candidate lags per sample interval (1 = every sample; k = steps of dt/k, interpolated)")
@@ -214,6 +219,8 @@ FitAction setup_mlcm(CLI::App& fit) {
       throw std::invalid_argument("fit mlcm: --froude-column needs --leg-length");
     if (o->period_col.empty() && o->period_table.empty() && !(o->period > 0))
       throw std::invalid_argument("fit mlcm: give --period-column, --period-table or --period");
+    if (!o->output.empty() && o->hip_angle_def.empty())
+      throw std::invalid_argument("fit mlcm: --output needs --hip-angle-def (hip_joint or thigh_inclination)");
     return run_fit_mlcm(*o);
   };
 }

@@ -201,7 +201,8 @@ LoadedMlcm<S> load_mlcm(const std::string& path) {
 }
 
 void save_mlcm(const std::string& path, const MlcmMapping<double>& mapping, const MlcmLagParams<double>& lag,
-               const std::string& template_path, const std::string& name, const std::string& source) {
+               const std::string& template_path, const std::string& name, const std::string& source,
+               const std::string& hip_angle_def) {
   // The template must itself be a valid MLCM file; its fields other than the trained ones are kept.
   LoadedMlcm<double> base = load_mlcm<double>(template_path);
   base.params.mapping = mapping;
@@ -220,6 +221,8 @@ void save_mlcm(const std::string& path, const MlcmMapping<double>& mapping, cons
   const std::string vu = units["speed"].str();
   j["name"] = name;
   j["source"] = source;
+  if (!hip_angle_def.empty())
+    j["hip_angle_def"] = to_string(parse_hip_angle_def(hip_angle_def, path + ": field hip_angle_def"));
   json& m = j["mapping"];
   m["_phi_order"] = "B00 B10 B01 B11 B02 B12 (Eq. 6); B1m per " + vu;
   // Loader: b1(SI) = phi / spd, so phi = b1(SI) spd.

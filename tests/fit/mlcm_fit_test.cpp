@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <random>
 
@@ -218,6 +219,7 @@ TEST(MlcmFit, SaveLoadRoundTrip) {
   EXPECT_NEAR(got.params.lag.a1, r.lag.a1, 1e-14);
   EXPECT_NEAR(got.params.lag.a2, r.lag.a2, 1e-14);
   EXPECT_EQ(got.info.name, "fit_test");
+  EXPECT_EQ(got.info.hip_angle_def, io::HipAngleDef::kThighInclination);  // kept from the template
   // Untrained fields come from the template.
   EXPECT_EQ(got.params.stance.kp, base.params.stance.kp);
   EXPECT_EQ(got.params.swing.kd, base.params.swing.kd);
@@ -225,10 +227,12 @@ TEST(MlcmFit, SaveLoadRoundTrip) {
   EXPECT_EQ(got.params.ref_max, base.params.ref_max);
   EXPECT_TRUE(got.stance_swing_gains);
   // Saving the paper's own values into a km/h file gives the printed numbers (B1m / 3.6).
-  io::save_mlcm(out, base.params.mapping, base.params.lag, tmpl, "same", "test");
+  io::save_mlcm(out, base.params.mapping, base.params.lag, tmpl, "same", "test", "hip_joint");
   const io::LoadedMlcm<double> same = io::load_mlcm<double>(out);
   EXPECT_NEAR(same.params.mapping.b1[1], 0.0595 * 3.6, 1e-12);
   EXPECT_NEAR(same.params.lag.a1, -0.0310 * 3.6, 1e-12);
+  EXPECT_EQ(same.info.hip_angle_def, io::HipAngleDef::kHipJoint);
+  EXPECT_THROW(io::save_mlcm(out, base.params.mapping, base.params.lag, tmpl, "x", "y", "pelvis"), io::ParamError);
   std::filesystem::remove(out);
 }
 
@@ -244,6 +248,55 @@ TEST(MlcmFit, SaveRejectsInvalidWithoutWriting) {
   EXPECT_THROW(io::save_mlcm(out, m, MlcmLagParams<double>{}, tmpl, "x", "y"), io::ParamError);
   EXPECT_FALSE(std::filesystem::exists(out));
 }
+
+#ifdef TANDEM_CLI
+// The command end to end: a long-format CSV of the generated groups -> `tandem fit mlcm` -> a
+// parameter file holding the paper's Phi and A; errors exit non-zero and write nothing.
+int run_cli(const std::string& args) { return std::system((std::string(TANDEM_CLI) + " " + args + " >/dev/null 2>&1").c_str()); }
+
+TEST(MlcmFitCli, CsvToParameterFileRecoversPaperValues) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / "tandem_mlcm_fit_cli";
+  fs::create_directories(dir);
+  const std::string csv = (dir / "groups.csv").string(), out = (dir / "fit.json").string();
+  fs::remove(out);
+  {
+    std::FILE* f = std::fopen(csv.c_str(), "w");
+    ASSERT_NE(f, nullptr);
+    std::fprintf(f, "group,speed_kmh,period_s,cycle_percent,hip_deg,knee_deg\n");
+    const auto gs = paper_groups();
+    for (std::size_t g = 0; g < gs.size(); ++g) {
+      const Eigen::Index n = gs[g].hip_rad.size();
+      for (Eigen::Index i = 0; i <= n; ++i)  // 0..100 %, the 100 % row repeating 0 %
+        std::fprintf(f, "%zu,%.17g,%.17g,%.17g,%.17g,%.17g\n", g, gs[g].speed_ms * 3.6, gs[g].period_s,
+                     100.0 * static_cast<double>(i) / static_cast<double>(n), rad2deg(gs[g].hip_rad(i % n)),
+                     rad2deg(gs[g].knee_rad(i % n)));
+    }
+    std::fclose(f);
+  }
+  const std::string base = " --group-column group --speed-column speed_kmh --speed-unit km/h --period-column period_s"
+                           " --phase-column cycle_percent --knee-column knee_deg";
+  const std::string cols = base + " --hip-column hip_deg";
+  EXPECT_EQ(run_cli("fit mlcm --help"), 0);
+  EXPECT_NE(run_cli("fit mlcm --input " + csv + cols + " --output " + out), 0);  // no --hip-angle-def
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_EQ(run_cli("fit mlcm --input " + csv + cols + " --hip-angle-def thigh_inclination --output " + out), 0);
+  const io::LoadedMlcm<double> got = io::load_mlcm<double>(out);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(got.params.mapping.b0[k], kPhi[2 * k], 1e-6);
+    EXPECT_NEAR(got.params.mapping.b1[k], kPhi[2 * k + 1], 1e-6);
+  }
+  EXPECT_NEAR(got.params.lag.a0, kA0, 1e-6);
+  EXPECT_NEAR(got.params.lag.a1, kA1, 1e-6);
+  EXPECT_NEAR(got.params.lag.a2, kA2, 1e-6);
+  // Errors: non-zero exit, no file.
+  fs::remove(out);
+  EXPECT_NE(run_cli("fit mlcm --input " + csv + base + " --hip-column nope --output " + out), 0);
+  EXPECT_NE(run_cli("fit mlcm --input " + csv + cols + " --output " + out + " --lag-subdivisions 0"), 0);
+  EXPECT_FALSE(fs::exists(out));
+  fs::remove_all(dir);
+}
+#endif
 
 // Optional: the 15 speeds of Moissenet et al. 2019 (model predictions of the hip joint angle, not the
 // thigh inclination). Periods: the JSON's last 15 "Duration" values (pairing assumed, see

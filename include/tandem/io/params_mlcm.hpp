@@ -27,8 +27,11 @@ LoadedMlcm<S> load_mlcm(const std::string& path);
 /// (A0, A1, A2), all SI, taking every other field (units, gains, leg length, estimator limits, safety
 /// limits, ...) from the parameter file `template_path`, in the template's units (km/h: B_1m and A1
 /// are divided by 3.6). The result is validated like load_mlcm() before anything is written, and
-/// written atomically: on any error (ParamError) no file is created or changed.
+/// written atomically: on any error (ParamError) no file is created or changed. `hip_angle_def`
+/// ("hip_joint" | "thigh_inclination") states what the training hip angle was; empty keeps the
+/// template's.
 void save_mlcm(const std::string& path, const MlcmMapping<double>& mapping, const MlcmLagParams<double>& lag,
-               const std::string& template_path, const std::string& name, const std::string& source);
+               const std::string& template_path, const std::string& name, const std::string& source,
+               const std::string& hip_angle_def = "");
 
 }  // namespace tandem::io
