@@ -9,8 +9,9 @@
 //  2. Over all groups: Phi = (B00 B10 B01 B11 B02 B12) of Eq. 6 from y = x Phi (Eq. 7) by a
 //     column-pivoting Householder QR solve (no explicit inverse as in Eq. 8), with the rows of x
 //     (1, v, h, v h, h^2, v h^2), h the normalised lagged hip angle (Eq. 2), y the normalised knee
-//     angle (Eq. 3). The paper's Eq. 4 prints the last column as v_K theta_hip^2 for every group
-//     (a typo: it is v_i theta_hip,v_i^2, since C_2(v) = B_02 + B_12 v multiplies h^2 in Eq. 1).
+//     angle (Eq. 3). Typo in the paper's Eq. 4: its last row, "theta_v1^2 ... v_K theta_vK^2", merges
+//     the h^2 row and the v h^2 row; the latter is v_i theta_vi^2 with each group's own speed v_i
+//     (C_2(v) = B_02 + B_12 v multiplies h^2 in Eq. 1), and both rows are needed (six coefficients).
 //  3. Over all groups: (A0, A1, A2) of Eq. 9, tau = A0 + A1 v T + A2 T, by least squares (QR) on the
 //     groups' (v, T, tau).
 // SI inside: v in m/s (so B_1m and A1 are per m/s; the parameter file in km/h divides them by 3.6).
