@@ -41,8 +41,9 @@ if(TANDEM_WERROR)
   target_compile_options(tandem_warnings INTERFACE -Werror)
 endif()
 if(TANDEM_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
-  add_link_options(-fsanitize=address,undefined)
+  # -fno-sanitize=vptr: UBSan's dynamic-type check needs RTTI, which the real-time core is built without.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize=vptr -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined -fno-sanitize=vptr)
 endif()
 
 # ---- tandem::core: the real-time core (Eigen only, freestanding conventions) ----------------
