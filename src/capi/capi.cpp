@@ -8,6 +8,7 @@
 #include <new>
 #include <string>
 
+#include "tandem/runtime/log.hpp"
 #include "tandem/runtime/runner.hpp"
 
 static_assert(TANDEM_MAX_HUMAN_JOINTS == tandem::kMaxHumanJoints);
@@ -29,18 +30,7 @@ void set_error(const std::string& e) {
 
 tandem::Sample<double> to_sample(const tandem_sample& s) {
   tandem::Sample<double> o;
-  o.t = s.t;
-  o.seq = s.seq;
-  for (int j = 0; j < tandem::kMaxHumanJoints; ++j) {
-    o.human_angle[j] = s.human_angle[j];
-    o.human_velocity[j] = s.human_velocity[j];
-    o.human_accel[j] = s.human_accel[j];
-  }
-  o.thigh_angle = s.thigh_angle;
-  o.load_fz = s.load_fz;
-  o.motor_angle = s.motor_angle;
-  o.motor_velocity = s.motor_velocity;
-  o.estop = s.estop != 0;
+  tandem::runtime::copy_sample_channels(o, s);
   return o;
 }
 }  // namespace

@@ -14,20 +14,7 @@ static_assert(std::is_trivially_copyable_v<LogRecord>);
 static_assert(sizeof(LogHeader) == 256, "LogHeader layout changed: bump kLogVersion");
 static_assert(std::is_trivially_copyable_v<LogHeader>);
 
-void fill_sample(LogRecord& r, const Sample<double>& s) {
-  r.t = s.t;
-  r.seq = s.seq;
-  for (int j = 0; j < kMaxHumanJoints; ++j) {
-    r.human_angle[j] = s.human_angle[j];
-    r.human_velocity[j] = s.human_velocity[j];
-    r.human_accel[j] = s.human_accel[j];
-  }
-  r.thigh_angle = s.thigh_angle;
-  r.load_fz = s.load_fz;
-  r.motor_angle = s.motor_angle;
-  r.motor_velocity = s.motor_velocity;
-  r.estop = s.estop ? 1u : 0u;
-}
+void fill_sample(LogRecord& r, const Sample<double>& s) { copy_sample_channels(r, s); }
 
 void fill_command(LogRecord& r, const Command<double>& c) {
   r.torque = c.torque;
@@ -45,18 +32,7 @@ void fill_command(LogRecord& r, const Command<double>& c) {
 
 Sample<double> sample_of(const LogRecord& r) {
   Sample<double> s;
-  s.t = r.t;
-  s.seq = r.seq;
-  for (int j = 0; j < kMaxHumanJoints; ++j) {
-    s.human_angle[j] = r.human_angle[j];
-    s.human_velocity[j] = r.human_velocity[j];
-    s.human_accel[j] = r.human_accel[j];
-  }
-  s.thigh_angle = r.thigh_angle;
-  s.load_fz = r.load_fz;
-  s.motor_angle = r.motor_angle;
-  s.motor_velocity = r.motor_velocity;
-  s.estop = r.estop != 0;
+  copy_sample_channels(s, r);
   return s;
 }
 

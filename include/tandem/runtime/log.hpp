@@ -64,6 +64,24 @@ struct LogRecord {
   std::uint32_t checksum = 0;     ///< FNV-1a 32 of the 308 bytes before it (set by the writer)
 };
 
+/// Copies the sensor channels between any two sample-shaped structs with the same field names
+/// (Sample<double>, LogRecord, the C ABI's tandem_sample); estop converts between bool and integer.
+template <typename To, typename From>
+void copy_sample_channels(To& dst, const From& src) {
+  dst.t = src.t;
+  dst.seq = src.seq;
+  for (int j = 0; j < kMaxHumanJoints; ++j) {
+    dst.human_angle[j] = src.human_angle[j];
+    dst.human_velocity[j] = src.human_velocity[j];
+    dst.human_accel[j] = src.human_accel[j];
+  }
+  dst.thigh_angle = src.thigh_angle;
+  dst.load_fz = src.load_fz;
+  dst.motor_angle = src.motor_angle;
+  dst.motor_velocity = src.motor_velocity;
+  dst.estop = static_cast<decltype(dst.estop)>(src.estop != 0);
+}
+
 void fill_sample(LogRecord& r, const Sample<double>& s);
 void fill_command(LogRecord& r, const Command<double>& c);
 Sample<double> sample_of(const LogRecord& r);
