@@ -26,4 +26,7 @@ struct RegisterCommand {
 /// install's share/tandem.
 std::string resource_path(const std::string& relative);
 
+/// The command line this process was started with, shell-quoted (for run records and reports).
+const std::string& invocation();
+
 }  // namespace tandem::app

@@ -6,8 +6,15 @@
 #include <map>
 
 #include "command.hpp"
+#include "tandem/io/run_record.hpp"
 
 namespace tandem::app {
+
+namespace {
+std::string g_invocation;
+}
+
+const std::string& invocation() { return g_invocation; }
 
 std::string resource_path(const std::string& relative) {
   namespace fs = std::filesystem;
@@ -20,6 +27,7 @@ std::string resource_path(const std::string& relative) {
 
 int main(int argc, char** argv) {
   using namespace tandem::app;
+  g_invocation = tandem::io::command_line(argc, argv);
   CLI::App app{"tandem: coordination-based control of powered knee prostheses (CLME, MLCM, FSM)"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "tandem 0.1.0");
