@@ -141,4 +141,56 @@ SpeedError speed_error(const std::vector<double>& est, double actual) {
   return r;
 }
 
+CycleTracking per_cycle_tracking(const Eigen::VectorXd& t, const Eigen::VectorXd& est, const Eigen::VectorXd& meas,
+                                 const std::vector<std::pair<double, double>>& cycles) {
+  require(t.size() == est.size() && t.size() == meas.size(), "per_cycle_tracking: sizes differ");
+  check_time(t);
+  CycleTracking r;
+  for (const auto& [t0, t1] : cycles) {
+    Eigen::Index a = -1, b = -1;
+    for (Eigen::Index i = 0; i < t.size(); ++i) {
+      if (t(i) < t0 || t(i) > t1) continue;
+      if (a < 0) a = i;
+      b = i;
+    }
+    if (a < 0 || b - a + 1 < 2) continue;
+    const TrackingError te = tracking_error(est.segment(a, b - a + 1), meas.segment(a, b - a + 1));
+    r.rmse.push_back(te.rmse);
+    r.correlation.push_back(te.correlation);
+  }
+  r.cycles = static_cast<int>(r.rmse.size());
+  r.rmse_mean = mean(r.rmse);
+  r.rmse_sd = sd(r.rmse);
+  r.correlation_mean = mean(r.correlation);
+  return r;
+}
+
+CycleProfile cycle_profile(const Eigen::VectorXd& t, const Eigen::VectorXd& x,
+                           const std::vector<std::pair<double, double>>& cycles, int n) {
+  require(t.size() == x.size() && t.size() >= 2, "cycle_profile: sizes differ or fewer than 2 samples");
+  require(n >= 2, "cycle_profile: n must be >= 2");
+  check_time(t);
+  std::vector<std::pair<double, double>> ok;
+  for (const auto& c : cycles)
+    if (c.first >= t(0) && c.second <= t(t.size() - 1) && c.second > c.first) ok.push_back(c);
+  CycleProfile p;
+  p.cycles = static_cast<int>(ok.size());
+  p.percent = Eigen::VectorXd::LinSpaced(n, 0.0, 100.0);
+  p.rows.resize(p.cycles, n);
+  for (int c = 0; c < p.cycles; ++c)
+    for (int k = 0; k < n; ++k)
+      p.rows(c, k) = interpolate(t, x, ok[static_cast<std::size_t>(c)].first +
+                                           p.percent(k) / 100.0 * (ok[static_cast<std::size_t>(c)].second -
+                                                                   ok[static_cast<std::size_t>(c)].first));
+  p.mean = Eigen::VectorXd::Zero(n);
+  p.sd = Eigen::VectorXd::Zero(n);
+  if (p.cycles > 0) {
+    p.mean = p.rows.colwise().mean().transpose();
+    if (p.cycles > 1)
+      for (int k = 0; k < n; ++k)
+        p.sd(k) = std::sqrt((p.rows.col(k).array() - p.mean(k)).square().sum() / static_cast<double>(p.cycles - 1));
+  }
+  return p;
+}
+
 }  // namespace tandem::eval

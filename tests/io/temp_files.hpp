@@ -34,6 +34,8 @@ class TempDir {
     std::error_code ec;
     std::filesystem::remove_all(dir_, ec);
   }
+  /// The path of `name` inside the folder (nothing is created).
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
   /// Writes `bytes` to a file in the folder and returns its path.
   std::string write(const std::string& name, const std::string& bytes) const {
     const std::string p = (dir_ / name).string();

@@ -70,6 +70,30 @@ struct SpeedError {
 };
 SpeedError speed_error(const std::vector<double>& estimated, double actual);
 
+/// Tracking error of an estimate within each cycle (the samples with t0 <= t <= t1); cycles without
+/// at least 2 samples are skipped. Mean and sample sd over cycles.
+struct CycleTracking {
+  int cycles = 0;
+  double rmse_mean = 0, rmse_sd = 0;
+  double correlation_mean = 0;
+  std::vector<double> rmse, correlation;  ///< per cycle
+};
+CycleTracking per_cycle_tracking(const Eigen::VectorXd& t, const Eigen::VectorXd& estimate,
+                                 const Eigen::VectorXd& measured,
+                                 const std::vector<std::pair<double, double>>& cycles);
+
+/// A signal normalised to the gait cycle: each cycle (t0, t1) resampled at n points 0..100 % by
+/// linear interpolation, then mean and sample sd over cycles at every point (the papers' plots).
+/// Cycles not covered by t are skipped. n >= 2.
+struct CycleProfile {
+  int cycles = 0;
+  Eigen::VectorXd percent;  ///< n points 0..100
+  Eigen::VectorXd mean, sd;
+  Eigen::MatrixXd rows;     ///< cycles x n
+};
+CycleProfile cycle_profile(const Eigen::VectorXd& t, const Eigen::VectorXd& x,
+                           const std::vector<std::pair<double, double>>& cycles, int n = 101);
+
 /// Linear interpolation of (t, x) at time q (clamped to the ends).
 double interpolate(const Eigen::VectorXd& t, const Eigen::VectorXd& x, double q);
 

@@ -1,0 +1,51 @@
+// Recorded trials -> eval::ReplayInputs (docs/replay.md, "Inputs"). Not real-time code: reads files,
+// allocates, throws io::DataError / io::ParamError / std::invalid_argument with the file and problem.
+#pragma once
+
+#include <cmath>
+#include <string>
+
+#include "tandem/eval/replay.hpp"
+#include "tandem/io/params.hpp"
+
+namespace tandem::eval {
+
+struct ReplayTrialOptions {
+  std::string trial;        ///< .csv (angles), .mot / .sto (OpenSim IK), .c3d (Plug-in-Gait)
+  /// Column map (JSON file) of the trial. Default: .csv: time_s, hip_flexion_<l|r>_deg,
+  /// knee_flexion_<l|r>_deg (data/btk_plugingait); .mot: opensim_ik_map(+1) (Rajagopal sign);
+  /// .c3d: plugin_gait_map with suffix "" or "V" and the pelvis tilt when present.
+  std::string map;
+  /// Events: a CSV (time_s, side, event) or a C3D file. Default: the trial's own (C3D), else
+  /// "<stem>_events.csv" beside an "<stem>_angles.csv", else "<id>.c3d" beside an "<id>_ik.mot",
+  /// else detected on the GRF.
+  std::string events;
+  /// Vertical GRF (.mot) and its column map. Default: "<id>_grf.mot" and "<id>_grf_map.json" beside
+  /// an "<id>_ik.mot" (data/schreiber2019_subset). Without GRF the load is synthesised from events.
+  std::string grf, grf_map;
+  char sound_side = 'R';    ///< 'L' or 'R'; the other leg is the prosthetic side
+  /// What the controller's "hip angle" is (parameter file hip_angle_def): with kThighInclination the
+  /// prosthetic-side thigh inclination is hip + pelvis_tilt when the trial has the pelvis tilt.
+  io::HipAngleDef hip_angle_def = io::HipAngleDef::kHipJoint;
+  double velocity_cutoff_hz = 0;   ///< low-pass before differentiation (0: plain central difference)
+  double synth_load_n = 700;       ///< N, stance load of a synthesised load signal
+  double reference_speed = std::nan("");  ///< m/s; overrides the slope of pelvis_tx
+};
+
+/// Reads the trial (and its events / GRF) and prepares the inputs: angles in rad, velocities by
+/// fit::angular_velocity, accelerations by differentiating those, the load, the progression, the
+/// reference speed (option, else the least-squares slope of pelvis_tx), and notes saying what was
+/// synthesised or substituted.
+ReplayInputs load_replay_trial(const ReplayTrialOptions& o);
+
+/// A load signal (N) from events of one side: `amplitude` from each heel strike to the next toe off
+/// with 40 ms linear ramps, 0 in swing, plus a deterministic ripple of about 2 N (a real load cell is
+/// never bit-identical from sample to sample; frozen-cell checks would fire otherwise). Before the
+/// side's first event and after its last the contact state is inferred from that event.
+Eigen::VectorXd synthesise_load(const Eigen::VectorXd& t, const std::vector<GaitEvent>& events, char side,
+                                double amplitude);
+
+/// Least-squares slope of x(t) (m/s for a position in m).
+double slope(const Eigen::VectorXd& t, const Eigen::VectorXd& x);
+
+}  // namespace tandem::eval

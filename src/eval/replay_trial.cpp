@@ -1,0 +1,281 @@
+#include "tandem/eval/replay_trial.hpp"
+
+#include <algorithm>
+#include <filesystem>
+#include <stdexcept>
+
+#include "tandem/fit/gait.hpp"
+#include "tandem/fit/signal.hpp"
+#include "tandem/io/c3d.hpp"
+#include "tandem/io/csv_reader.hpp"
+#include "tandem/io/opensim.hpp"
+
+namespace tandem::eval {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string lower_ext(const std::string& p) {
+  std::string e = fs::path(p).extension().string();
+  for (char& c : e) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return e;
+}
+
+bool ends_with(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+io::ColumnMap default_csv_map() {
+  io::ColumnMap m;
+  m.origin = "built-in angle CSV map (time_s, hip/knee_flexion_<l|r>_deg, flexion positive)";
+  m.time_column = "time_s";
+  m.add("hip_flexion_l_deg", io::Joint::kHip, io::Side::kLeft, io::Quantity::kAngle, io::Unit::kDeg, 1)
+      .add("knee_flexion_l_deg", io::Joint::kKnee, io::Side::kLeft, io::Quantity::kAngle, io::Unit::kDeg, 1)
+      .add("hip_flexion_r_deg", io::Joint::kHip, io::Side::kRight, io::Quantity::kAngle, io::Unit::kDeg, 1)
+      .add("knee_flexion_r_deg", io::Joint::kKnee, io::Side::kRight, io::Quantity::kAngle, io::Unit::kDeg, 1);
+  return m;
+}
+
+std::vector<io::Event> events_from_file(const std::string& path) {
+  std::vector<io::Event> ev;
+  if (lower_ext(path) == ".c3d") {
+    ev = io::read_c3d(path).events;
+  } else {
+    ev = io::read_events_csv(path);
+  }
+  // Data sets that number their strikes (Schreiber 2019: "Foot Strike1", "Foot Strike2").
+  for (auto& e : ev)
+    if (e.label.rfind(io::kFootStrike, 0) == 0) e.label = io::kFootStrike;
+  io::sort_events(ev);
+  return ev;
+}
+
+io::Side to_side(char c) { return c == 'L' ? io::Side::kLeft : io::Side::kRight; }
+
+std::vector<GaitEvent> to_gait_events(const std::vector<io::Event>& ev) {
+  std::vector<GaitEvent> out;
+  for (const auto& e : ev) {
+    if (e.side == io::Side::kNone) continue;
+    GaitEvent g;
+    g.t = e.time;
+    g.side = e.side == io::Side::kLeft ? 'L' : 'R';
+    if (e.label == io::kFootStrike)
+      g.kind = GaitEvent::kHeelStrike;
+    else if (e.label == io::kFootOff)
+      g.kind = GaitEvent::kToeOff;
+    else
+      continue;
+    out.push_back(g);
+  }
+  return out;
+}
+
+Eigen::VectorXd on_grid(const Eigen::VectorXd& t, const Eigen::VectorXd& x, const Eigen::VectorXd& tq) {
+  Eigen::VectorXd out(tq.size());
+  for (Eigen::Index i = 0; i < tq.size(); ++i) out(i) = interpolate(t, x, tq(i));
+  return out;
+}
+
+}  // namespace
+
+double slope(const Eigen::VectorXd& t, const Eigen::VectorXd& x) {
+  if (t.size() != x.size() || t.size() < 2) throw std::invalid_argument("slope: sizes differ or fewer than 2 samples");
+  const Eigen::VectorXd tc = t.array() - t.mean(), xc = x.array() - x.mean();
+  const double d = tc.squaredNorm();
+  if (!(d > 0)) throw std::invalid_argument("slope: constant time");
+  return tc.dot(xc) / d;
+}
+
+Eigen::VectorXd synthesise_load(const Eigen::VectorXd& t, const std::vector<GaitEvent>& events, char side,
+                                double amplitude) {
+  std::vector<GaitEvent> ev;
+  for (const auto& e : events)
+    if (e.side == side) ev.push_back(e);
+  std::sort(ev.begin(), ev.end(), [](const GaitEvent& a, const GaitEvent& b) { return a.t < b.t; });
+  const double ramp = 0.04;
+  Eigen::VectorXd f(t.size());
+  std::size_t k = 0;  // first event after t(i)
+  for (Eigen::Index i = 0; i < t.size(); ++i) {
+    const double ti = t(i);
+    while (k < ev.size() && ev[k].t <= ti) ++k;
+    double w = 0;
+    if (ev.empty()) {
+      w = 0;
+    } else if (k == 0) {  // before the first event: stance if the first event is a toe off
+      w = ev[0].kind == GaitEvent::kToeOff ? std::clamp((ev[0].t - ti) / ramp, 0.0, 1.0) : 0.0;
+    } else {
+      const GaitEvent& prev = ev[k - 1];
+      if (prev.kind == GaitEvent::kHeelStrike) {
+        w = std::min(1.0, (ti - prev.t) / ramp);
+        if (k < ev.size() && ev[k].kind == GaitEvent::kToeOff) w = std::min(w, (ev[k].t - ti) / ramp);
+        w = std::clamp(w, 0.0, 1.0);
+      }
+    }
+    const double kk = static_cast<double>(i);
+    f(i) = amplitude * w + 1.5 * std::sin(0.7 * kk) + 0.5 * std::cos(2.3 * kk);
+  }
+  return f;
+}
+
+ReplayInputs load_replay_trial(const ReplayTrialOptions& o) {
+  if (o.sound_side != 'L' && o.sound_side != 'R') throw std::invalid_argument("sound side: expected L or R");
+  const char pros = o.sound_side == 'L' ? 'R' : 'L';
+  const io::Side ss = to_side(o.sound_side), ps = to_side(pros);
+  const std::string ext = lower_ext(o.trial);
+  ReplayInputs in;
+  in.source = o.trial;
+  in.prosthetic_side = pros;
+
+  io::Trial tr;
+  Eigen::VectorXd pelvis_tx;
+  std::string auto_events, auto_grf, auto_grf_map;
+  const fs::path tp(o.trial);
+  const std::string stem = tp.stem().string(), dir = tp.parent_path().string();
+  auto beside = [&](const std::string& name) { return (fs::path(dir) / name).string(); };
+  if (ext == ".csv") {
+    tr = io::read_csv(o.trial, o.map.empty() ? default_csv_map() : io::load_column_map(o.map));
+    if (ends_with(stem, "_angles")) auto_events = beside(stem.substr(0, stem.size() - 7) + "_events.csv");
+  } else if (ext == ".mot" || ext == ".sto") {
+    const io::StorageFile f = io::read_storage(o.trial);
+    tr = io::storage_to_trial(f, o.map.empty() ? io::opensim_ik_map(+1) : io::load_column_map(o.map));
+    for (std::size_t c = 0; c < f.table.names.size(); ++c)
+      if (f.table.names[c] == "pelvis_tx") pelvis_tx = f.table.data.col(static_cast<Eigen::Index>(c));
+    if (ends_with(stem, "_ik")) {
+      const std::string id = stem.substr(0, stem.size() - 3);
+      auto_events = beside(id + ".c3d");
+      auto_grf = beside(id + "_grf.mot");
+      auto_grf_map = beside(id + "_grf_map.json");
+    }
+  } else if (ext == ".c3d") {
+    const io::C3dFile f = io::read_c3d(o.trial);
+    if (!o.map.empty()) {
+      tr = io::c3d_to_trial(f, io::load_column_map(o.map));
+    } else {
+      const std::string suffix = f.point_index("LHipAngles") >= 0 ? "" : "V";
+      const bool pelvis = f.point_index("LPelvisAngles" + suffix) >= 0 || f.point_index("LPelvisAngles") >= 0;
+      io::ColumnMap m = io::plugin_gait_map(suffix, false);
+      if (pelvis) {
+        const std::string pl = f.point_index("LPelvisAngles" + suffix) >= 0 ? "LPelvisAngles" + suffix : "LPelvisAngles";
+        m.add(pl + ".X", io::Joint::kPelvisTilt, io::Side::kNone, io::Quantity::kAngle, io::Unit::kAuto, -1);
+      }
+      tr = io::c3d_to_trial(f, m);
+    }
+    for (auto& e : tr.events)
+      if (e.label.rfind(io::kFootStrike, 0) == 0) e.label = io::kFootStrike;
+  } else {
+    throw io::DataError(o.trial + ": unknown trial format '" + ext + "' (expected .csv, .mot, .sto or .c3d)");
+  }
+  io::validate(tr);
+  in.t = tr.time;
+  const double d2r = kPi<double> / 180.0;
+  (void)d2r;
+
+  // Angles and their derivatives.
+  auto vel = [&](const Eigen::VectorXd& x) { return fit::angular_velocity(in.t, x, o.velocity_cutoff_hz); };
+  in.sound_hip = tr.get(io::Joint::kHip, ss).values;
+  in.sound_knee = tr.get(io::Joint::kKnee, ss).values;
+  in.knee = tr.get(io::Joint::kKnee, ps).values;
+  auto given_velocity = [&](io::Joint j, io::Side s, const Eigen::VectorXd& angle) {
+    if (const io::Channel* c = tr.find(j, s, io::Quantity::kVelocity)) return Eigen::VectorXd(c->values);
+    return vel(angle);
+  };
+  in.sound_hip_velocity = given_velocity(io::Joint::kHip, ss, in.sound_hip);
+  in.sound_knee_velocity = given_velocity(io::Joint::kKnee, ss, in.sound_knee);
+  in.knee_velocity = given_velocity(io::Joint::kKnee, ps, in.knee);
+  in.sound_hip_accel = fit::derivative(in.t, in.sound_hip_velocity);
+  in.sound_knee_accel = fit::derivative(in.t, in.sound_knee_velocity);
+  const std::string vnote = o.velocity_cutoff_hz > 0
+                                ? "velocities: zero-phase low-pass at " + std::to_string(o.velocity_cutoff_hz) +
+                                      " Hz then central differences (offline; a device differentiates causally)"
+                                : "velocities: central differences of the recorded angles (offline, non-causal; a "
+                                  "device differentiates causally or has gyroscopes)";
+  in.notes.push_back(vnote);
+
+  // The MLCM "hip angle".
+  if (const io::Channel* th = tr.find(io::Joint::kThigh, ps)) {
+    in.thigh = th->values;
+    in.notes.push_back("MLCM hip input: the trial's thigh inclination (" + th->source + ")");
+  } else {
+    const Eigen::VectorXd hip = tr.get(io::Joint::kHip, ps).values;
+    const io::Channel* tilt = tr.find(io::Joint::kPelvisTilt, io::Side::kNone);
+    if (o.hip_angle_def == io::HipAngleDef::kThighInclination && tilt) {
+      in.thigh = fit::thigh_inclination(hip, tilt->values);
+      in.notes.push_back("MLCM hip input: thigh inclination = prosthetic-side hip joint angle + pelvis tilt "
+                         "(motion capture; the paper uses a thigh IMU)");
+    } else {
+      in.thigh = hip;
+      if (o.hip_angle_def == io::HipAngleDef::kThighInclination)
+        in.notes.push_back("MLCM hip input: the hip JOINT angle stands in for the thigh inclination the parameters "
+                           "expect (the trial has no pelvis tilt): they differ by the pelvis tilt (a few degrees)");
+      else
+        in.notes.push_back("MLCM hip input: prosthetic-side hip joint angle");
+    }
+  }
+
+  // Events.
+  std::vector<io::Event> ev = tr.events;
+  std::string ev_source = ev.empty() ? "" : o.trial;
+  if (!o.events.empty()) {
+    ev = events_from_file(o.events);
+    ev_source = o.events;
+  } else if (ev.empty() && !auto_events.empty() && fs::exists(auto_events)) {
+    ev = events_from_file(auto_events);
+    ev_source = auto_events;
+  }
+
+  // Load: GRF of the prosthetic side, else synthesised from its events.
+  const std::string grf = !o.grf.empty() ? o.grf : (fs::exists(auto_grf) ? auto_grf : "");
+  bool have_load = false;
+  if (!grf.empty()) {
+    const std::string gmap = !o.grf_map.empty() ? o.grf_map : auto_grf_map;
+    if (gmap.empty() || !fs::exists(gmap))
+      throw io::DataError(grf + ": a GRF file needs a column map naming its left and right vertical force (--grf-map)");
+    io::Trial g = io::read_opensim(grf, io::load_column_map(gmap));
+    io::validate(g);
+    if (ev.empty()) {
+      fit::ContactParams cp;
+      cp.on_n = 50;
+      cp.off_n = 20;
+      ev = fit::events_from_grf(g, cp);
+      ev_source = grf + " (detected: hysteresis 50/20 N)";
+    }
+    const io::Channel& fz = g.get(io::Joint::kGrf, ps, io::Quantity::kForce);
+    Eigen::VectorXd f = fz.values;
+    const double rate = g.rate(), target = tr.rate();
+    if (fit::is_uniform(g.time) && rate > 1.25 * target) f = fit::lowpass(f, rate, 0.4 * target);
+    in.load = on_grid(g.time, f, in.t);
+    have_load = true;
+    in.notes.push_back("load: vertical GRF of the prosthetic side from " + grf +
+                       " (force plates: zero where the foot is off the plates, even in stance)");
+  }
+  in.events = to_gait_events(ev);
+  if (!ev_source.empty()) in.notes.push_back("events: " + ev_source);
+  else in.notes.push_back("events: none (no cycle metrics)");
+  if (!have_load) {
+    in.load = synthesise_load(in.t, in.events, pros, o.synth_load_n);
+    bool any = false;
+    for (const auto& e : in.events) any = any || e.side == pros;
+    in.notes.push_back(any ? "load: SYNTHESISED from the prosthetic side's heel strikes and toe offs (" +
+                                 std::to_string(static_cast<int>(o.synth_load_n)) +
+                                 " N in stance, 40 ms ramps, 2 N ripple): the trial has no load signal"
+                           : "load: none (no events of the prosthetic side): no heel strikes for MLCM / FSM");
+  }
+
+  // Progression and reference speed.
+  if (pelvis_tx.size() == in.t.size()) {
+    in.progression = pelvis_tx;
+    in.notes.push_back("progression: pelvis_tx of the IK file");
+  }
+  if (std::isfinite(o.reference_speed)) {
+    in.reference_speed = o.reference_speed;
+    in.notes.push_back("reference speed: given, " + std::to_string(o.reference_speed) + " m/s");
+  } else if (in.progression.size() >= 2) {
+    in.reference_speed = std::abs(slope(in.t, in.progression));
+    in.notes.push_back("reference speed: least-squares slope of pelvis_tx over the trial");
+  }
+  in.validate();
+  return in;
+}
+
+}  // namespace tandem::eval
