@@ -1,6 +1,7 @@
 # tandem: the two commands of the README, on a fresh Debian 12 machine (as root, apt reachable):
 #   make demo   set up everything (apt packages, configure, build) and run the main job on bundled data
 #   make test   set up everything and run the whole test suite (also under ASan + UBSan)
+#   make report replay the presets over bundled recordings and render build/report/index.html (docs/replay.md)
 #   make firmware  cross-build the core for a Cortex-M4F, run it on QEMU (netduinoplus2), compare with
 #                  the host float build, print sizes and instructions per step (docs/firmware.md)
 # Both are idempotent and fast when nothing changed.
@@ -12,7 +13,7 @@ CMAKE_FLAGS  ?=
 GENERATOR    := $(shell command -v ninja >/dev/null 2>&1 && echo "-G Ninja")
 SETUP_STAMP  := $(BUILD)/.setup-$(shell cat scripts/setup.sh | cksum | cut -d' ' -f1)
 
-.PHONY: all setup configure build demo test test-release test-asan bench firmware clean
+.PHONY: all setup configure build demo test test-release test-asan bench report firmware clean
 
 all: build
 
@@ -51,6 +52,14 @@ test: test-release test-asan
 
 bench: build
 	./$(BUILD)/bench/tandem_bench
+
+REPORT_RUNS := clme_motion3 mlcm_motion3 fsm_motion3 mlcm_schreiber
+report: build
+	./$(BUILD)/tandem replay --params params/clme/vallery2009_level.json --trial data/btk_plugingait/PiG_Motion3_FF_angles.csv --sound-side r --out $(BUILD)/runs/clme_motion3
+	./$(BUILD)/tandem replay --params params/mlcm/lv2024_subject1.json --trial data/btk_plugingait/PiG_Motion3_FF.c3d --sound-side r --out $(BUILD)/runs/mlcm_motion3
+	./$(BUILD)/tandem replay --params params/fsm/default_knee.json --trial data/btk_plugingait/PiG_Motion3_FF_angles.csv --sound-side r --out $(BUILD)/runs/fsm_motion3
+	./$(BUILD)/tandem replay --params params/mlcm/lv2024_subject1.json --trial data/schreiber2019_subset/2014001_C4_05_ik.mot --sound-side r --out $(BUILD)/runs/mlcm_schreiber
+	./$(BUILD)/tandem report $(addprefix $(BUILD)/runs/,$(REPORT_RUNS)) --out $(BUILD)/report
 
 firmware: $(BUILD)/CMakeCache.txt
 	cmake --build $(BUILD) -j $(JOBS) --target tandem_fwref tandem_fw_data
