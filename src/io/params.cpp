@@ -124,7 +124,8 @@ LoadedClme<S> load_clme(const std::string& path) {
     const Field st = mapping;
     auto v = [&](const char* key, int n) {
       const std::vector<double> x = st[key].vec(static_cast<std::size_t>(n));
-      return Eigen::Map<const Eigen::VectorXd>(x.data(), n) * ang;
+      // evaluated here: an expression over the Map would outlive x (heap-use-after-free under ASan)
+      return Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(x.data(), n) * ang);
     };
     m.mean_h = v("mean_h", m.inputs()).template cast<S>();
     m.std_h = v("std_h", m.inputs()).template cast<S>();
