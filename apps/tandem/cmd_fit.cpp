@@ -1,8 +1,8 @@
 // `tandem fit <method>`: training of a coordination mapping from recorded gait, writing a parameter
-// file and a report. Methods: `mlcm` (paper 2, docs/training.md).
+// file and a report. Methods: `clme` (paper 1) and `mlcm` (paper 2); docs/training.md.
 //
-// Adding a method (e.g. `clme`): write a `FitMethod setup_<method>(CLI::App& fit)` that adds its
-// sub-subcommand to `fit` and returns the action, and list it in kFitMethods below.
+// Adding a method: write a `FitMethod setup_<method>(CLI::App& fit)` that adds its sub-subcommand
+// to `fit` and returns the action, and list it in kFitMethods below.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -13,7 +13,10 @@
 #include <unistd.h>
 
 #include "command.hpp"
+#include "tandem/eval/clme_training.hpp"
+#include "tandem/fit/cross_validation.hpp"
 #include "tandem/fit/mlcm_fit.hpp"
+#include "tandem/io/manifest.hpp"
 #include "tandem/io/mlcm_groups.hpp"
 #include "tandem/io/params_mlcm.hpp"
 
@@ -64,6 +67,7 @@ struct MlcmOptions {
   std::string hip_angle_def;
   int lag_subdivisions = 1;
   bool no_lag_model = false;
+  bool cv = false;
   bool json = false;
 };
 
@@ -109,6 +113,12 @@ int run_fit_mlcm(const MlcmOptions& o) {
   Progress bar("lag search");
   fo.progress = [&bar](std::size_t d, std::size_t n) { bar(d, n); };
   const fit::MlcmFitResult r = fit::fit_mlcm(groups, ranges, fo);
+  fit::MlcmCvResult cv;
+  if (o.cv) {
+    Progress cvbar("leave-one-group-out");
+    fo.progress = [&cvbar](std::size_t d, std::size_t n) { cvbar(d, n); };
+    cv = fit::cross_validate_mlcm(groups, ranges, fo);
+  }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   std::string source = "tandem fit mlcm on " + o.input + " (" + std::to_string(groups.size()) +
@@ -142,6 +152,20 @@ int run_fit_mlcm(const MlcmOptions& o) {
     j["lag_model"] = {{"fitted", r.lag_fitted}, {"A0_s", r.lag.a0}, {"A1_s_per_m", r.lag.a1},
                       {"A1_per_kmh", r.lag.a1 / 3.6}, {"A2", r.lag.a2}, {"rmse_s", r.lag_rmse_s}};
     j["rmse_deg"] = r.rmse_deg;
+    if (o.cv) {
+      nlohmann::json jc;
+      for (const auto& g : cv.groups)
+        jc["groups"].push_back({{"label", g.label},
+                               {"speed_ms", g.speed_ms},
+                               {"period_s", g.period_s},
+                               {"lag_eq9_s", g.lag_s},
+                               {"rmse_deg", g.rmse_deg},
+                               {"correlation", g.correlation}});
+      jc["rmse_deg"] = cv.rmse_deg;
+      jc["rmse_deg_interior"] = cv.rmse_deg_interior;
+      jc["scheme"] = "leave-one-group-out; held-out knee = training Phi on the hip lagged by the training Eq. 9";
+      j["cross_validation"] = jc;
+    }
     j["seconds"] = seconds;
     std::printf("%s\n", j.dump(2).c_str());
     return 0;
@@ -160,6 +184,17 @@ int run_fit_mlcm(const MlcmOptions& o) {
               r.lag_fitted ? "fitted" : "template, not fitted", r.lag.a0, r.lag.a1 / 3.6, r.lag.a1, r.lag.a2,
               r.lag_rmse_s);
   std::printf("  knee RMSE of the mapping over all groups: %.2f deg; %.3f s\n", r.rmse_deg, seconds);
+  if (o.cv) {
+    std::printf("\n  Leave-one-group-out: each group's knee predicted by the fit on the other groups (their Phi, and\n"
+                "  the lag of their Eq. 9 at this group's v and T; %s)\n",
+                o.no_lag_model ? "Eq. 9 from the template" : "Eq. 9 refitted per fold");
+    std::printf("  %-10s %7s %6s %9s %8s %9s\n", "group", "v m/s", "T s", "Eq.9 s", "r", "RMSE deg");
+    for (const auto& g : cv.groups)
+      std::printf("  %-10s %7.3f %6.3f %9.4f %8.4f %9.2f\n", g.label.c_str(), g.speed_ms, g.period_s, g.lag_s,
+                  g.correlation, g.rmse_deg);
+    std::printf("  cross-validated knee RMSE: %.2f deg over all groups, %.2f deg without the lowest and highest speed\n",
+                cv.rmse_deg, cv.rmse_deg_interior);
+  }
   if (!o.output.empty()) std::printf("  wrote %s\n", o.output.c_str());
   return 0;
 }
@@ -210,6 +245,8 @@ FitAction setup_mlcm(CLI::App& fit) {
       ->check(CLI::Range(1, 100))
       ->capture_default_str();
   s->add_flag("--no-lag-model", o->no_lag_model, "Do not fit Eq. 9; keep the template's A0, A1, A2");
+  s->add_flag("--cv", o->cv,
+              "Also cross-validate: leave one group out, predict its knee from its hip with the other groups' fit");
   s->add_flag("--json", o->json, "Machine-readable output");
   return [o, s]() -> int {
     if (!s->parsed()) return -1;
@@ -225,9 +262,234 @@ FitAction setup_mlcm(CLI::App& fit) {
   };
 }
 
+// ---- fit clme ---------------------------------------------------------------------------------
+
+struct ClmeOptions {
+  std::string manifest;
+  std::vector<std::string> trials, subjects, maps;
+  std::string side, activity;
+  std::string tmpl = "params/clme/vallery2009_level.json";
+  double process_noise_deg = 0;  // deg^2/s^3, 0: the template's
+  double velocity_cutoff_hz = 0;
+  std::string output;
+  std::string name = "clme_fit";
+  bool no_cv = false;
+  bool json = false;
+};
+
+bool valid_label(const std::string& s) {
+  if (s.empty() || s.size() > 64 || !(s[0] >= 'a' && s[0] <= 'z')) return false;
+  for (char c : s)
+    if (!((c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_')) return false;
+  return true;
+}
+
+nlohmann::json scores_json(const eval::ClmeScores& s) {
+  return {{"samples", s.samples},
+          {"rmse_angle_deg", s.rmse_angle_deg},
+          {"rmse_velocity_degps", s.rmse_velocity_degps},
+          {"r_angle", s.r_angle},
+          {"r_velocity", s.r_velocity},
+          {"samples_with_faults", s.samples_with_faults}};
+}
+
+int run_fit_clme(const ClmeOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  // Which trials: a manifest, or repeated --trial with --subject (one each, or one for all) and --map.
+  io::TrialManifest man;
+  if (!o.manifest.empty()) {
+    man = io::read_trial_manifest(o.manifest);
+  } else {
+    if (o.subjects.size() != 1 && o.subjects.size() != o.trials.size())
+      throw std::invalid_argument("fit clme: give one --subject per --trial (" + std::to_string(o.trials.size()) +
+                                  " trials, " + std::to_string(o.subjects.size()) + " subjects), or one for all");
+    if (o.maps.size() != 1 && o.maps.size() != o.trials.size())
+      throw std::invalid_argument("fit clme: give one --map for all trials or one per --trial");
+    for (std::size_t i = 0; i < o.trials.size(); ++i) {
+      io::TrialSpec s;
+      s.file = o.trials[i];
+      s.subject = o.subjects[o.subjects.size() == 1 ? 0 : i];
+      if (s.subject.empty()) throw std::invalid_argument("fit clme: --subject: expected a non-empty id");
+      s.map = o.maps[o.maps.size() == 1 ? 0 : i];
+      s.name = s.file.substr(s.file.find_last_of('/') + 1);
+      man.trials.push_back(s);
+    }
+  }
+  const std::string side_name = !o.side.empty() ? o.side : man.prosthetic_side;
+  if (side_name.empty())
+    throw std::invalid_argument("fit clme: give --prosthetic-side left|right|both (or \"prosthetic_side\" in the manifest)");
+  const eval::ProstheticSide side = eval::parse_prosthetic_side(side_name);
+  const std::string activity = !o.activity.empty() ? o.activity : !man.activity.empty() ? man.activity : "level";
+  if (!valid_label(activity))
+    throw std::invalid_argument("fit clme: activity: expected a label such as level, stair_ascent, stair_descent "
+                                "(lower case, digits, _), got \"" + activity + "\"");
+  if (!(o.velocity_cutoff_hz >= 0)) throw std::invalid_argument("fit clme: --velocity-cutoff: expected >= 0 Hz");
+  if (!(o.process_noise_deg >= 0)) throw std::invalid_argument("fit clme: --process-noise: expected > 0");
+
+  const std::string tmpl = resource_path(o.tmpl);
+  const io::LoadedClme<double> base = io::load_clme<double>(tmpl);
+
+  std::vector<fit::ClmeTrialData> data;
+  {
+    Progress bar("reading trials");
+    for (std::size_t i = 0; i < man.trials.size(); ++i) {
+      const io::TrialSpec& s = man.trials[i];
+      const io::Trial tr = io::read_gait_trial(s.file, io::resolve_column_map(s.map));
+      for (auto& d : eval::clme_trial_data(tr, s.subject, s.name, side, o.velocity_cutoff_hz)) data.push_back(std::move(d));
+      bar(i + 1, man.trials.size());
+    }
+  }
+  eval::ClmeTrainingOptions to;
+  to.process_noise = deg2rad(deg2rad(o.process_noise_deg));
+  to.cross_validate = !o.no_cv;
+  Progress cvbar("leave-one-subject-out");
+  to.progress = [&cvbar](std::size_t d, std::size_t n) { cvbar(d, n); };
+  const eval::ClmeTrainingResult r = eval::train_clme(data, base.params, to);
+
+  std::string subjects;
+  for (const auto& s : r.subjects) subjects += (subjects.empty() ? "" : ",") + s;
+  const std::string source = "tandem fit clme (BLUE, Vallery et al. Eq. 2-6; R from the regression residuals) on " +
+                             std::to_string(man.trials.size()) + " trials (" + (o.manifest.empty() ? "--trial" : o.manifest) +
+                             ") of subjects " + subjects + "; prosthetic side " + side_name +
+                             "; velocities by central differences" +
+                             (o.velocity_cutoff_hz > 0 ? " after a " + std::to_string(o.velocity_cutoff_hz) + " Hz low-pass" : "") +
+                             "; untrained fields (q, limits, safe state, controller) from " + o.tmpl;
+  if (!o.output.empty()) {
+    io::ClmeFileMeta meta;
+    meta.name = o.name;
+    meta.source = source;
+    meta.activity = activity;
+    meta.hip_angle_def = io::HipAngleDef::kHipJoint;
+    meta.inputs = {"sound_hip", "sound_knee"};
+    meta.outputs = {"prosthetic_knee"};
+    meta.unit = io::AngleUnit::kDeg;
+    eval::write_clme_params(o.output, r.params, meta);
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  const double r2d = 180.0 / kPi<double>;
+  const Eigen::MatrixXd K = r.params.mapping.K;
+  const Eigen::VectorXd k = Eigen::VectorXd(r.params.mapping.k) * r2d;
+  const Eigen::MatrixXd R = Eigen::MatrixXd(r.params.kalman[0].R) * r2d * r2d;
+  const double q = r.params.kalman[0].process_noise * r2d * r2d;
+  if (o.json) {
+    nlohmann::json j;
+    j["trials"] = man.trials.size();
+    j["directions"] = data.size();
+    j["subjects"] = r.subjects;
+    j["prosthetic_side"] = side_name;
+    j["activity"] = activity;
+    j["template"] = o.tmpl;
+    j["output"] = o.output.empty() ? nlohmann::json(nullptr) : nlohmann::json(o.output);
+    j["inputs"] = {"sound_hip", "sound_knee"};
+    j["K"] = nlohmann::json::array();
+    for (Eigen::Index i = 0; i < K.rows(); ++i) {
+      nlohmann::json row = nlohmann::json::array();
+      for (Eigen::Index c = 0; c < K.cols(); ++c) row.push_back(K(i, c));
+      j["K"].push_back(row);
+    }
+    j["k_deg"] = {k(0), k(1)};
+    j["measurement_noise_deg"] = {{R(0, 0), R(0, 1)}, {R(1, 0), R(1, 1)}};
+    j["process_noise_deg2_s3"] = q;
+    j["in_sample"] = {{"raw", scores_json(r.in_sample_raw)}, {"kalman", scores_json(r.in_sample_kalman)}};
+    for (const auto& t : r.in_sample_trials)
+      j["in_sample"]["trials"].push_back(
+          {{"name", t.name}, {"subject", t.subject}, {"raw", scores_json(t.raw)}, {"kalman", scores_json(t.kalman)}});
+    if (r.cross_validated) {
+      nlohmann::json c;
+      c["scheme"] = "leave-one-subject-out";
+      c["raw"] = scores_json(r.cv_raw);
+      c["kalman"] = scores_json(r.cv_kalman);
+      for (const auto& t : r.cv_trials)
+        c["trials"].push_back(
+            {{"name", t.name}, {"subject", t.subject}, {"raw", scores_json(t.raw)}, {"kalman", scores_json(t.kalman)}});
+      j["cross_validation"] = c;
+    } else {
+      j["cross_validation"] = nullptr;
+    }
+    j["seconds"] = seconds;
+    std::printf("%s\n", j.dump(2).c_str());
+    return 0;
+  }
+  std::printf("tandem fit clme: %zu trials (%zu sound->prosthetic directions, %zu samples) of %zu subjects; "
+              "prosthetic side %s; activity %s\n",
+              man.trials.size(), data.size(), r.fit.samples, r.subjects.size(), side_name.c_str(), activity.c_str());
+  std::printf("  Eq. 1: (knee, dknee) = K (hip, knee, dhip, dknee)_sound + k\n");
+  std::printf("  K = [%9.4f %9.4f %9.4f s %9.4f s]   k = %9.2f deg\n", K(0, 0), K(0, 1), K(0, 2), K(0, 3), k(0));
+  std::printf("      [%7.3f/s %7.3f/s %9.4f   %9.4f  ]       %9.2f deg/s\n", K(1, 0), K(1, 1), K(1, 2), K(1, 3), k(1));
+  std::printf("  Kalman R (residual covariance) = [[%.2f, %.2f], [%.2f, %.2f]] deg^2, deg^2/s, deg^2/s^2;"
+              " q = %.4g deg^2/s^3 (%s)\n",
+              R(0, 0), R(0, 1), R(1, 0), R(1, 1), q, o.process_noise_deg > 0 ? "--process-noise" : "template");
+  std::printf("\n  %-34s %8s %10s %8s %12s %8s %7s\n", "prosthetic knee", "samples", "angle deg", "r", "vel deg/s", "r",
+              "faulty");
+  auto line = [](const char* what, const eval::ClmeScores& s, bool kf) {
+    std::printf("  %-34s %8zu %10.2f %8.3f %12.1f %8.3f %7s\n", what, s.samples, s.rmse_angle_deg, s.r_angle,
+                s.rmse_velocity_degps, s.r_velocity, kf ? std::to_string(s.samples_with_faults).c_str() : "-");
+  };
+  line("in-sample, raw regression (Eq. 1)", r.in_sample_raw, false);
+  line("in-sample, Kalman-filtered", r.in_sample_kalman, true);
+  if (r.cross_validated) {
+    line("leave-one-subject-out, raw", r.cv_raw, false);
+    line("leave-one-subject-out, Kalman", r.cv_kalman, true);
+    std::printf("\n  held-out trials (fit on the other subjects):\n  %-44s %10s %10s %12s %12s\n", "trial", "raw deg",
+                "KF deg", "raw deg/s", "KF deg/s");
+    for (const auto& t : r.cv_trials)
+      std::printf("  %-44s %10.2f %10.2f %12.1f %12.1f\n", (t.subject + " " + t.name).c_str(), t.raw.rmse_angle_deg,
+                  t.kalman.rmse_angle_deg, t.raw.rmse_velocity_degps, t.kalman.rmse_velocity_degps);
+  } else {
+    std::printf("  (no cross-validation: %s)\n", o.no_cv ? "--no-cv" : "one subject only");
+  }
+  std::printf("\n  %.3f s\n", seconds);
+  if (!o.output.empty()) std::printf("  wrote %s\n", o.output.c_str());
+  return 0;
+}
+
+FitAction setup_clme(CLI::App& fit) {
+  auto o = std::make_shared<ClmeOptions>();
+  CLI::App* s = fit.add_subcommand(
+      "clme", "Fit CLME (Vallery et al., BLUE of Eq. 2-6): sound hip and knee -> prosthetic knee, Kalman noise from "
+              "the residuals; in-sample and leave-one-subject-out report (docs/training.md)");
+  auto* mf = s->add_option("--manifest", o->manifest,
+                           "JSON manifest of the trials: {\"trials\": [{\"subject\", \"file\", \"map\"}, ...]} "
+                           "(docs/training.md)");
+  auto* tr = s->add_option("--trial", o->trials,
+                           "A trial file (.csv/.txt, .mot/.sto, .c3d); repeat for several, each with its --subject");
+  mf->excludes(tr);
+  s->add_option("--subject", o->subjects, "Subject id of each --trial, in the same order (or one for all)");
+  s->add_option("--map", o->maps,
+                "Column map of the --trial files: a JSON map file, or builtin:opensim_ik:+1 | builtin:opensim_ik:-1 | "
+                "builtin:plugin_gait[:SUFFIX]; one for all or one per --trial");
+  s->add_option("--prosthetic-side", o->side,
+                "Which knee is estimated: left, right, or both (each trial used in both directions)");
+  s->add_option("--activity", o->activity,
+                "Activity label written to the file: level, stair_ascent, stair_descent, ... (default: the "
+                "manifest's, else level)");
+  s->add_option("--template", o->tmpl,
+                "CLME parameter file giving the untrained fields (process noise q, limits, safe state, controller)")
+      ->capture_default_str();
+  s->add_option("--process-noise", o->process_noise_deg,
+                "Kalman process noise q, deg^2/s^3 (default: the template's)");
+  s->add_option("--velocity-cutoff", o->velocity_cutoff_hz,
+                "Low-pass (zero-phase Butterworth) before differentiating the angles, Hz (0: plain central "
+                "difference); files' own velocity columns are used as they are")
+      ->capture_default_str();
+  s->add_option("--output", o->output,
+                "Parameter file to write (validated, re-read by load_clme, then renamed into place; nothing on error)");
+  s->add_option("--name", o->name, "\"name\" of the written parameter file")->capture_default_str();
+  s->add_flag("--no-cv", o->no_cv, "Skip leave-one-subject-out (done by default with >= 2 subjects)");
+  s->add_flag("--json", o->json, "Machine-readable output");
+  return [o, s]() -> int {
+    if (!s->parsed()) return -1;
+    if (o->manifest.empty() && o->trials.empty()) throw std::invalid_argument("fit clme: give --manifest or --trial");
+    if (!o->manifest.empty() && (!o->subjects.empty() || !o->maps.empty()))
+      throw std::invalid_argument("fit clme: --subject and --map go with --trial; a manifest names them per trial");
+    return run_fit_clme(*o);
+  };
+}
+
 // ---- fit ---------------------------------------------------------------------------------------
 
-constexpr FitMethod kFitMethods[] = {&setup_mlcm};
+constexpr FitMethod kFitMethods[] = {&setup_clme, &setup_mlcm};
 
 const RegisterCommand reg("fit", [](CLI::App& app) -> std::function<int()> {
   CLI::App* fit = app.add_subcommand("fit", "Train a coordination mapping from recorded gait and write a parameter file");

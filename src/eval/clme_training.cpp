@@ -1,0 +1,239 @@
+#include "tandem/eval/clme_training.hpp"
+
+#include <filesystem>
+#include <stdexcept>
+#include <system_error>
+
+#include "tandem/eval/offline.hpp"
+#include "tandem/fit/gait.hpp"
+
+namespace tandem::eval {
+
+namespace {
+
+Eigen::VectorXd velocity_of(const io::Trial& t, io::Joint j, io::Side s, double cutoff_hz) {
+  if (const io::Channel* v = t.find(j, s, io::Quantity::kVelocity)) return v->values;
+  return fit::angular_velocity(t.time, t.get(j, s).values, cutoff_hz);
+}
+
+fit::ClmeTrialData one_direction(const io::Trial& t, const std::string& subject, const std::string& name,
+                                 io::Side prosthetic, double cutoff_hz) {
+  const io::Side sound = prosthetic == io::Side::kLeft ? io::Side::kRight : io::Side::kLeft;
+  fit::ClmeTrialData d;
+  d.subject = subject;
+  d.name = name + (prosthetic == io::Side::kLeft ? " (knee l from r)" : " (knee r from l)");
+  d.t = t.time;
+  const Eigen::Index n = t.time.size();
+  d.H.resize(n, 4);
+  d.H.col(0) = t.get(io::Joint::kHip, sound).values;
+  d.H.col(1) = t.get(io::Joint::kKnee, sound).values;
+  d.H.col(2) = velocity_of(t, io::Joint::kHip, sound, cutoff_hz);
+  d.H.col(3) = velocity_of(t, io::Joint::kKnee, sound, cutoff_hz);
+  d.P.resize(n, 2);
+  d.P.col(0) = t.get(io::Joint::kKnee, prosthetic).values;
+  d.P.col(1) = velocity_of(t, io::Joint::kKnee, prosthetic, cutoff_hz);
+  if (!d.H.allFinite() || !d.P.allFinite()) throw io::DataError(t.source + ": non-finite hip or knee sample");
+  return d;
+}
+
+ClmeScores scores_of(const Eigen::MatrixXd& pred, const Eigen::MatrixXd& truth, std::size_t faulty) {
+  const fit::PredictionScores s = fit::score_prediction(pred, truth);
+  ClmeScores c;
+  c.rmse_angle_deg = rad2deg(s.rmse(0));
+  c.rmse_velocity_degps = rad2deg(s.rmse(1));
+  c.r_angle = s.correlation(0);
+  c.r_velocity = s.correlation(1);
+  c.samples = s.samples;
+  c.samples_with_faults = faulty;
+  return c;
+}
+
+// Prediction and truth of the prosthetic knee (joint 0): columns angle, velocity.
+struct KneeRows {
+  Eigen::MatrixXd raw, kalman, truth;
+  std::size_t faulty = 0;
+};
+
+KneeRows run_one(const ClmeParams<double>& p, const fit::ClmeTrialData& t) {
+  const int np = p.mapping.n_prosthetic;
+  const ClmeOfflineResult r = run_clme_offline(p, t.t, t.H);
+  KneeRows k;
+  const Eigen::Index n = t.t.size();
+  k.raw.resize(n, 2);
+  k.kalman.resize(n, 2);
+  k.truth.resize(n, 2);
+  k.raw << r.raw.col(0), r.raw.col(np);
+  k.kalman << r.filtered.col(0), r.filtered.col(np);
+  k.truth << t.P.col(0), t.P.col(np);
+  k.faulty = static_cast<std::size_t>((r.faults.array() != 0).count());
+  return k;
+}
+
+}  // namespace
+
+ProstheticSide parse_prosthetic_side(const std::string& s) {
+  if (s == "left") return ProstheticSide::kLeft;
+  if (s == "right") return ProstheticSide::kRight;
+  if (s == "both") return ProstheticSide::kBoth;
+  throw std::invalid_argument("prosthetic side: expected left, right or both, got \"" + s + "\"");
+}
+
+std::vector<fit::ClmeTrialData> clme_trial_data(const io::Trial& trial, const std::string& subject,
+                                                const std::string& name, ProstheticSide side, double velocity_cutoff_hz) {
+  std::vector<fit::ClmeTrialData> out;
+  if (side == ProstheticSide::kRight || side == ProstheticSide::kBoth)
+    out.push_back(one_direction(trial, subject, name, io::Side::kRight, velocity_cutoff_hz));
+  if (side == ProstheticSide::kLeft || side == ProstheticSide::kBoth)
+    out.push_back(one_direction(trial, subject, name, io::Side::kLeft, velocity_cutoff_hz));
+  return out;
+}
+
+ClmeParams<double> clme_params_from_fit(const ClmeParams<double>& base, const fit::ClmeFitResult& f) {
+  const ClmeMapping<double>& m = f.mapping;
+  const ClmeMapping<double>& b = base.mapping;
+  if (m.n_human != b.n_human || m.n_prosthetic != b.n_prosthetic || m.input_order != b.input_order ||
+      m.output_order != b.output_order)
+    throw std::invalid_argument("the fitted layout (" + std::to_string(m.n_human) + " human joints, " +
+                                std::to_string(m.n_prosthetic) + " prosthetic) differs from the template's (" +
+                                std::to_string(b.n_human) + ", " + std::to_string(b.n_prosthetic) + ")");
+  ClmeParams<double> p = base;
+  p.mapping = m;
+  for (int j = 0; j < m.n_prosthetic; ++j) p.kalman[j].R = f.residual_cov[static_cast<std::size_t>(j)];
+  const Status st = p.configure();
+  if (!st.ok()) throw std::invalid_argument(std::string("fitted CLME parameters: ") + st.error);
+  return p;
+}
+
+ClmeTrialScores score_clme_trial(const ClmeParams<double>& p, const fit::ClmeTrialData& t) {
+  const KneeRows k = run_one(p, t);
+  ClmeTrialScores s;
+  s.name = t.name;
+  s.subject = t.subject;
+  s.raw = scores_of(k.raw, k.truth, 0);
+  s.kalman = scores_of(k.kalman, k.truth, k.faulty);
+  return s;
+}
+
+void score_clme_trials(const ClmeParams<double>& p, const std::vector<fit::ClmeTrialData>& trials,
+                       const std::vector<std::size_t>& which, ClmeScores& raw, ClmeScores& kalman,
+                       std::vector<ClmeTrialScores>* per_trial) {
+  std::vector<KneeRows> rows;
+  Eigen::Index n = 0;
+  std::size_t faulty = 0;
+  for (std::size_t i : which) {
+    rows.push_back(run_one(p, trials.at(i)));
+    n += rows.back().truth.rows();
+    faulty += rows.back().faulty;
+    if (per_trial) {
+      ClmeTrialScores s;
+      s.name = trials[i].name;
+      s.subject = trials[i].subject;
+      s.raw = scores_of(rows.back().raw, rows.back().truth, 0);
+      s.kalman = scores_of(rows.back().kalman, rows.back().truth, rows.back().faulty);
+      per_trial->push_back(s);
+    }
+  }
+  Eigen::MatrixXd R(n, 2), K(n, 2), T(n, 2);
+  n = 0;
+  for (const KneeRows& k : rows) {
+    R.middleRows(n, k.raw.rows()) = k.raw;
+    K.middleRows(n, k.raw.rows()) = k.kalman;
+    T.middleRows(n, k.raw.rows()) = k.truth;
+    n += k.raw.rows();
+  }
+  raw = scores_of(R, T, 0);
+  kalman = scores_of(K, T, faulty);
+}
+
+ClmeTrainingResult train_clme(const std::vector<fit::ClmeTrialData>& trials, const ClmeParams<double>& base_in,
+                              const ClmeTrainingOptions& o) {
+  if (trials.empty()) throw std::invalid_argument("fit clme: no trials");
+  ClmeParams<double> base = base_in;
+  if (o.process_noise != 0) {
+    if (!(o.process_noise > 0)) throw std::invalid_argument("process noise: expected a number > 0");
+    for (int j = 0; j < base.mapping.n_prosthetic; ++j) base.kalman[j].process_noise = o.process_noise;
+  }
+  fit::ClmeLayout layout;
+  layout.n_human = base.mapping.n_human;
+  layout.n_prosthetic = base.mapping.n_prosthetic;
+  layout.input_order = base.mapping.input_order;
+  layout.output_order = base.mapping.output_order;
+
+  ClmeTrainingResult r;
+  r.subjects = fit::subjects_of(trials);
+  r.fit = fit::fit_clme_trials(trials, layout);
+  r.params = clme_params_from_fit(base, r.fit);
+  std::vector<std::size_t> all(trials.size());
+  for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
+  score_clme_trials(r.params, trials, all, r.in_sample_raw, r.in_sample_kalman, &r.in_sample_trials);
+
+  if (o.cross_validate && r.subjects.size() >= 2) {
+    r.cross_validated = true;
+    r.loso = fit::loso_clme(trials, layout, o.progress);
+    // Kalman runs of every fold's parameters on its held-out trials; pooled like the raw figures.
+    std::vector<fit::ClmeTrialData> ordered;
+    std::vector<ClmeParams<double>> fold_params;
+    std::vector<std::size_t> fold_of;
+    for (std::size_t f = 0; f < r.loso.folds.size(); ++f) {
+      fold_params.push_back(clme_params_from_fit(base, r.loso.folds[f].fit));
+      for (std::size_t i : r.loso.folds[f].test) {
+        ordered.push_back(trials[i]);
+        fold_of.push_back(f);
+      }
+    }
+    std::vector<KneeRows> rows;
+    Eigen::Index n = 0;
+    std::size_t faulty = 0;
+    for (std::size_t i = 0; i < ordered.size(); ++i) {
+      rows.push_back(run_one(fold_params[fold_of[i]], ordered[i]));
+      n += rows.back().truth.rows();
+      faulty += rows.back().faulty;
+      ClmeTrialScores s;
+      s.name = ordered[i].name;
+      s.subject = ordered[i].subject;
+      s.raw = scores_of(rows.back().raw, rows.back().truth, 0);
+      s.kalman = scores_of(rows.back().kalman, rows.back().truth, rows.back().faulty);
+      r.cv_trials.push_back(s);
+    }
+    Eigen::MatrixXd R(n, 2), K(n, 2), T(n, 2);
+    n = 0;
+    for (const KneeRows& k : rows) {
+      R.middleRows(n, k.raw.rows()) = k.raw;
+      K.middleRows(n, k.raw.rows()) = k.kalman;
+      T.middleRows(n, k.raw.rows()) = k.truth;
+      n += k.raw.rows();
+    }
+    r.cv_raw = scores_of(R, T, 0);
+    r.cv_kalman = scores_of(K, T, faulty);
+  }
+  return r;
+}
+
+void write_clme_params(const std::string& path, const ClmeParams<double>& p_in, const io::ClmeFileMeta& meta) {
+  namespace fs = std::filesystem;
+  ClmeParams<double> p = p_in;
+  const Status st = p.configure();
+  if (!st.ok()) throw std::invalid_argument(path + ": not written: " + st.error);
+  const fs::path target(path);
+  if (target.filename().empty()) throw std::invalid_argument(path + ": not a file name");
+  if (fs::is_directory(target)) throw std::invalid_argument(path + ": is a directory");
+  fs::path tmp = target;
+  tmp += ".partial~";
+  std::error_code ec;
+  try {
+    io::save_clme(tmp.string(), p, meta);
+    (void)io::load_clme<double>(tmp.string());
+    (void)io::load_clme<float>(tmp.string());
+  } catch (...) {
+    fs::remove(tmp, ec);
+    throw;
+  }
+  fs::rename(tmp, target, ec);
+  if (ec) {
+    std::error_code ec2;
+    fs::remove(tmp, ec2);
+    throw io::ParamError(path + ": cannot write file: " + ec.message());
+  }
+}
+
+}  // namespace tandem::eval
