@@ -122,7 +122,8 @@ LoadedClme<S> load_clme(const std::string& path) {
             .template cast<S>();
   if (mapping.has("mean_h")) {
     const Field st = mapping;
-    auto v = [&](const char* key, int n) {
+    // Returns a vector, not the lazy product: that would refer to x after it is destroyed.
+    auto v = [&](const char* key, int n) -> Eigen::VectorXd {
       const std::vector<double> x = st[key].vec(static_cast<std::size_t>(n));
       return Eigen::Map<const Eigen::VectorXd>(x.data(), n) * ang;
     };

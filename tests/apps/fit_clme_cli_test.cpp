@@ -1,0 +1,167 @@
+// `tandem fit clme` end to end: a CSV with a column map generated from the paper's level mapping ->
+// parameter file -> load_clme recovers K and k; the vendored Schreiber manifest with --json (leave-
+// one-subject-out); every error path exits non-zero with exactly one line on stderr and leaves no
+// output file (and an existing one untouched).
+#ifdef TANDEM_CLI
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <string>
+
+#include "io/temp_files.hpp"
+#include "tandem/io/params.hpp"
+#include "test_util.hpp"
+
+namespace tandem {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CliRun {
+  int rc;
+  std::string out, err;
+};
+
+CliRun run_cli(const test::TempDir& dir, const std::string& args) {
+  const std::string o = dir.write("stdout.txt", ""), e = dir.write("stderr.txt", "");
+  const int rc = std::system((std::string(TANDEM_CLI) + " " + args + " >" + o + " 2>" + e).c_str());
+  return {rc, test::slurp(o), test::slurp(e)};
+}
+
+int lines(const std::string& s) {
+  int n = 0;
+  for (char c : s) n += c == '\n';
+  return n;
+}
+
+// time, left hip/knee angles and velocities, right knee angle and velocity (deg, deg/s), 100 Hz;
+// the right knee = Eq. 1 with the paper's level K, k (Appendix) + 0.3 deg / 3 deg/s noise.
+std::string generated_csv(unsigned seed, double w) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> nd(0.0, 1.0);
+  const double K[2][4] = {{-0.05, 0.105, -0.125, 0.012}, {18.481, 7.911, -1.78, 0.67}};
+  const double k[2] = {21.73, -573.82};
+  std::string s = "t,hip_l,knee_l,hip_vel_l,knee_vel_l,knee_r,knee_vel_r\n";
+  char buf[256];
+  for (int i = 0; i < 2000; ++i) {
+    const double x = 0.01 * i;
+    const double h[4] = {10 + 25 * std::cos(w * x), 25 + 30 * std::sin(w * x + 0.8) + 8 * std::sin(2 * w * x),
+                         -25 * w * std::sin(w * x), 30 * w * std::cos(w * x + 0.8) + 16 * w * std::cos(2 * w * x)};
+    double p[2];
+    for (int r = 0; r < 2; ++r) p[r] = k[r] + K[r][0] * h[0] + K[r][1] * h[1] + K[r][2] * h[2] + K[r][3] * h[3];
+    p[0] += 0.3 * nd(rng);
+    p[1] += 3.0 * nd(rng);
+    std::snprintf(buf, sizeof buf, "%.2f,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", x, h[0], h[1], h[2], h[3], p[0], p[1]);
+    s += buf;
+  }
+  return s;
+}
+
+const char* kMap = R"({"time": {"column": "t", "unit": "s"}, "columns": {
+  "hip_l": {"joint": "hip", "side": "left", "unit": "deg", "sign": 1},
+  "knee_l": {"joint": "knee", "side": "left", "unit": "deg", "sign": 1},
+  "hip_vel_l": {"joint": "hip", "side": "left", "quantity": "velocity", "unit": "deg/s", "sign": 1},
+  "knee_vel_l": {"joint": "knee", "side": "left", "quantity": "velocity", "unit": "deg/s", "sign": 1},
+  "knee_r": {"joint": "knee", "side": "right", "unit": "deg", "sign": 1},
+  "knee_vel_r": {"joint": "knee", "side": "right", "quantity": "velocity", "unit": "deg/s", "sign": 1}}})";
+
+TEST(FitClmeCli, CsvWithColumnMapToParameterFileRecoversThePaperMapping) {
+  test::TempDir dir;
+  const std::string a = dir.write("a.csv", generated_csv(1, 2 * 3.14159265358979 / 1.1));
+  const std::string b = dir.write("b.csv", generated_csv(2, 2 * 3.14159265358979 / 1.0));
+  const std::string map = dir.write("map.json", kMap);
+  const std::string out = (fs::path(a).parent_path() / "fit.json").string();
+  EXPECT_EQ(run_cli(dir, "fit clme --help").rc, 0);
+  const CliRun r = run_cli(dir, "fit clme --trial " + a + " --subject s1 --trial " + b + " --subject s2 --map " + map +
+                                 " --prosthetic-side right --activity stair_descent --name gen --output " + out);
+  ASSERT_EQ(r.rc, 0) << r.err;
+  EXPECT_NE(r.out.find("leave-one-subject-out, raw"), std::string::npos) << r.out;
+  const io::LoadedClme<double> got = io::load_clme<double>(out);
+  const Eigen::MatrixXd K = got.params.mapping.K;
+  Eigen::MatrixXd Kp(2, 4);
+  Kp << -0.05, 0.105, -0.125, 0.012, 18.481, 7.911, -1.78, 0.67;
+  EXPECT_LT((K.row(0) - Kp.row(0)).cwiseAbs().maxCoeff(), 2e-3);
+  EXPECT_LT((K.row(1) - Kp.row(1)).cwiseAbs().maxCoeff(), 2e-2);
+  EXPECT_NEAR(rad2deg(got.params.mapping.k(0)), 21.73, 0.05);
+  EXPECT_NEAR(rad2deg(got.params.mapping.k(1)), -573.82, 0.5);
+  // R = the noise: 0.3^2 deg^2 and 3^2 (deg/s)^2
+  EXPECT_NEAR(got.params.kalman[0].R(0, 0) / (deg2rad(1.0) * deg2rad(1.0)), 0.09, 0.01);
+  EXPECT_NEAR(got.params.kalman[0].R(1, 1) / (deg2rad(1.0) * deg2rad(1.0)), 9.0, 1.0);
+  EXPECT_EQ(got.info.activity, "stair_descent");
+  EXPECT_EQ(got.info.name, "gen");
+  EXPECT_NE(io::load_controller<float>(out), nullptr);
+}
+
+TEST(FitClmeCli, VendoredSchreiberManifestJsonReportsLeaveOneSubjectOut) {
+  test::TempDir dir;
+  const CliRun r = run_cli(dir, "fit clme --manifest " + test::repo_path("data/schreiber2019_subset/manifest.json") +
+                                 " --prosthetic-side right --json");
+  ASSERT_EQ(r.rc, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["subjects"].size(), 5u);
+  EXPECT_EQ(j["trials"], 8);
+  EXPECT_EQ(j["in_sample"]["raw"]["samples"], 437);
+  ASSERT_TRUE(j["cross_validation"].is_object());
+  EXPECT_EQ(j["cross_validation"]["trials"].size(), 8u);
+  EXPECT_GE(j["cross_validation"]["raw"]["rmse_angle_deg"].get<double>(), j["in_sample"]["raw"]["rmse_angle_deg"].get<double>());
+  EXPECT_NEAR(j["cross_validation"]["raw"]["rmse_angle_deg"].get<double>(), 19.60, 0.01);  // as the library test
+  EXPECT_TRUE(r.err.empty()) << r.err;  // no progress bar without a terminal
+}
+
+TEST(FitClmeCli, ErrorsExitNonZeroWithOneLineAndWriteNothing) {
+  test::TempDir dir;
+  const std::string csv = dir.write("a.csv", generated_csv(1, 5.7));
+  const std::string map = dir.write("map.json", kMap);
+  std::string bad_map = kMap;
+  bad_map.replace(bad_map.find("\"sign\": 1"), 9, "\"sign\": 2");
+  const std::string badmap = dir.write("badmap.json", bad_map);
+  std::string miss = kMap;
+  miss.replace(miss.find("\"knee_r\""), 8, "\"knee_rr\"");
+  const std::string missmap = dir.write("missmap.json", miss);
+  const std::string manifest = dir.write("m.json", R"({"trials": [{"subject": "a", "file": "a.csv", "mapp": "map.json"}]})");
+  const std::string out = (fs::path(csv).parent_path() / "out.json").string();
+  const std::string keep = dir.write("keep.json", "previous\n");
+  const std::string ok = " --subject s --map " + map + " --prosthetic-side right";
+  struct Case {
+    std::string args, fragment;
+  };
+  const Case cases[] = {
+      {"--trial " + csv + ".missing" + ok, "no such file"},
+      {"--trial " + csv + " --subject s --map " + badmap + " --prosthetic-side right", "sign"},
+      {"--trial " + csv + " --subject s --map " + missmap + " --prosthetic-side right", "knee_rr"},
+      {"--trial " + csv + " --subject s --map " + map + " --prosthetic-side middle", "left, right or both"},
+      {"--trial " + csv + " --subject s --map " + map, "--prosthetic-side"},
+      {"--trial " + csv + " --map " + map + " --prosthetic-side right", "--subject"},
+      {"--trial " + csv + ok + " --activity 'Stair Up'", "activity"},
+      {"--trial " + csv + ok + " --template " + csv, "a.csv"},
+      {"--trial " + csv + " --subject s --map builtin:nope --prosthetic-side right", "unknown built-in map"},
+      {"--manifest " + manifest + " --prosthetic-side right", "unknown key"},
+      {"--trial " + csv + ok + " --velocity-cutoff -1", "velocity-cutoff"},
+  };
+  for (const Case& c : cases) {
+    for (const std::string& target : {out, keep}) {
+      const CliRun r = run_cli(dir, "fit clme " + c.args + " --output " + target);
+      EXPECT_NE(r.rc, 0) << c.args;
+      EXPECT_EQ(lines(r.err), 1) << c.args << "\n" << r.err;
+      EXPECT_EQ(r.err.rfind("tandem: error: ", 0), 0u) << r.err;
+      EXPECT_NE(r.err.find(c.fragment), std::string::npos) << c.args << "\n" << r.err;
+      EXPECT_TRUE(r.out.empty()) << r.out;
+    }
+    EXPECT_FALSE(fs::exists(out)) << c.args;
+    EXPECT_EQ(test::slurp(keep), "previous\n") << c.args;
+  }
+  // One subject: no cross-validation, said so, still a valid file.
+  const CliRun r = run_cli(dir, "fit clme --trial " + csv + ok + " --output " + out);
+  EXPECT_EQ(r.rc, 0) << r.err;
+  EXPECT_NE(r.out.find("no cross-validation: one subject only"), std::string::npos) << r.out;
+  EXPECT_TRUE(fs::exists(out));
+}
+
+}  // namespace
+}  // namespace tandem
+#endif
