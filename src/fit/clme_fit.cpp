@@ -1,6 +1,7 @@
 #include "tandem/fit/clme_fit.hpp"
 
 #include <Eigen/Cholesky>
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -34,30 +35,43 @@ ClmeFitResult fit_clme(const Eigen::MatrixXd& H, const Eigen::MatrixXd& P, int n
   ClmeFitResult r;
   r.samples = static_cast<std::size_t>(N);
   const double dof = static_cast<double>(N - 1);
-  // Means and standard deviations (Eq. 2, 3).
+  // Three passes over the data in blocks of rows, without N-row temporaries (1e6 samples: tens of ms,
+  // docs/training.md): (1) the means; (2) the covariance of the centred data Z = (H P) - mean, as
+  // sum Z^T Z; (3) the residuals E of the fitted mapping, for R, RMSE and correlation.
+  constexpr Eigen::Index kBlock = 4096;
   const Eigen::VectorXd mean_h = H.colwise().mean().transpose();
   const Eigen::VectorXd mean_p = P.colwise().mean().transpose();
-  const Eigen::MatrixXd Hc = H.rowwise() - mean_h.transpose();
-  const Eigen::MatrixXd Pc = P.rowwise() - mean_p.transpose();
-  const Eigen::VectorXd std_h = (Hc.colwise().squaredNorm() / dof).cwiseSqrt().transpose();
-  const Eigen::VectorXd std_p = (Pc.colwise().squaredNorm() / dof).cwiseSqrt().transpose();
+  Eigen::MatrixXd G = Eigen::MatrixXd::Zero(nin + nout, nin + nout);
+  {
+    Eigen::MatrixXd Z(kBlock, nin + nout);
+    for (Eigen::Index r0 = 0; r0 < N; r0 += kBlock) {
+      const Eigen::Index b = std::min(kBlock, N - r0);
+      Z.topLeftCorner(b, nin) = H.middleRows(r0, b).rowwise() - mean_h.transpose();
+      Z.topRightCorner(b, nout) = P.middleRows(r0, b).rowwise() - mean_p.transpose();
+      G.noalias() += Z.topRows(b).transpose() * Z.topRows(b);
+    }
+  }
+  const Eigen::MatrixXd Sigma = G / dof;
+  // Means and standard deviations (Eq. 2, 3).
+  const Eigen::VectorXd std_h = Sigma.diagonal().head(nin).cwiseSqrt();
+  const Eigen::VectorXd std_p = Sigma.diagonal().tail(nout).cwiseSqrt();
   for (Eigen::Index i = 0; i < nin; ++i)
     require(std_h(i) > 1e-12 * (1.0 + std::abs(mean_h(i))),
             "human data column " + std::to_string(i) + " is constant (zero standard deviation)");
   for (Eigen::Index i = 0; i < nout; ++i)
     require(std_p(i) > 1e-12 * (1.0 + std::abs(mean_p(i))),
             "prosthetic data column " + std::to_string(i) + " is constant (zero standard deviation)");
-  const Eigen::MatrixXd Xh = Hc * std_h.cwiseInverse().asDiagonal();
-  const Eigen::MatrixXd Xp = Pc * std_p.cwiseInverse().asDiagonal();
-  // Covariances of the normalised data and C (Eq. 5), by a solve.
-  r.M_hh = (Xh.transpose() * Xh) / dof;
-  r.M_hp = (Xh.transpose() * Xp) / dof;
+  // Covariances of the normalised data x_h, x_p (Eq. 2, 3) and C (Eq. 5), by a solve.
+  const Eigen::VectorXd ih = std_h.cwiseInverse(), ip = std_p.cwiseInverse();
+  r.M_hh = ih.asDiagonal() * Sigma.topLeftCorner(nin, nin) * ih.asDiagonal();
+  r.M_hp = ih.asDiagonal() * Sigma.topRightCorner(nin, nout) * ip.asDiagonal();
+  r.M_hh = (0.5 * (r.M_hh + r.M_hh.transpose())).eval();
   Eigen::LDLT<Eigen::MatrixXd> ldlt(r.M_hh);
   require(ldlt.info() == Eigen::Success && ldlt.isPositive() && ldlt.vectorD().minCoeff() > 1e-12,
           "M_hh is singular: the human inputs are linearly dependent");
   r.C = ldlt.solve(r.M_hp).transpose();
   // Eq. (6)
-  const Eigen::MatrixXd K = std_p.asDiagonal() * r.C * std_h.cwiseInverse().asDiagonal();
+  const Eigen::MatrixXd K = std_p.asDiagonal() * r.C * ih.asDiagonal();
   const Eigen::VectorXd k = -K * mean_h + mean_p;
 
   ClmeMapping<double>& m = r.mapping;
@@ -72,18 +86,42 @@ ClmeFitResult fit_clme(const Eigen::MatrixXd& H, const Eigen::MatrixXd& P, int n
   m.mean_p = mean_p;
   m.std_p = std_p;
 
-  // Residuals -> Kalman measurement noise per prosthetic joint; fit quality per output.
-  const Eigen::MatrixXd E = apply_clme(m, H) - P;
-  r.rmse = (E.colwise().squaredNorm() / static_cast<double>(N)).cwiseSqrt().transpose();
-  const Eigen::MatrixXd Yc = (P + E).rowwise() - (P + E).colwise().mean();
+  // Residuals E = estimate - P -> Kalman measurement noise per prosthetic joint; fit quality per
+  // output. Accumulated: sum E, sum E E^T, sum (Y - mean_p) * Pc and sum (Y - mean_p)^2 per column
+  // (Y = P + E the estimate, Pc = P - mean_p).
+  Eigen::VectorXd sum_e = Eigen::VectorXd::Zero(nout), sum_yp = Eigen::VectorXd::Zero(nout),
+                  sum_yy = Eigen::VectorXd::Zero(nout);
+  Eigen::MatrixXd sum_ee = Eigen::MatrixXd::Zero(nout, nout);
+  {
+    Eigen::MatrixXd Eb(kBlock, nout), Yb(kBlock, nout), Pb(kBlock, nout);
+    const Eigen::MatrixXd Kt = K.transpose();
+    for (Eigen::Index r0 = 0; r0 < N; r0 += kBlock) {
+      const Eigen::Index b = std::min(kBlock, N - r0);
+      Yb.topRows(b).noalias() = H.middleRows(r0, b) * Kt;
+      Yb.topRows(b).rowwise() += (k - mean_p).transpose();       // Y - mean_p
+      Pb.topRows(b) = P.middleRows(r0, b).rowwise() - mean_p.transpose();
+      Eb.topRows(b) = Yb.topRows(b) - Pb.topRows(b);               // Y - P
+      sum_e += Eb.topRows(b).colwise().sum().transpose();
+      sum_ee.noalias() += Eb.topRows(b).transpose() * Eb.topRows(b);
+      sum_yp += Yb.topRows(b).cwiseProduct(Pb.topRows(b)).colwise().sum().transpose();
+      sum_yy += Yb.topRows(b).colwise().squaredNorm().transpose();
+    }
+  }
+  const double n = static_cast<double>(N);
+  r.rmse = (sum_ee.diagonal() / n).cwiseSqrt();
+  const Eigen::VectorXd mean_e = sum_e / n;  // ~0 (least squares with an intercept)
   r.correlation.resize(nout);
-  for (Eigen::Index i = 0; i < nout; ++i)
-    r.correlation(i) = Yc.col(i).dot(Pc.col(i)) / std::sqrt(Yc.col(i).squaredNorm() * Pc.col(i).squaredNorm());
-  const Eigen::MatrixXd Ec = E.rowwise() - E.colwise().mean();
+  for (Eigen::Index i = 0; i < nout; ++i) {
+    // centre Y on its own mean mean_p + mean_e; sum Pc = 0
+    const double syy = sum_yy(i) - n * mean_e(i) * mean_e(i);
+    r.correlation(i) = sum_yp(i) / std::sqrt(syy * G(nin + i, nin + i));
+  }
+  const Eigen::MatrixXd Sc = (sum_ee - n * mean_e * mean_e.transpose()) / dof;  // covariance of E - mean(E)
   for (int j = 0; j < n_prosthetic; ++j) {
-    Eigen::MatrixXd Ej(N, output_order);
-    for (int d = 0; d < output_order; ++d) Ej.col(d) = Ec.col(d * n_prosthetic + j);
-    r.residual_cov.push_back((Ej.transpose() * Ej) / dof);
+    Eigen::MatrixXd Rj(output_order, output_order);
+    for (int d = 0; d < output_order; ++d)
+      for (int e = 0; e < output_order; ++e) Rj(d, e) = Sc(d * n_prosthetic + j, e * n_prosthetic + j);
+    r.residual_cov.push_back(Rj);
   }
   return r;
 }

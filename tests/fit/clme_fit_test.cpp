@@ -71,3 +71,34 @@ TEST(ClmeFit, RejectsBadData) {
 
 }  // namespace
 }  // namespace tandem::fit
+
+namespace tandem::fit {
+namespace {
+
+// fit_clme accumulates its statistics in blocks of rows; over several blocks (N = 9001 > 2 x 4096)
+// its RMSE, correlation and residual covariance equal the direct formulas on the whole residual.
+TEST(ClmeFit, BlockedStatisticsEqualDirectComputationOverSeveralBlocks) {
+  std::mt19937 rng(9);
+  std::normal_distribution<double> nd(0.0, 1.0);
+  const int N = 9001;
+  Eigen::MatrixXd H(N, 4), P(N, 2);
+  for (int i = 0; i < N; ++i) {
+    const double x = 0.01 * i;
+    H.row(i) << 0.3 * std::sin(x) + 0.2, 0.5 + 0.4 * std::cos(1.3 * x), 0.3 * std::cos(x), -0.52 * std::sin(1.3 * x);
+    P.row(i) << 0.6 + 0.5 * H(i, 1) - 0.1 * H(i, 2) + 0.05 * nd(rng), 3.0 * H(i, 0) + 0.4 * H(i, 3) + 0.3 * nd(rng);
+  }
+  const ClmeFitResult r = fit_clme(H, P, 2, 2, 1, 2);
+  const Eigen::MatrixXd Y = apply_clme(r.mapping, H), E = Y - P;
+  const Eigen::MatrixXd Ec = E.rowwise() - E.colwise().mean();
+  const Eigen::MatrixXd R = Ec.transpose() * Ec / (N - 1.0);
+  EXPECT_LT((r.residual_cov[0] - R).cwiseAbs().maxCoeff(), 1e-12 * R.cwiseAbs().maxCoeff());
+  for (int c = 0; c < 2; ++c) {
+    EXPECT_NEAR(r.rmse(c), std::sqrt(E.col(c).squaredNorm() / N), 1e-12);
+    const Eigen::VectorXd a = Y.col(c).array() - Y.col(c).mean(), b = P.col(c).array() - P.col(c).mean();
+    EXPECT_NEAR(r.correlation(c), a.dot(b) / std::sqrt(a.squaredNorm() * b.squaredNorm()), 1e-12);
+  }
+  EXPECT_NEAR(r.mapping.std_h(1), std::sqrt((H.col(1).array() - H.col(1).mean()).square().sum() / (N - 1.0)), 1e-14);
+}
+
+}  // namespace
+}  // namespace tandem::fit
