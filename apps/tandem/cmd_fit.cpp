@@ -324,7 +324,7 @@ int run_fit_clme(const ClmeOptions& o) {
     throw std::invalid_argument("fit clme: activity: expected a label such as level, stair_ascent, stair_descent "
                                 "(lower case, digits, _), got \"" + activity + "\"");
   if (!(o.velocity_cutoff_hz >= 0)) throw std::invalid_argument("fit clme: --velocity-cutoff: expected >= 0 Hz");
-  if (!(o.process_noise_deg >= 0)) throw std::invalid_argument("fit clme: --process-noise: expected > 0");
+  if (!(o.process_noise_deg >= 0)) throw std::invalid_argument("fit clme: --process-noise: expected a number > 0 (deg^2/s^3)");
 
   const std::string tmpl = resource_path(o.tmpl);
   const io::LoadedClme<double> base = io::load_clme<double>(tmpl);

@@ -113,6 +113,28 @@ TEST(FitClmeCli, VendoredSchreiberManifestJsonReportsLeaveOneSubjectOut) {
   EXPECT_TRUE(r.err.empty()) << r.err;  // no progress bar without a terminal
 }
 
+// Two readers, one recording: the Plug-in-Gait C3D (built-in map, angle points) and the CSV exported
+// from it (JSON column map) give the same mapping (the CSV holds 6 significant digits).
+TEST(FitClmeCli, C3dAndItsExportedCsvGiveTheSameMapping) {
+  test::TempDir dir;
+  const CliRun a = run_cli(dir, "fit clme --trial " + test::repo_path("data/btk_plugingait/PiG_Motion3_FF.c3d") +
+                                    " --subject a --map builtin:plugin_gait:V --prosthetic-side right --json");
+  const CliRun b = run_cli(dir, "fit clme --trial " + test::repo_path("data/btk_plugingait/PiG_Motion3_FF_angles.csv") +
+                                    " --subject a --map " + test::repo_path("data/btk_plugingait/angles_map.json") +
+                                    " --prosthetic-side right --json");
+  ASSERT_EQ(a.rc, 0) << a.err;
+  ASSERT_EQ(b.rc, 0) << b.err;
+  const nlohmann::json ja = nlohmann::json::parse(a.out), jb = nlohmann::json::parse(b.out);
+  EXPECT_EQ(ja["in_sample"]["raw"]["samples"], 293);  // the C3D's 293 frames
+  EXPECT_EQ(jb["in_sample"]["raw"]["samples"], 293);
+  for (int r = 0; r < 2; ++r) {
+    for (int c = 0; c < 4; ++c)
+      EXPECT_NEAR(ja["K"][r][c].get<double>(), jb["K"][r][c].get<double>(), 1e-4 * (1 + std::abs(ja["K"][r][c].get<double>())));
+    EXPECT_NEAR(ja["k_deg"][r].get<double>(), jb["k_deg"][r].get<double>(), 1e-3);
+  }
+  EXPECT_TRUE(ja["cross_validation"].is_null());  // one subject
+}
+
 TEST(FitClmeCli, ErrorsExitNonZeroWithOneLineAndWriteNothing) {
   test::TempDir dir;
   const std::string csv = dir.write("a.csv", generated_csv(1, 5.7));
