@@ -217,6 +217,8 @@ void write_clme_params(const std::string& path, const ClmeParams<double>& p_in, 
   const fs::path target(path);
   if (target.filename().empty()) throw std::invalid_argument(path + ": not a file name");
   if (fs::is_directory(target)) throw std::invalid_argument(path + ": is a directory");
+  if (!target.parent_path().empty() && !fs::is_directory(target.parent_path()))
+    throw std::invalid_argument(path + ": folder " + target.parent_path().string() + " does not exist");
   fs::path tmp = target;
   tmp += ".partial~";
   std::error_code ec;

@@ -165,6 +165,12 @@ TEST(FitClmeCli, ErrorsExitNonZeroWithOneLineAndWriteNothing) {
       {"--manifest " + manifest + " --prosthetic-side right", "unknown key"},
       {"--trial " + csv + ok + " --velocity-cutoff -1", "velocity-cutoff"},
   };
+  {
+    const CliRun r = run_cli(dir, "fit clme --trial " + csv + ok + " --output " + csv + ".nodir/out.json");
+    EXPECT_NE(r.rc, 0);
+    EXPECT_EQ(lines(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find("does not exist"), std::string::npos) << r.err;
+  }
   for (const Case& c : cases) {
     for (const std::string& target : {out, keep}) {
       const CliRun r = run_cli(dir, "fit clme " + c.args + " --output " + target);
