@@ -98,11 +98,28 @@ if(NOT TANDEM_CORE_ONLY)
         target_link_libraries(tandem_runtime PUBLIC tandem_sim Threads::Threads PRIVATE nlohmann_json::nlohmann_json)
       endif()
       if(EXISTS ${PROJECT_SOURCE_DIR}/include/tandem/${lib})
-        install(DIRECTORY include/tandem/${lib} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/tandem)
+        # walker.hpp belongs to tandem::sim_mujoco, which is not installed (below)
+        install(DIRECTORY include/tandem/${lib} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/tandem
+                PATTERN "walker.hpp" EXCLUDE)
       endif()
       list(APPEND TANDEM_EXPORTED_TARGETS tandem_${lib})
     endif()
   endforeach()
+
+  # ---- tandem::sim_mujoco: the level-2 planar walker, only when MuJoCo is found ---------------
+  # Debian's mujoco CMake config needs libqhull-dev and libgl-dev (scripts/setup.sh). Built for the
+  # tests, benchmarks and apps of this tree only: not installed, not in the exported package (so
+  # find_package(tandem) never needs MuJoCo).
+  find_package(mujoco CONFIG QUIET)
+  if(mujoco_FOUND AND TARGET tandem_sim)
+    file(GLOB TANDEM_SIM_MUJOCO_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/sim_mujoco/*.cpp)
+    add_library(tandem_sim_mujoco STATIC ${TANDEM_SIM_MUJOCO_SOURCES})
+    add_library(tandem::sim_mujoco ALIAS tandem_sim_mujoco)
+    target_link_libraries(tandem_sim_mujoco PUBLIC tandem_sim PRIVATE mujoco::mujoco $<BUILD_INTERFACE:tandem_warnings>)
+    message(STATUS "tandem: MuJoCo ${mujoco_VERSION} found, building tandem::sim_mujoco (level-2 walker)")
+  else()
+    message(STATUS "tandem: MuJoCo not found, tandem::sim_mujoco (level-2 walker) not built")
+  endif()
 
   if(TANDEM_BUILD_APPS)
     find_package(CLI11 REQUIRED)
