@@ -112,10 +112,14 @@ std::string walker_mjcf(const WalkerConfig& cfg) {
   }
   x << "      <inertial pos=\"0 0 " << num(b.pelvis_com_height) << "\" mass=\"" << num(b.pelvis_mass)
     << "\" diaginertia=\"" << num(b.pelvis_inertia) << " " << num(b.pelvis_inertia) << " " << num(b.pelvis_inertia)
-    << "\"/>\n"
-    << "      <geom type=\"capsule\" fromto=\"0 " << num(-b.hip_width / 2) << " 0 0 " << num(b.hip_width / 2)
-    << " 0\" size=\"0.05\"/>\n"
-    << "      <geom type=\"capsule\" fromto=\"0 0 0 0 0 " << num(2 * b.pelvis_com_height) << "\" size=\"0.08\"/>\n";
+    << "\"/>\n";
+  // Visual capsules (no contact, no mass: inertias are explicit) only on request: they cost
+  // collision broad-phase and kinematics time in every step.
+  const bool vis = cfg.visual_geoms;
+  if (vis)
+    x << "      <geom type=\"capsule\" fromto=\"0 " << num(-b.hip_width / 2) << " 0 0 " << num(b.hip_width / 2)
+      << " 0\" size=\"0.05\"/>\n"
+      << "      <geom type=\"capsule\" fromto=\"0 0 0 0 0 " << num(2 * b.pelvis_com_height) << "\" size=\"0.08\"/>\n";
   for (int s = 0; s < 2; ++s) {
     const std::string n = kSideName[s];
     const Segment& sh = s == 0 ? b.sound_shank : b.prosthetic_shank;
@@ -127,9 +131,9 @@ std::string walker_mjcf(const WalkerConfig& cfg) {
       << num(hip.kd) << "\"/>\n"
       << "        <inertial pos=\"0 0 " << num(-b.thigh.com) << "\" mass=\"" << num(b.thigh.mass)
       << "\" diaginertia=\"" << num(b.thigh.inertia) << " " << num(b.thigh.inertia) << " " << num(b.thigh.inertia)
-      << "\"/>\n"
-      << "        <geom type=\"capsule\" fromto=\"0 0 0 0 0 " << num(-b.thigh.length) << "\" size=\"0.06\"/>\n"
-      << "        <body name=\"" << n << "_shank\" pos=\"0 0 " << num(-b.thigh.length) << "\">\n";
+      << "\"/>\n";
+    if (vis) x << "        <geom type=\"capsule\" fromto=\"0 0 0 0 0 " << num(-b.thigh.length) << "\" size=\"0.06\"/>\n";
+    x << "        <body name=\"" << n << "_shank\" pos=\"0 0 " << num(-b.thigh.length) << "\">\n";
     if (s == 0) {
       x << "          <joint name=\"sound_knee\" type=\"hinge\" axis=\"0 1 0\" limited=\"false\" damping=\""
         << num(cfg.servos.knee.kd) << "\"/>\n";
@@ -142,16 +146,17 @@ std::string walker_mjcf(const WalkerConfig& cfg) {
         << "\" damping=\"" << num(a.viscous) << "\" frictionloss=\"" << num(a.coulomb) << "\"/>\n";
     }
     x << "          <inertial pos=\"0 0 " << num(-sh.com) << "\" mass=\"" << num(sh.mass) << "\" diaginertia=\""
-      << num(sh.inertia) << " " << num(sh.inertia) << " " << num(sh.inertia) << "\"/>\n"
-      << "          <geom type=\"capsule\" fromto=\"0 0 0 0 0 " << num(-sh.length) << "\" size=\"0.045\"/>\n"
-      << "          <body name=\"" << n << "_foot\" pos=\"0 0 " << num(-sh.length) << "\">\n"
+      << num(sh.inertia) << " " << num(sh.inertia) << " " << num(sh.inertia) << "\"/>\n";
+    if (vis) x << "          <geom type=\"capsule\" fromto=\"0 0 0 0 0 " << num(-sh.length) << "\" size=\"0.045\"/>\n";
+    x << "          <body name=\"" << n << "_foot\" pos=\"0 0 " << num(-sh.length) << "\">\n"
       << "            <joint name=\"" << n << "_ankle\" type=\"hinge\" axis=\"0 -1 0\" limited=\"false\" damping=\""
       << num(cfg.servos.ankle.kd) << "\"/>\n"
       << "            <inertial pos=\"" << num(foot_com_x) << " 0 " << num(-0.5 * b.ankle_height) << "\" mass=\""
       << num(fm) << "\" diaginertia=\"" << num(b.foot_inertia) << " " << num(b.foot_inertia) << " "
-      << num(b.foot_inertia) << "\"/>\n"
-      << "            <geom type=\"capsule\" fromto=\"" << num(b.heel_x) << " 0 " << num(r - b.ankle_height) << " "
-      << num(b.toe_x) << " 0 " << num(r - b.ankle_height) << "\" size=\"" << num(0.9 * r) << "\"/>\n";
+      << num(b.foot_inertia) << "\"/>\n";
+    if (vis)
+      x << "            <geom type=\"capsule\" fromto=\"" << num(b.heel_x) << " 0 " << num(r - b.ankle_height) << " "
+        << num(b.toe_x) << " 0 " << num(r - b.ankle_height) << "\" size=\"" << num(0.9 * r) << "\"/>\n";
     for (const char* part : {"heel", "toe"}) {
       const double px = std::strcmp(part, "heel") == 0 ? b.heel_x : b.toe_x;
       x << "            <geom name=\"" << n << "_" << part << "\" type=\"sphere\" pos=\"" << num(px) << " 0 "

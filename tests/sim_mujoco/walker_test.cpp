@@ -17,17 +17,19 @@ namespace {
 
 const char* kBtk = "data/btk_plugingait/PiG_Motion3_FF_angles.csv";
 
-/// Open-loop torque profile behind the controller interface; records what it was given.
+/// Torque profile behind the controller interface (open loop, plus an optional spring-damper about
+/// 0.3 rad on the encoder reading); records what it was given.
 class ProfileController final : public Controller<double> {
  public:
-  double amplitude = 0, period = 1;
+  double amplitude = 0, period = 1, kp = 0, kd = 0, ratio = 50;
   std::vector<Sample<double>> seen;
   const char* name() const override { return "profile"; }
   void reset() override { seen.clear(); }
   Command<double> step(const Sample<double>& in) override {
     seen.push_back(in);
     Command<double> c;
-    c.torque = amplitude * std::sin(2 * M_PI * in.t / period);
+    c.torque = amplitude * std::sin(2 * M_PI * in.t / period) + kp * (0.3 - in.motor_angle / ratio) -
+               kd * in.motor_velocity / ratio;
     return c;
   }
   const FaultCounters& counters() const override { return counters_; }
@@ -151,7 +153,8 @@ TEST(Walker, FreeKneePendulumMatchesAnalyticSmallAnglePeriod) {
 
 // The same swing in both models: pelvis fixed (level 1: hip at rest), the prosthetic thigh swinging
 // 0.35 rad at 1 Hz on its servo, the foot's centre of mass on the shank axis (level 1's rigid shank +
-// foot), the level-1 ShankParams from the same segments, the same open-loop knee torque through the
+// foot), the level-1 ShankParams from the same segments, the same knee torque law (open-loop profile +
+// spring-damper on the same quantised encoder) through the
 // same actuator (viscous friction, reflected inertia; no Coulomb friction: MuJoCo's frictionloss is a
 // constraint, level 1's a tanh). Level 1 gets the thigh angle MuJoCo's servo actually produced.
 TEST(Walker, Level1AndLevel2AgreeOnTheSameSwing) {
@@ -170,6 +173,8 @@ TEST(Walker, Level1AndLevel2AgreeOnTheSameSwing) {
   ProfileController ctl;
   ctl.amplitude = 2;
   ctl.period = 0.7;
+  ctl.kp = 20;  // N m/rad on the (quantised) encoder: keeps the swing gait-like
+  ctl.kd = 0.5;
   const WalkerResult r2 = simulate_walker(ctl, tr, cfg);
   ASSERT_TRUE(r2.metrics.finite);
 

@@ -116,6 +116,7 @@ struct WalkerConfig {
   bool thigh_inclination = false;  ///< Sample::thigh_angle: hip joint angle (false) or thigh inclination (pelvis pitch + hip)
   bool fixed_pelvis = false;   ///< no root joints: the pelvis is welded at `fixed_height` (swing and pendulum tests)
   double fixed_height = 2.0;   ///< m, hip axis height when fixed_pelvis
+  bool visual_geoms = false;   ///< add capsules for viewing the MJCF (no contact, no mass; slower steps)
   double contact_threshold = 20;  ///< N, foot contact force above which a foot counts as in stance
   double duration = 0;         ///< s, simulated time; 0 = the trial's length
 
