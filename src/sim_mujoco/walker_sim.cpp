@@ -166,7 +166,7 @@ WalkerResult simulate_walker(Controller<double>& controller, const WalkerTrial& 
 
   WalkerResult r;
   auto sz = [&](Eigen::VectorXd& v) { v.setZero(steps); };
-  for (Eigen::VectorXd* v : {&r.t, &r.knee, &r.knee_velocity, &r.torque, &r.ref_angle, &r.ref_velocity,
+  for (Eigen::VectorXd* v : {&r.t, &r.knee, &r.knee_velocity, &r.torque, &r.torque_command, &r.ref_angle, &r.ref_velocity,
                              &r.knee_recorded, &r.sound_hip, &r.sound_knee, &r.prosthetic_hip, &r.pelvis_x,
                              &r.pelvis_z, &r.pelvis_pitch, &r.support_fx, &r.support_fz, &r.support_my,
                              &r.contact_force[0], &r.contact_force[1], &r.toe_height[0], &r.toe_height[1],
@@ -219,6 +219,7 @@ WalkerResult simulate_walker(Controller<double>& controller, const WalkerTrial& 
     r.knee(k) = s.q[kProstheticKnee];
     r.knee_velocity(k) = s.dq[kProstheticKnee];
     r.torque(k) = after.knee_torque;
+    r.torque_command(k) = cmd.torque;
     r.ref_angle(k) = cmd.ref_angle;
     r.ref_velocity(k) = cmd.ref_velocity;
     r.knee_recorded(k) = tg.q[kProstheticKnee];
@@ -242,7 +243,7 @@ WalkerResult simulate_walker(Controller<double>& controller, const WalkerTrial& 
     finite = finite && ok;
     if (!ok || w.warnings() > 0) {
       // MuJoCo resets a diverged state by itself; the run is over: keep what was simulated
-      for (Eigen::VectorXd* v : {&r.t, &r.knee, &r.knee_velocity, &r.torque, &r.ref_angle, &r.ref_velocity,
+      for (Eigen::VectorXd* v : {&r.t, &r.knee, &r.knee_velocity, &r.torque, &r.torque_command, &r.ref_angle, &r.ref_velocity,
                                  &r.knee_recorded, &r.sound_hip, &r.sound_knee, &r.prosthetic_hip, &r.pelvis_x,
                                  &r.pelvis_z, &r.pelvis_pitch, &r.support_fx, &r.support_fz, &r.support_my,
                                  &r.contact_force[0], &r.contact_force[1], &r.toe_height[0], &r.toe_height[1],
@@ -272,8 +273,10 @@ WalkerMetrics walker_metrics(const WalkerResult& r, const WalkerConfig& cfg, dou
     m.finite = false;
     return m;
   }
-  m.finite = r.knee.allFinite() && r.torque.allFinite() && r.ref_angle.allFinite() && r.pelvis_z.allFinite();
+  m.finite = r.knee.allFinite() && r.torque.allFinite() && r.torque_command.allFinite() && r.ref_angle.allFinite() &&
+             r.pelvis_z.allFinite();
   m.max_abs_torque = r.torque.cwiseAbs().maxCoeff();
+  m.max_abs_torque_command = r.torque_command.allFinite() ? r.torque_command.cwiseAbs().maxCoeff() : kNaN;
   m.min_knee = r.knee.minCoeff();
   m.max_knee = r.knee.maxCoeff();
   m.min_pelvis_height = r.pelvis_z.minCoeff();

@@ -9,6 +9,7 @@
 #include "tandem/eval/offline.hpp"
 #include "tandem/fit/clme_fit.hpp"
 #include "tandem/io/params.hpp"
+#include "tandem/io/params_fsm.hpp"
 #include "tandem/sim/closed_loop.hpp"
 #include "test_util.hpp"
 
@@ -55,8 +56,9 @@ ClmeParams<double> fitted_clme() {
 
 void print_metrics(const char* what, const WalkerResult& r) {
   const WalkerMetrics& m = r.metrics;
-  std::printf("[ sim L2 ] %s: knee vs recorded %.1f deg, vs reference %.1f deg, max |M| %.1f N m, knee %.0f..%.0f deg\n",
+  std::printf("[ sim L2 ] %s: knee vs recorded %.1f deg, vs reference %.1f deg, max |M| %.1f N m (commanded %.1f), knee %.0f..%.0f deg\n",
               what, m.knee_vs_recorded.rmse * 180 / M_PI, m.knee_vs_reference.rmse * 180 / M_PI, m.max_abs_torque,
+              m.max_abs_torque_command,
               m.min_knee * 180 / M_PI, m.max_knee * 180 / M_PI);
   std::printf("[ sim L2 ]   stance/swing sound %.2f prosthetic %.2f, MTC %.3f / %.3f m, stride %.2f / %.2f m\n",
               m.stance_swing[0].stance_to_swing, m.stance_swing[1].stance_to_swing, m.min_toe_clearance[0],
@@ -272,7 +274,8 @@ TEST(Walker, ClmeWalksTheBundledTrialWithBoundedTorque) {
   print_metrics("CLME", r);
   ASSERT_TRUE(m.finite);
   ASSERT_EQ(r.t.size(), static_cast<Eigen::Index>(std::floor((tr.t(tr.t.size() - 1) - tr.t(0)) / 0.001 + 1e-9)));
-  EXPECT_LE(m.max_abs_torque, std::min(p.joint.torque_limit, cfg.actuator.torque_limit) + 1e-9);
+  EXPECT_LE(m.max_abs_torque_command, p.joint.torque_limit + 1e-9);  // the controller's own limit (40 N m)
+  EXPECT_LE(m.max_abs_torque, m.max_abs_torque_command + 1e-12);
   EXPECT_GE(m.min_knee, cfg.stops.min_angle - 0.05);
   EXPECT_LE(m.max_knee, cfg.stops.max_angle + 0.05);
   EXPECT_GT(m.min_pelvis_height, 0.7) << "the walker fell";
@@ -295,7 +298,9 @@ TEST(Walker, FsmWalksAndThePelvisSupportIsReported) {
   print_metrics("FSM", r);
   const WalkerMetrics& m = r.metrics;
   ASSERT_TRUE(m.finite);
-  EXPECT_LE(m.max_abs_torque, cfg.actuator.torque_limit + 1e-9);
+  const double fsm_limit = io::load_fsm<double>(test::repo_path("params/fsm/default_knee.json")).params.joint.torque_limit;
+  EXPECT_LE(m.max_abs_torque_command, fsm_limit + 1e-9);          // the FSM's own limit (110 N m)
+  EXPECT_LE(m.max_abs_torque, cfg.actuator.torque_limit + 1e-9);  // the drive saturates lower (80 N m)
   // the support is measured: its series is the PD law on the pelvis, the metrics its mean and peak
   EXPECT_GT(m.support_fz_peak, 0);
   EXPECT_NEAR(m.support_fz_mean, r.support_fz.cwiseAbs().mean(), 1e-9);

@@ -205,7 +205,8 @@ struct WalkerMetrics {
   double support_fx_mean = 0, support_fx_peak = 0;  ///< N
   double support_my_mean = 0, support_my_peak = 0;  ///< N m
   double support_fz_body_weight = 0;      ///< mean vertical support force / body weight (0: legs carry all)
-  double max_abs_torque = 0;              ///< N m, prosthetic knee
+  double max_abs_torque = 0;              ///< N m, prosthetic knee, applied
+  double max_abs_torque_command = 0;      ///< N m, commanded by the controller (before the drive's saturation)
   double min_knee = 0, max_knee = 0;      ///< rad
   double min_pelvis_height = 0;           ///< m, hip axis (fallen if far below the standing height)
   bool finite = true;                     ///< every state and command stayed finite, no MuJoCo warning
@@ -214,7 +215,9 @@ struct WalkerMetrics {
 
 /// Time series of a run (one row per physics step) and its metrics.
 struct WalkerResult {
-  Eigen::VectorXd t, knee, knee_velocity, torque, ref_angle, ref_velocity, knee_recorded;
+  Eigen::VectorXd t, knee, knee_velocity, ref_angle, ref_velocity, knee_recorded;
+  Eigen::VectorXd torque;                 ///< N m, applied at the knee (saturated by the drive; non-finite command = 0)
+  Eigen::VectorXd torque_command;         ///< N m, what the controller commanded
   Eigen::VectorXd sound_hip, sound_knee, prosthetic_hip;
   Eigen::VectorXd contact_force[2], toe_height[2], heel_x[2];
   Eigen::VectorXd pelvis_x, pelvis_z, pelvis_pitch;
