@@ -135,6 +135,7 @@ WalkerResult simulate_walker(Controller<double>& controller, const WalkerTrial& 
   const double duration = cfg.duration > 0 ? cfg.duration : length;
   const auto steps = static_cast<Eigen::Index>(std::floor(duration / cfg.timestep + 1e-9));
   require(steps >= 2, "duration shorter than two physics steps");
+  require(duration <= 600, "more than 600 s to simulate (the series are kept in memory)");
 
   // Initial state: the recorded pose and joint velocities at t0, the pelvis upright at the height
   // that puts the lowest contact point on the ground, moving forward as fast as the lower foot moves

@@ -1,8 +1,11 @@
 // Level-2 walker (MuJoCo 2.2.2): model, physics sanity, agreement with level 1, closed-loop walking.
 #include "tandem/sim/walker.hpp"
 
+#include <mujoco/mujoco.h>
+
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <stdexcept>
 #include <vector>
 
@@ -109,6 +112,44 @@ TEST(Walker, InvalidConfigIsRejected) {
   cfg = WalkerConfig{};
   cfg.control_every = 0;
   EXPECT_THROW(walker_mjcf(cfg), std::invalid_argument);
+}
+
+// The level-1 actuator parameters land in the model: reflected inertia as armature, viscous damping,
+// Coulomb friction, gear ratio and saturation; the knee range as the joint limit.
+TEST(Walker, KneeDriveIsTheLevel1ActuatorAndSaturates) {
+  WalkerConfig cfg;
+  cfg.fixed_pelvis = true;
+  cfg.actuator.transmission_ratio = 91;
+  cfg.actuator.rotor_inertia = 2e-5;
+  cfg.actuator.viscous = 0.3;
+  cfg.actuator.coulomb = 1.5;
+  cfg.actuator.torque_limit = 60;
+  Walker w(cfg);
+  const mjModel* m = reinterpret_cast<const mjModel*>(w.model());
+  const int j = mj_name2id(m, mjOBJ_JOINT, "prosthetic_knee");
+  const int a = mj_name2id(m, mjOBJ_ACTUATOR, "knee_motor");
+  ASSERT_GE(j, 0);
+  ASSERT_GE(a, 0);
+  const int v = m->jnt_dofadr[j];
+  EXPECT_DOUBLE_EQ(m->dof_armature[v], 2e-5 * 91 * 91);
+  EXPECT_DOUBLE_EQ(m->dof_damping[v], 0.3);
+  EXPECT_DOUBLE_EQ(m->dof_frictionloss[v], 1.5);
+  EXPECT_DOUBLE_EQ(m->actuator_gear[6 * a], 91);
+  EXPECT_DOUBLE_EQ(m->actuator_ctrlrange[2 * a + 1] * 91, 60);
+  EXPECT_EQ(m->jnt_limited[j], 1);
+  EXPECT_DOUBLE_EQ(m->jnt_range[2 * j], cfg.stops.min_angle);
+  EXPECT_DOUBLE_EQ(m->jnt_range[2 * j + 1], cfg.stops.max_angle);
+  WalkerTargets tg;
+  w.step(tg, 1e6);
+  EXPECT_DOUBLE_EQ(w.state().knee_torque, 60);
+  EXPECT_NEAR(w.data()->actuator_force[a] * 91, 60, 1e-9);  // MuJoCo applies the saturated torque
+  w.step(tg, -1e6);
+  EXPECT_DOUBLE_EQ(w.state().knee_torque, -60);
+  w.step(tg, std::nan(""));
+  EXPECT_DOUBLE_EQ(w.state().knee_torque, 0);
+  w.step(tg, std::numeric_limits<double>::infinity());
+  EXPECT_DOUBLE_EQ(w.state().knee_torque, 0);
+  EXPECT_EQ(w.warnings(), 0);
 }
 
 // Everything but the prosthetic knee held (pelvis welded, hips and ankles on their servos at 0),

@@ -118,7 +118,7 @@ struct WalkerConfig {
   double fixed_height = 2.0;   ///< m, hip axis height when fixed_pelvis
   bool visual_geoms = false;   ///< add capsules for viewing the MJCF (no contact, no mass; slower steps)
   double contact_threshold = 20;  ///< N, foot contact force above which a foot counts as in stance
-  double duration = 0;         ///< s, simulated time; 0 = the trial's length
+  double duration = 0;         ///< s, simulated time; 0 = the trial's length (at most 600 s); past its end the trial's last sample holds
 
   /// Throws std::invalid_argument naming the field on an impossible value.
   void validate() const;
@@ -229,7 +229,10 @@ struct WalkerResult {
 
 /// Runs `controller` (through its step(), every control_every physics steps, with the sensor
 /// models) on the walker following `trial`. Throws std::invalid_argument on a malformed trial or
-/// config, std::runtime_error when MuJoCo fails to compile the model.
+/// config, std::runtime_error when MuJoCo fails to compile the model. Set cfg.actuator's
+/// transmission_ratio to the controller's (the encoder reading goes through it). Not thread-safe
+/// while the model compiles (MuJoCo 2.2.2's XML loader keeps global state); runs on separate
+/// threads after construction are independent.
 WalkerResult simulate_walker(Controller<double>& controller, const WalkerTrial& trial, const WalkerConfig& cfg);
 
 /// Metrics from a result's time series (used by simulate_walker; exposed for tests).
