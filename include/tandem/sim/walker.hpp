@@ -230,9 +230,8 @@ struct WalkerResult {
 /// Runs `controller` (through its step(), every control_every physics steps, with the sensor
 /// models) on the walker following `trial`. Throws std::invalid_argument on a malformed trial or
 /// config, std::runtime_error when MuJoCo fails to compile the model. Set cfg.actuator's
-/// transmission_ratio to the controller's (the encoder reading goes through it). Not thread-safe
-/// while the model compiles (MuJoCo 2.2.2's XML loader keeps global state); runs on separate
-/// threads after construction are independent.
+/// transmission_ratio to the controller's (the encoder reading goes through it). Do not call it (or
+/// construct a Walker) from several threads at once: MuJoCo 2.2.2's XML loader keeps global state.
 WalkerResult simulate_walker(Controller<double>& controller, const WalkerTrial& trial, const WalkerConfig& cfg);
 
 /// Metrics from a result's time series (used by simulate_walker; exposed for tests).
