@@ -122,7 +122,6 @@ LoadedClme<S> load_clme(const std::string& path) {
             .template cast<S>();
   if (mapping.has("mean_h")) {
     const Field st = mapping;
-    // Returns a vector, not the lazy product: that would refer to x after it is destroyed.
     auto v = [&](const char* key, int n) -> Eigen::VectorXd {
       const std::vector<double> x = st[key].vec(static_cast<std::size_t>(n));
       // evaluated here: an expression over the Map would outlive x (heap-use-after-free under ASan)
