@@ -22,6 +22,13 @@ if(NOT TANDEM_FW_FP_CONTRACT STREQUAL "")  # (a plain if() would read "off" as f
   add_compile_options(-ffp-contract=${TANDEM_FW_FP_CONTRACT})
 endif()
 
+# Where the params' derived fields come from (docs/firmware.md): OFF (default) = precomputed on the
+# host by the same configure() (the generated source writes them); ON = configure() runs on the
+# target (validation + derivation; for CLME the Riccati iteration in soft double: about 17 KiB flash).
+option(TANDEM_FW_CONFIGURE_ON_TARGET "Run the params' configure() on the target" OFF)
+# newlib-nano (--specs=nano.specs, with rdimon semihosting): smaller printf/stdio in the harness.
+option(TANDEM_FW_NANO "Link newlib-nano" ON)
+
 # The core, exactly as the host builds it, with only the core enabled.
 set(TANDEM_CORE_ONLY ON CACHE BOOL "" FORCE)
 add_subdirectory(${CMAKE_CURRENT_SOURCE_DIR}/.. tandem)
@@ -36,11 +43,16 @@ target_include_directories(tandem_fw_harness PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tandem_fw_harness PUBLIC tandem_core PRIVATE tandem_warnings)
 
 set(_ld ${CMAKE_CURRENT_SOURCE_DIR}/stm32f405.ld)
+set(_specs --specs=rdimon.specs)
+if(TANDEM_FW_NANO)
+  set(_specs --specs=nano.specs --specs=rdimon.specs)
+endif()
 function(tandem_fw_image name data)
   add_executable(${name} ${data})
+  target_compile_definitions(${name} PRIVATE TANDEM_FW_CONFIGURE_ON_TARGET=$<BOOL:${TANDEM_FW_CONFIGURE_ON_TARGET}>)
   set_target_properties(${name} PROPERTIES SUFFIX .elf LINK_DEPENDS ${_ld})
   target_link_libraries(${name} PRIVATE tandem_fw_harness tandem_core tandem_warnings)
-  target_link_options(${name} PRIVATE -T${_ld} --specs=rdimon.specs -Wl,-Map=$<TARGET_FILE_DIR:${name}>/${name}.map
+  target_link_options(${name} PRIVATE -T${_ld} ${_specs} -Wl,-Map=$<TARGET_FILE_DIR:${name}>/${name}.map
                       -Wl,--print-memory-usage -Wl,--wrap=malloc)
   add_custom_command(TARGET ${name} POST_BUILD COMMAND ${CMAKE_SIZE} -A $<TARGET_FILE:${name}>
                      > $<TARGET_FILE_DIR:${name}>/${name}.size VERBATIM)
@@ -48,7 +60,11 @@ endfunction()
 
 tandem_fw_image(tandem_fw ${TANDEM_FW_DATA_DIR}/fw_data_all.cpp)        # what the test runs
 tandem_fw_image(tandem_fw_none ${TANDEM_FW_DATA_DIR}/fw_data_none.cpp)  # size baseline: no controller
+set(_variants)
 foreach(p ${TANDEM_FW_PARAMS})
   tandem_fw_variant_name(v ${p})
-  tandem_fw_image(tandem_fw_${v} ${TANDEM_FW_DATA_DIR}/fw_data_${v}.cpp)
+  if(NOT v IN_LIST _variants)
+    list(APPEND _variants ${v})
+    tandem_fw_image(tandem_fw_${v} ${TANDEM_FW_DATA_DIR}/fw_data_${v}.cpp)
+  endif()
 endforeach()

@@ -26,13 +26,16 @@ struct InputRecord {
   float knee_velocity;      ///< rad/s
 };
 
-/// One controller of the table. `make` fills the controller's parameters (generated, SI, float),
-/// calls their configure() on the target and constructs the controller in static storage (no heap).
-/// On a configure error it returns nullptr and sets `status`.
+/// One controller of the table. `make` fills the controller's parameters (generated, SI, float;
+/// the derived fields precomputed on the host, or derived by configure() on the target with
+/// TANDEM_FW_CONFIGURE_ON_TARGET) and constructs the controller in static storage (no heap); a
+/// supervised entry also constructs the SupervisedController around it. On an error it returns
+/// nullptr and sets `status`.
 struct ControllerEntry {
-  const char* name;    ///< "<method>/<preset name>"
-  const char* source;  ///< parameter file the entry was generated from (repository-relative)
+  const char* name;    ///< "<method>/<preset name>", "+supervisor" for a supervised entry
+  const char* source;  ///< parameter file(s) the entry was generated from: "ctrl.json" or "ctrl.json+sup.json"
   Controller<float>* (*make)(Status& status);
+  void (*start)(Controller<float>& c);  ///< after every reset() (supervised: enable()); nullptr: nothing
   float transmission_ratio;  ///< motor rad per joint rad: motor encoder = knee_angle * ratio
 };
 

@@ -91,8 +91,8 @@ int main() {
     const std::uint64_t c = timer_now();
     __asm__ volatile(".rept 1000\n\tnop\n\t.endr" ::: "memory");
     const std::uint64_t d = timer_now();
-    std::printf("K nops=1000 ticks=%llu overhead=%llu\n", static_cast<unsigned long long>(d - c),
-                static_cast<unsigned long long>(b - a));
+    std::printf("K nops=1000 ticks=%lu overhead=%lu\n", static_cast<unsigned long>(d - c),
+                static_cast<unsigned long>(b - a));  // (32 bits: newlib-nano's printf has no %llu)
   }
   const tandem::fw::Platform pf{&write_line, &timer_now, &stack_paint, &stack_peak, &heap_allocations};
   const int rc = tandem::fw::run_all(pf);

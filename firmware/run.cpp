@@ -9,6 +9,21 @@
 namespace tandem::fw {
 namespace {
 
+// Decimal text of a 64-bit count (newlib-nano's printf has no %llu).
+struct U64 {
+  char s[21];
+  explicit U64(std::uint64_t v) {
+    char tmp[21];
+    int n = 0;
+    do {
+      tmp[n++] = static_cast<char>('0' + v % 10u);
+      v /= 10u;
+    } while (v != 0 && n < 20);
+    for (int i = 0; i < n; ++i) s[i] = tmp[n - 1 - i];
+    s[n] = '\0';
+  }
+};
+
 std::uint32_t bits(float x) {
   std::uint32_t b;
   std::memcpy(&b, &x, sizeof b);
@@ -42,9 +57,9 @@ int run_all(const Platform& pf) {
     const std::uint64_t c1 = pf.timer_now();
     const std::uint32_t cstack = pf.stack_peak();
     const std::uint32_t callocs = pf.heap_allocations() - a0;
-    std::snprintf(line, sizeof line, "C %u %s configure=%s ticks=%" PRIu64 " stack=%" PRIu32 " allocs=%" PRIu32,
+    std::snprintf(line, sizeof line, "C %u %s configure=%s ticks=%s stack=%" PRIu32 " allocs=%" PRIu32,
                   static_cast<unsigned>(i), e.name, c != nullptr ? "ok" : (st.error != nullptr ? st.error : "error"),
-                  c1 - c0, cstack, callocs);
+                  U64(c1 - c0).s, cstack, callocs);
     pf.write_line(line);
     if (c == nullptr) {
       status = 1;
@@ -52,6 +67,7 @@ int run_all(const Platform& pf) {
     }
     // Silent pass: time and stack of step() alone.
     c->reset();
+    if (e.start != nullptr) e.start(*c);
     std::uint64_t tmin = UINT64_MAX, tmax = 0, tsum = 0;
     pf.stack_paint();
     const std::uint32_t a1 = pf.heap_allocations();
@@ -69,13 +85,13 @@ int run_all(const Platform& pf) {
     const std::uint32_t sstack = pf.stack_peak();
     const std::uint32_t sallocs = pf.heap_allocations() - a1;
     std::snprintf(line, sizeof line,
-                  "T %u steps=%u min=%" PRIu64 " max=%" PRIu64 " sum=%" PRIu64 " overhead=%" PRIu64 " stack=%" PRIu32
-                  " allocs=%" PRIu32,
-                  static_cast<unsigned>(i), static_cast<unsigned>(kInputCount), tmin, tmax, tsum, overhead, sstack,
-                  sallocs);
+                  "T %u steps=%u min=%s max=%s sum=%s overhead=%s stack=%" PRIu32 " allocs=%" PRIu32,
+                  static_cast<unsigned>(i), static_cast<unsigned>(kInputCount), U64(tmin).s, U64(tmax).s, U64(tsum).s,
+                  U64(overhead).s, sstack, sallocs);
     pf.write_line(line);
     // Printing pass: the outputs, from the same initial state.
     c->reset();
+    if (e.start != nullptr) e.start(*c);
     for (std::size_t n = 0; n < kInputCount; ++n) {
       const Sample<float> s = to_sample(kInputs[n], e.transmission_ratio);
       const Command<float> cmd = c->step(s);

@@ -9,7 +9,7 @@
 //       a silent pass over the stream (no printing): timer ticks per step() and the peak stack
 //       depth of step() below the caller; allocs = malloc calls during configure() / all step()s
 //   S <i> <seq> <faults hex> <torque> <ref_angle> <ref_velocity> <raw_angle> <raw_velocity>
-//       the printing pass (after reset()); floats as the 8 hex digits of their IEEE-754 bits
+//       the printing pass (after reset() and the entry's start()); floats as the 8 hex digits of their IEEE-754 bits
 //   TANDEM-FW end status=<0|1>
 #pragma once
 

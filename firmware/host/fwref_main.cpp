@@ -20,13 +20,17 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <memory>
+#include <stdexcept>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "fw_table.hpp"
 #include "run.hpp"
+#include "tandem/core/supervised_controller.hpp"
 #include "tandem/io/params.hpp"
+#include "tandem/io/params_supervisor.hpp"
 
 namespace {
 
@@ -72,10 +76,46 @@ bool parse_row(const std::string& line, Row& r) {
   return true;
 }
 
+/// A table entry loaded from its parameter file(s) on the host: "ctrl.json" through
+/// load_controller<S>(), "ctrl.json+supervisor.json" as that controller behind a SupervisedController
+/// configured from load_supervisor<S>() (enabled after every reset, as the firmware's start()).
 template <typename S>
-std::vector<Row> run_json(tandem::Controller<S>& c, unsigned idx, S ratio) {
+struct HostEntry {
+  std::unique_ptr<tandem::Controller<S>> primary;
+  tandem::SupervisedController<S> supervised;
+  bool is_supervised = false;
+  tandem::Controller<S>& top() { return is_supervised ? static_cast<tandem::Controller<S>&>(supervised) : *primary; }
+  void reset() {
+    top().reset();
+    if (is_supervised) supervised.enable();
+  }
+};
+
+template <typename S>
+std::unique_ptr<HostEntry<S>> load_entry(const std::string& root, const std::string& spec) {
+  auto h = std::make_unique<HostEntry<S>>();
+  const std::size_t plus = spec.find('+');
+  h->primary = tandem::io::load_controller<S>(root + "/" + spec.substr(0, plus));
+  if (plus != std::string::npos) {
+    const std::string sup = root + "/" + spec.substr(plus + 1);
+    const tandem::io::LoadedSupervisor<S> L = tandem::io::load_supervisor<S>(sup);
+    tandem::Controller<S>* const chain[1] = {h->primary.get()};
+    const tandem::Status st = h->supervised.configure(L.params, L.fallback, chain, 1);
+    if (!st.ok()) throw std::runtime_error(sup + ": supervisor: " + st.error);
+    h->is_supervised = true;
+  }
+  return h;
+}
+
+template <typename S>
+std::vector<Row> run_json(HostEntry<S>& h, unsigned idx, S ratio) {
   std::vector<Row> rows;
-  c.reset();
+  tandem::Controller<S>& c = h.top();
+  // The same two passes as run_all(): a silent one, then the recorded one after reset(). (A reset
+  // keeps what must survive it, e.g. the supervisor's last torque and i^2 t estimate.)
+  h.reset();
+  for (std::size_t n = 0; n < kInputCount; ++n) (void)c.step(tandem::fw::to_sample<S>(kInputs[n], ratio));
+  h.reset();
   for (std::size_t n = 0; n < kInputCount; ++n) {
     const tandem::Command<S> cmd = c.step(tandem::fw::to_sample<S>(kInputs[n], ratio));
     Row r;
@@ -144,9 +184,9 @@ int main(int argc, char** argv) {
   // 2 + 3: generated parameters vs the parameter file, float vs double.
   for (std::size_t i = 0; i < kControllerCount; ++i) {
     const auto& e = kControllers[i];
-    const std::string path = root + "/" + e.source;
+    const std::string path = e.source;
     try {
-      auto cf = tandem::io::load_controller<float>(path);
+      auto cf = load_entry<float>(root, e.source);
       const std::vector<Row> rf = run_json<float>(*cf, unsigned(i), e.transmission_ratio);
       std::size_t mismatches = 0;
       for (const Row& r : rf) {
@@ -157,7 +197,7 @@ int main(int argc, char** argv) {
       std::printf("[%zu] %s: generated table vs %s loaded on the host (float): %zu of %zu samples differ%s\n", i,
                   e.name, e.source, mismatches, rf.size(), mismatches == 0 ? " (bit-identical)" : "  <-- FAIL");
       if (mismatches != 0) ++failures;
-      auto cd = tandem::io::load_controller<double>(path);
+      auto cd = load_entry<double>(root, e.source);
       const std::vector<Row> rd = run_json<double>(*cd, unsigned(i), double(e.transmission_ratio));
       std::printf("[%zu] %s: host float vs host double, max |diff| per channel:", i, e.name);
       for (int k = 0; k < kChannels; ++k) {
@@ -258,23 +298,28 @@ int main(int argc, char** argv) {
       const std::string& cl = configure[unsigned(i)];
       const std::size_t pos = cl.find(" ticks=");
       if (pos != std::string::npos) std::sscanf(cl.c_str() + pos, " ticks=%llu stack=%u allocs=%u", &cticks, &cstack, &callocs);
-      std::printf("      peak stack on the target: step() %u bytes, configure() %u bytes; malloc calls: %u in %u "
-                  "step()s%s, %u in configure()\n",
+      std::printf("      peak stack on the target: step() %u bytes, make() %u bytes; malloc calls: %u in %u "
+                  "step()s%s, %u in make()\n",
                   sstack, cstack, sallocs, steps, sallocs == 0 ? "" : "  <-- FAIL (heap in the real-time step)", callocs);
       if (sallocs != 0) ++failures;
       if (shift >= 0 && steps > 0) {
         // One instruction advances the virtual clock by 2^shift ns; SysTick counts cpu_hz of it.
         const double tpi = cpu_hz * std::ldexp(1.0, shift) * 1e-9;
         auto insn = [&](double ticks) { return (ticks - double(over)) / tpi; };
-        const double mean = insn(double(sum) / steps), budget = cpu_hz / rate_hz;
+        const double mean = insn(double(sum) / steps);
         std::printf("      instructions per step() (QEMU -icount shift=%d; timer reads, %.0f instructions, removed): "
                     "min %.0f, mean %.0f, max %.0f\n",
                     shift, double(over) / tpi, insn(double(tmin)), mean, insn(double(tmax)));
-        std::printf("      budget at %.0f Hz on %.0f MHz: %.0f cycles per step; mean %.2f %%, max %.2f %% of it at 1 "
-                    "cycle per instruction\n",
-                    rate_hz, cpu_hz / 1e6, budget, 100.0 * mean / budget, 100.0 * insn(double(tmax)) / budget);
-        std::printf("      configure() on the target (validation + Riccati iteration in soft double): %.0f "
-                    "instructions (%.1f ms at %.0f MHz, 1 cycle per instruction)\n",
+        for (const double rate : {rate_hz, 100.0}) {
+          if (rate != rate_hz && rate_hz == 100.0) continue;
+          const double budget = cpu_hz / rate;
+          std::printf("      budget at %.0f Hz on %.0f MHz: %.0f cycles per step; mean %.3f %%, max %.3f %% of it at 1 "
+                      "cycle per instruction\n",
+                      rate, cpu_hz / 1e6, budget, 100.0 * mean / budget, 100.0 * insn(double(tmax)) / budget);
+        }
+        std::printf("      make() on the target (construction; with TANDEM_FW_CONFIGURE_ON_TARGET also configure(): "
+                    "validation, CLME's Riccati iteration in soft double): %.0f instructions (%.2f ms at %.0f MHz, 1 "
+                    "cycle per instruction)\n",
                     insn(double(cticks)), 1e3 * insn(double(cticks)) / cpu_hz, cpu_hz / 1e6);
       }
     }

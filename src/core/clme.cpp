@@ -46,8 +46,17 @@ Status ClmeParams<S>::configure() {
 
 template <typename S>
 void clme_regress(const ClmeMapping<S>& m, const RegInVec<S>& u, RegOutVec<S>& y) {
-  y.noalias() = m.K * u;
-  y += m.k;
+  // y = K u + k as plain loops over the used sizes (Eigen's dynamic GEMV kernel costs more than the
+  // arithmetic at these sizes). Same sums in the same order (k = 0..cols-1) as y.noalias() = K * u.
+  const Eigen::Index rows = m.K.rows(), cols = m.K.cols();
+  y.resize(rows);
+  const S* K = m.K.data();  // column-major, outer stride = rows
+  const S* x = u.data();
+  for (Eigen::Index i = 0; i < rows; ++i) {
+    S acc = cols > 0 ? K[i] * x[0] : S(0);
+    for (Eigen::Index c = 1; c < cols; ++c) acc += K[i + c * rows] * x[c];
+    y(i) = acc + m.k(i);
+  }
 }
 
 namespace {

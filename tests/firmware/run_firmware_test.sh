@@ -65,17 +65,19 @@ sizes() {
 }
 read -r base_flash base_ram < <(sizes "$ARM/tandem_fw_none.elf")
 echo "== sizes, $(sed -n 's/^CMAKE_BUILD_TYPE:STRING=//p' "$ARM/CMakeCache.txt") (arm-none-eabi-size; image minus the image without controllers = the controller's cost)"
-printf '  %-40s %8s %8s\n' "image" "flash B" "RAM B"
-printf '  %-40s %8d %8d\n' "tandem_fw_none (harness + input stream)" "$base_flash" "$base_ram"
+berkeley() { arm-none-eabi-size -B "$1" | awk 'NR == 2 { printf "text %d data %d bss %d", $1, $2, $3 }'; }
+printf '  %-58s %8s %8s\n' "image" "flash B" "RAM B"
+printf '  %-58s %8d %8d   [%s]\n' "tandem_fw_none (harness + input stream)" "$base_flash" "$base_ram" "$(berkeley "$ARM/tandem_fw_none.elf")"
 for elf in "$ARM"/tandem_fw_*.elf; do
   name=$(basename "$elf" .elf)
   [ "$name" = tandem_fw_none ] && continue
   read -r f r < <(sizes "$elf")
-  printf '  %-40s %8d %8d   controller: +%d B flash (%.1f KiB), +%d B RAM\n' "$name" "$f" "$r" $((f - base_flash)) \
-    "$(awk -v x=$((f - base_flash)) 'BEGIN{print x/1024}')" $((r - base_ram))
+  printf '  %-58s %8d %8d   controller: +%d B flash (%.1f KiB), +%d B RAM   [%s]\n' "$name" "$f" "$r" $((f - base_flash)) \
+    "$(awk -v x=$((f - base_flash)) 'BEGIN{print x/1024}')" $((r - base_ram)) "$(berkeley "$elf")"
 done
-# The core's own objects in the image (map file): code + constants per object of libtandem_core.a.
-echo "  core objects in tandem_fw.elf (map file: input sections kept in flash/RAM, bytes): $(awk '
+# The core's own objects in an image (map file): code + constants + data per object of libtandem_core.a.
+core_share() {
+  awk '
   function hex(h,   i, c, v) { v = 0; h = tolower(substr(h, 3)); for (i = 1; i <= length(h); i++) { c = index("0123456789abcdef", substr(h, i, 1)); v = v * 16 + c - 1 }; return v }
   /^Linker script and memory map/ { inmap = 1 }
   !inmap { next }
@@ -85,8 +87,15 @@ echo "  core objects in tandem_fw.elf (map file: input sections kept in flash/RA
     else if (NF == 4 && $1 ~ /^\./ && $2 ~ /^0x/) { size = $3; obj = $4 }
     else { pending = 0; next }
     pending = 0
-    if (obj ~ /libtandem_core\.a/) { sub(/.*\(/, "", obj); sub(/\)/, "", obj); sum[obj] += hex(size) }
+    if (obj ~ /libtandem_core\.a/) { sub(/.*\(/, "", obj); sub(/\)/, "", obj); sum[obj] += hex(size); total += hex(size) }
   }
-  END { for (o in sum) printf "%s %d; ", o, sum[o] }' "$ARM/tandem_fw.map" 2>/dev/null || echo "n/a")"
+  END { printf "%d B (", total; for (o in sum) printf "%s %d; ", o, sum[o]; printf ")" }' "$1" 2>/dev/null || echo "n/a"
+}
+echo "== core's share (map file: input sections of libtandem_core.a kept in the image, bytes)"
+for elf in "$ARM"/tandem_fw_*.elf; do
+  name=$(basename "$elf" .elf)
+  [ "$name" = tandem_fw_none ] && continue
+  echo "  $name: $(core_share "$ARM/$name.map")"
+done
 echo "firmware test: $(( $(date +%s) - t0 )) s"
 exit $status

@@ -211,9 +211,11 @@ void kalman_reset(const KalmanParams<S>& p, KalmanState<S>& s, const KfVec<S>& z
   s.consecutive_gated = 0;
 }
 
-/// Predict only (no measurement): used while inputs are invalid. dt in s, >= 0.
+/// Reference implementation of kalman_predict() on the generic (max-size, dynamic) matrices. Same
+/// results as kalman_predict() (tests/core/kalman_test.cpp: KalmanFastPath*); kept as the
+/// definition the fixed-size path is checked against.
 template <typename S>
-void kalman_predict(const KalmanParams<S>& p, KalmanState<S>& s, S dt) {
+void kalman_predict_generic(const KalmanParams<S>& p, KalmanState<S>& s, S dt) {
   const KfMat<S> F = integrator_transition<S>(p.order, dt);
   s.x = F * s.x;
   if (p.mode == KalmanGainMode::kTimeVarying) {
@@ -222,15 +224,16 @@ void kalman_predict(const KalmanParams<S>& p, KalmanState<S>& s, S dt) {
   }
 }
 
-/// One predict + update. Returns the fault bits raised (gated innovation, reset, non-finite).
+/// Reference implementation of kalman_step() on the generic (max-size, dynamic) matrices (see
+/// kalman_predict_generic).
 template <typename S>
-[[nodiscard]] std::uint32_t kalman_step(const KalmanParams<S>& p, KalmanState<S>& s, const KfVec<S>& z, S dt) {
+[[nodiscard]] std::uint32_t kalman_step_generic(const KalmanParams<S>& p, KalmanState<S>& s, const KfVec<S>& z, S dt) {
   std::uint32_t faults = 0;
   if (!s.initialised) {
     kalman_reset(p, s, z);
     return faults;
   }
-  kalman_predict(p, s, dt);
+  kalman_predict_generic(p, s, dt);
   const KfVec<S> y = z - s.x;
   const int d = p.order;
   S d2;
@@ -267,6 +270,306 @@ template <typename S>
     faults |= kFaultFilterReset | kFaultNonFiniteOutput;
   }
   return faults;
+}
+
+namespace detail {
+
+// Fixed-size kernels for a compile-time order D (2 or 3): the filter's vectors and matrices as
+// plain arrays, loops of constant trip count that the compiler unrolls (no dynamic-size Eigen
+// kernels, no max-size temporaries). Same algorithm and the same sums in the same order as the
+// generic reference (kalman_*_generic: Eigen's coefficient-based small products sum over
+// k = 0..D-1). The one difference: the innovation covariance is factorised square-root free
+// (LDL', fixed_ldl) instead of by SmallCholesky, with the same positive-definiteness test; the
+// solves agree up to rounding (tests/core/kalman_test.cpp: KalmanFastPath* checks the two paths
+// against each other over a recorded gait trial).
+template <typename S, int D>
+struct KfFixed {
+  S x[D];
+  S P[D][D];
+  void load(const KalmanState<S>& s) {
+    for (int i = 0; i < D; ++i) {
+      x[i] = s.x(i);
+      for (int j = 0; j < D; ++j) P[i][j] = s.P(i, j);
+    }
+  }
+  void store_x(KalmanState<S>& s) const {
+    for (int i = 0; i < D; ++i) s.x(i) = x[i];
+  }
+  void store_P(KalmanState<S>& s) const {
+    for (int i = 0; i < D; ++i)
+      for (int j = 0; j < D; ++j) s.P(i, j) = P[i][j];
+  }
+};
+
+template <typename S, int D>
+inline void fixed_product(const S (&A)[D][D], const S (&B)[D][D], S (&C)[D][D]) {
+  for (int i = 0; i < D; ++i)
+    for (int j = 0; j < D; ++j) {
+      S acc = A[i][0] * B[0][j];
+      for (int k = 1; k < D; ++k) acc += A[i][k] * B[k][j];
+      C[i][j] = acc;
+    }
+}
+// C = A * B'
+template <typename S, int D>
+inline void fixed_product_bt(const S (&A)[D][D], const S (&B)[D][D], S (&C)[D][D]) {
+  for (int i = 0; i < D; ++i)
+    for (int j = 0; j < D; ++j) {
+      S acc = A[i][0] * B[j][0];
+      for (int k = 1; k < D; ++k) acc += A[i][k] * B[j][k];
+      C[i][j] = acc;
+    }
+}
+template <typename S, int D>
+inline void fixed_symmetrise(S (&P)[D][D]) {
+  for (int i = 0; i < D; ++i)
+    for (int j = i + 1; j < D; ++j) P[i][j] = P[j][i] = S(0.5) * (P[i][j] + P[j][i]);
+  for (int i = 0; i < D; ++i) P[i][i] = S(0.5) * (P[i][i] + P[i][i]);
+}
+
+// integrator_transition + integrator_process_noise for order D, same arithmetic.
+template <typename S, int D>
+inline void fixed_transition(S dt, S (&F)[D][D]) {
+  for (int i = 0; i < D; ++i) {
+    for (int j = 0; j < D; ++j) F[i][j] = i == j ? S(1) : S(0);
+    S term = S(1);
+    for (int j = i + 1; j < D; ++j) {
+      term = term * dt / S(j - i);
+      F[i][j] = term;
+    }
+  }
+}
+template <typename S, int D>
+inline void fixed_process_noise(S q, S dt, S (&Q)[D][D]) {
+  constexpr int kFact[] = {1, 1, 2, 6, 24};
+  S dtp[2 * D];  // dt^k by repeated multiplication, as in integrator_process_noise
+  dtp[0] = S(1);
+  for (int k = 1; k < 2 * D; ++k) dtp[k] = dtp[k - 1] * dt;
+  for (int i = 0; i < D; ++i)
+    for (int j = i; j < D; ++j) {
+      const int pw = 2 * D - 1 - i - j;
+      Q[i][j] = Q[j][i] = q * dtp[pw] / (S(kFact[D - 1 - i]) * S(kFact[D - 1 - j]) * S(pw));
+    }
+}
+
+template <typename S, int D>
+inline void fixed_predict(const KalmanParams<S>& p, KfFixed<S, D>& f, S dt) {
+  S F[D][D];
+  fixed_transition<S, D>(dt, F);
+  S xn[D];
+  for (int i = 0; i < D; ++i) {
+    S acc = F[i][0] * f.x[0];
+    for (int k = 1; k < D; ++k) acc += F[i][k] * f.x[k];
+    xn[i] = acc;
+  }
+  for (int i = 0; i < D; ++i) f.x[i] = xn[i];
+  if (p.mode == KalmanGainMode::kTimeVarying) {
+    S FP[D][D], FPF[D][D], Q[D][D];
+    fixed_product<S, D>(F, f.P, FP);
+    fixed_product_bt<S, D>(FP, F, FPF);
+    fixed_process_noise<S, D>(p.process_noise, dt, Q);
+    for (int i = 0; i < D; ++i)
+      for (int j = 0; j < D; ++j) f.P[i][j] = FPF[i][j] + Q[i][j];
+    fixed_symmetrise<S, D>(f.P);
+  }
+}
+
+// Square-root-free Cholesky (LDL') A = L diag(d) L' with a unit lower-triangular L and the
+// reciprocals dinv[j] = 1 / d[j] (= 1 / l_jj^2 of the Cholesky factor l). Positive definite iff
+// every d[j] > 0, the same test as SmallCholesky's. Shorter dependency chain than Cholesky (no
+// square roots, one division per pivot); the solves equal SmallCholesky's up to rounding.
+template <typename S, int D>
+inline bool fixed_ldl(const S (&A)[D][D], S (&L)[D][D], S (&dinv)[D]) {
+  S dd[D];
+  for (int j = 0; j < D; ++j) {
+    S d = A[j][j];
+    for (int k = 0; k < j; ++k) d -= L[j][k] * (L[j][k] * dd[k]);
+    if (!(d > S(0))) return false;
+    dd[j] = d;
+    dinv[j] = S(1) / d;
+    L[j][j] = S(1);
+    for (int i = j + 1; i < D; ++i) {
+      S v = A[i][j];
+      for (int k = 0; k < j; ++k) v -= L[i][k] * (L[j][k] * dd[k]);
+      L[i][j] = v * dinv[j];
+    }
+  }
+  return true;
+}
+// x = A^-1 b = L'^-1 diag(dinv) L^-1 b
+template <typename S, int D>
+inline void fixed_ldl_solve(const S (&L)[D][D], const S (&dinv)[D], const S (&b)[D], S (&x)[D]) {
+  for (int i = 0; i < D; ++i) {
+    S v = b[i];
+    for (int k = 0; k < i; ++k) v -= L[i][k] * x[k];
+    x[i] = v;
+  }
+  for (int i = 0; i < D; ++i) x[i] *= dinv[i];
+  for (int i = D - 1; i >= 0; --i) {
+    S v = x[i];
+    for (int k = i + 1; k < D; ++k) v -= L[k][i] * x[k];
+    x[i] = v;
+  }
+}
+// w = L^-1 b for a general lower-triangular L (the steady-state innovation factor)
+template <typename S, int D>
+inline void fixed_forward(const S (&L)[D][D], const S (&inv)[D], const S (&b)[D], S (&w)[D]) {
+  for (int i = 0; i < D; ++i) {
+    S v = b[i];
+    for (int k = 0; k < i; ++k) v -= L[i][k] * w[k];
+    w[i] = v * inv[i];
+  }
+}
+
+template <typename S, int D>
+inline bool fixed_all_finite(const KfFixed<S, D>& f) {
+  bool ok = true;
+  for (int i = 0; i < D; ++i) {
+    ok = ok && is_finite(f.x[i]);
+    for (int j = 0; j < D; ++j) ok = ok && is_finite(f.P[i][j]);
+  }
+  return ok;
+}
+
+template <typename S, int D>
+[[nodiscard]] std::uint32_t kalman_step_fixed(const KalmanParams<S>& p, KalmanState<S>& s, const KfVec<S>& z, S dt) {
+  std::uint32_t faults = 0;
+  KfFixed<S, D> f;
+  f.load(s);
+  fixed_predict<S, D>(p, f, dt);
+  S y[D];
+  for (int i = 0; i < D; ++i) y[i] = z(i) - f.x[i];
+  S d2;
+  if (p.mode == KalmanGainMode::kTimeVarying) {
+    S R[D][D], Sm[D][D], L[D][D], dinv[D];
+    for (int i = 0; i < D; ++i)
+      for (int j = 0; j < D; ++j) {
+        R[i][j] = p.R(i, j);
+        Sm[i][j] = f.P[i][j] + R[i][j];
+      }
+    if (!fixed_ldl<S, D>(Sm, L, dinv)) {
+      kalman_reset(p, s, z);
+      return kFaultFilterReset;
+    }
+    S w[D];
+    fixed_ldl_solve<S, D>(L, dinv, y, w);
+    d2 = y[0] * w[0];
+    for (int i = 1; i < D; ++i) d2 += y[i] * w[i];
+    if (d2 <= p.gate_chi2) {
+      // K = (Sm^-1 P)' column by column: column c of Sm^-1 P is row c of K.
+      S K[D][D];
+      for (int c = 0; c < D; ++c) {
+        S col[D], sol[D];
+        for (int i = 0; i < D; ++i) col[i] = f.P[i][c];
+        fixed_ldl_solve<S, D>(L, dinv, col, sol);
+        for (int i = 0; i < D; ++i) K[c][i] = sol[i];
+      }
+      S IK[D][D];
+      for (int i = 0; i < D; ++i)
+        for (int j = 0; j < D; ++j) IK[i][j] = (i == j ? S(1) : S(0)) - K[i][j];
+      S Ky[D];
+      for (int i = 0; i < D; ++i) {
+        S acc = K[i][0] * y[0];
+        for (int k = 1; k < D; ++k) acc += K[i][k] * y[k];
+        Ky[i] = acc;
+      }
+      for (int i = 0; i < D; ++i) f.x[i] += Ky[i];
+      S T1[D][D], T2[D][D], T3[D][D], T4[D][D];
+      fixed_product<S, D>(IK, f.P, T1);
+      fixed_product_bt<S, D>(T1, IK, T2);
+      fixed_product<S, D>(K, R, T3);
+      fixed_product_bt<S, D>(T3, K, T4);
+      for (int i = 0; i < D; ++i)
+        for (int j = 0; j < D; ++j) f.P[i][j] = T2[i][j] + T4[i][j];
+      fixed_symmetrise<S, D>(f.P);
+    }
+  } else {
+    S L[D][D], inv[D], w[D];
+    for (int i = 0; i < D; ++i) {
+      for (int j = 0; j < D; ++j) L[i][j] = p.S_inf_llt_L(i, j);
+      inv[i] = S(1) / L[i][i];  // (constant: a compiler may hoist it; the reference divides too)
+    }
+    fixed_forward<S, D>(L, inv, y, w);
+    d2 = w[0] * w[0];
+    for (int i = 1; i < D; ++i) d2 += w[i] * w[i];
+    if (d2 <= p.gate_chi2) {
+      S Ky[D];
+      for (int i = 0; i < D; ++i) {
+        S acc = p.K_inf(i, 0) * y[0];
+        for (int k = 1; k < D; ++k) acc += p.K_inf(i, k) * y[k];
+        Ky[i] = acc;
+      }
+      for (int i = 0; i < D; ++i) f.x[i] += Ky[i];
+    }
+  }
+  f.store_x(s);
+  if (p.mode == KalmanGainMode::kTimeVarying) f.store_P(s);
+  bool was_reset = false;
+  if (!(d2 <= p.gate_chi2)) {  // also catches a NaN distance
+    faults |= kFaultInnovationGated;
+    if (++s.consecutive_gated >= p.max_consecutive_gated) {
+      kalman_reset(p, s, z);
+      faults |= kFaultFilterReset;
+      was_reset = true;
+    }
+  } else {
+    s.consecutive_gated = 0;
+  }
+  // f holds the stored state (f.P = s.P in both modes) unless the filter was just reset
+  if (was_reset ? !(s.x.allFinite() && s.P.allFinite()) : !fixed_all_finite<S, D>(f)) {
+    kalman_reset(p, s, z);
+    faults |= kFaultFilterReset | kFaultNonFiniteOutput;
+  }
+  return faults;
+}
+
+}  // namespace detail
+
+/// Predict only (no measurement): used while inputs are invalid. dt in s, >= 0. Fixed-size path
+/// for the configured order (the result of kalman_predict_generic). A state that does not match the
+/// order (not initialised) has nothing to predict and is left alone.
+template <typename S>
+void kalman_predict(const KalmanParams<S>& p, KalmanState<S>& s, S dt) {
+  if (s.x.size() != p.order || s.P.rows() != p.order || s.P.cols() != p.order) return;
+  if (p.order == 2) {
+    detail::KfFixed<S, 2> f;
+    f.load(s);
+    detail::fixed_predict<S, 2>(p, f, dt);
+    f.store_x(s);
+    if (p.mode == KalmanGainMode::kTimeVarying) f.store_P(s);
+  } else if (p.order == 3) {
+    detail::KfFixed<S, 3> f;
+    f.load(s);
+    detail::fixed_predict<S, 3>(p, f, dt);
+    f.store_x(s);
+    if (p.mode == KalmanGainMode::kTimeVarying) f.store_P(s);
+  }
+}
+
+/// One predict + update. Returns the fault bits raised (gated innovation, reset, non-finite).
+/// Fixed-size path for the configured order (the result of kalman_step_generic). A measurement or
+/// a state whose size is not the configured order (2 or 3) resets the filter to the measurement's
+/// first entries, zero-padded, with kFaultFilterReset (the generic code's behaviour there was
+/// undefined: Eigen dimension mismatch).
+template <typename S>
+[[nodiscard]] std::uint32_t kalman_step(const KalmanParams<S>& p, KalmanState<S>& s, const KfVec<S>& z, S dt) {
+  const Eigen::Index d = p.order;
+  if (z.size() != d || (d != 2 && d != 3)) {
+    KfVec<S> zz = KfVec<S>::Zero(d < 1 ? 1 : (d > kMaxKalmanOrder ? kMaxKalmanOrder : d));
+    for (Eigen::Index i = 0; i < zz.size() && i < z.size(); ++i) zz(i) = z(i);
+    kalman_reset(p, s, zz);
+    return kFaultFilterReset;
+  }
+  if (!s.initialised) {
+    kalman_reset(p, s, z);
+    return 0;
+  }
+  if (s.x.size() != d || s.P.rows() != d || s.P.cols() != d) {  // a corrupted state
+    kalman_reset(p, s, z);
+    return kFaultFilterReset;
+  }
+  if (d == 2) return detail::kalman_step_fixed<S, 2>(p, s, z, dt);
+  return detail::kalman_step_fixed<S, 3>(p, s, z, dt);
 }
 
 }  // namespace tandem
