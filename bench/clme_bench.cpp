@@ -3,6 +3,7 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <limits>
 
 #include "tandem/io/params.hpp"
 
@@ -39,6 +40,37 @@ void BM_ClmeStep(benchmark::State& state) {
   }
   state.SetItemsProcessed(static_cast<int64_t>(state.iterations()));
 }
+
+// The Kalman step alone (time-varying gain, order 2, the level preset's noises): the fixed-size path
+// (kalman_step, <S, false>) against the generic max-size reference it replaced (kalman_step_generic,
+// <S, true>), same inputs.
+template <typename S, bool kGeneric>
+void BM_ClmeKalmanStepTimeVarying(benchmark::State& state) {
+  const auto loaded = tandem::io::load_clme<S>(std::string(TANDEM_SOURCE_DIR) + "/params/clme/vallery2009_level.json");
+  tandem::KalmanParams<S> p = loaded.params.kalman[0];
+  p.mode = tandem::KalmanGainMode::kTimeVarying;
+  p.gate_chi2 = std::numeric_limits<S>::infinity();  // every sample updates
+  tandem::KalmanState<S> s;
+  constexpr int kN = 1024;
+  static tandem::KfVec<S> z[kN];
+  for (int i = 0; i < kN; ++i) {
+    const double t = i * 0.001, w = 2 * M_PI / 1.1;
+    z[i].resize(2);
+    z[i] << S(0.6 + 0.5 * std::sin(w * t)), S(0.5 * w * std::cos(w * t));
+  }
+  std::uint32_t n = 0;
+  for (auto _ : state) {
+    const S dt = S(0.001) * (S(1) + S(1e-3) * S(n & 7));  // recorded-like, not constant
+    const std::uint32_t f = kGeneric ? tandem::kalman_step_generic(p, s, z[n & (kN - 1)], dt)
+                                     : tandem::kalman_step(p, s, z[n & (kN - 1)], dt);
+    benchmark::DoNotOptimize(f);
+    ++n;
+  }
+}
+BENCHMARK_TEMPLATE(BM_ClmeKalmanStepTimeVarying, float, false);
+BENCHMARK_TEMPLATE(BM_ClmeKalmanStepTimeVarying, float, true);
+BENCHMARK_TEMPLATE(BM_ClmeKalmanStepTimeVarying, double, false);
+BENCHMARK_TEMPLATE(BM_ClmeKalmanStepTimeVarying, double, true);
 
 BENCHMARK_TEMPLATE(BM_ClmeStep, float)->ArgName("steady_state")->Arg(0)->Arg(1);
 BENCHMARK_TEMPLATE(BM_ClmeStep, double)->ArgName("steady_state")->Arg(0)->Arg(1);

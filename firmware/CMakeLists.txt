@@ -61,7 +61,7 @@ endfunction()
 tandem_fw_image(tandem_fw ${TANDEM_FW_DATA_DIR}/fw_data_all.cpp)        # what the test runs
 tandem_fw_image(tandem_fw_none ${TANDEM_FW_DATA_DIR}/fw_data_none.cpp)  # size baseline: no controller
 set(_variants)
-foreach(p ${TANDEM_FW_PARAMS})
+foreach(p ${TANDEM_FW_SIZE_VARIANTS})
   tandem_fw_variant_name(v ${p})
   if(NOT v IN_LIST _variants)
     list(APPEND _variants ${v})
