@@ -88,7 +88,7 @@ TYPED_TEST_SUITE(KalmanFastPath, test::Scalars);
 
 // Rounding tolerance of the comparison (relative, per element of x and P, over a whole trial).
 template <typename S>
-constexpr double kFastPathTol = test::tol<S>(1e-11, 2e-5);
+constexpr double kFastPathTol = test::tol<S>(1e-13, 2e-5);  // measured: 3.3e-15, 1.5e-6
 
 TYPED_TEST(KalmanFastPath, Order2ClmeRegressionMatchesGenericOverRecordedGait) {
   using S = TypeParam;
