@@ -1,19 +1,22 @@
 // tandem_fwgen: writes the firmware's data source (fw_table.hpp) from parameter files and a recorded
 // gait file, on the host, so the target needs no file I/O and no JSON parser.
 //
-//   tandem_fwgen --out fw_data.cpp --input angles.csv [--events events.csv] [--root DIR] [--samples N]
-//                [params.json ...]
+//   tandem_fwgen --out fw_data.cpp --input angles.csv [--events events.csv] [--load-profile GRF.txt
+//                [--load-stance K]] [--root DIR] [--samples N] [ctrl.json[+supervisor.json] ...]
 //
-// The parameters are read by the normal loader (tandem::io::load_clme<float>, ...: validated, SI,
-// float) and written as hex-float literals (exact). Only the configurable fields are written; the
-// firmware calls the params' configure() itself (docs/firmware.md: "Configure on the target").
+// The parameters are read by the normal loaders (tandem::io::load_clme<float>, load_mlcm, load_fsm,
+// load_supervisor: validated, SI, float, configured) and every field is written as a hex-float
+// literal (exact), including the fields configure() derives (the target then runs no configure();
+// with TANDEM_FW_CONFIGURE_ON_TARGET=1 it runs configure() instead; docs/firmware.md).
+// "ctrl.json+supervisor.json": the controller behind a SupervisedController (enabled after reset).
 //
 // Input stream (SI): sound side = left (hip_flexion_l_deg, knee_flexion_l_deg), velocities by central
 // differences (one-sided at the ends); prosthetic side = right: thigh_angle = hip_flexion_r, the knee
-// encoder stands in as knee_flexion_r; load_fz = 700 N in right stance, 0 N in right swing, from the
-// events file (synthetic: the recording has no load cell).
+// encoder stands in as knee_flexion_r; load_fz = 0 N in right swing and, in each right stance of the
+// events file, stance K of the recorded vertical GRF (--load-profile) stretched to its duration
+// (700 N without a profile). Synthetic: the recording has no load cell.
 //
-// Adding a method: write an emitter (see emit_clme) and add it to kEmitters.
+// Adding a method: write an emitter (see emit_mlcm) and add it to kEmitters.
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>

@@ -3,10 +3,11 @@
 //   tandem_fwref                      prints the run-loop protocol of the host float build (the same
 //                                     run.cpp and generated table as the firmware image)
 //   tandem_fwref --compare FW.txt [--root DIR] [--tol X] [--icount-shift K] [--cpu-hz F] [--rate-hz R]
-//     1. runs the table on the host in float (generated parameters, configure() on the host);
+//     1. runs the table on the host in float (the generated parameters, as on the target);
 //     2. checks that the generated parameters are the parameter files: the same stream through
-//        tandem::io::load_controller<float>(file) must give bit-identical outputs;
-//     3. runs load_controller<double>(file) for scale: float vs double differences (information);
+//        tandem::io::load_controller<float>(file) (supervised entries: + load_supervisor<float>)
+//        must give bit-identical outputs;
+//     3. the same in double for scale: float vs double differences (information);
 //     4. compares the firmware's output FW.txt with step 1 sample by sample: equal sample sets and
 //        fault bits, each value within tol * max(1, max |value| of its channel over the run);
 //     5. with --icount-shift: instructions per step from the firmware's SysTick ticks.

@@ -9,7 +9,7 @@
 // exactly with the sample's dt:
 //     F_ij = dt^(j-i) / (j-i)!                         (j >= i)
 //     Q_ij = q dt^(2d-1-i-j) / ((d-1-i)! (d-1-j)! (2d-1-i-j))
-// Hygiene (PX4-style): no explicit inverse (Cholesky solves), Joseph-form update, P symmetrised,
+// Hygiene (PX4-style): no explicit inverse (Cholesky / LDL' solves), Joseph-form update, P symmetrised,
 // innovations gated by their Mahalanobis distance, reset after a run of rejected innovations.
 #pragma once
 
