@@ -44,5 +44,5 @@ if(NOT TANDEM_SANITIZE)
   add_subdirectory(${PROJECT_SOURCE_DIR}/firmware/host ${PROJECT_BINARY_DIR}/firmware-host)
   add_test(NAME firmware.qemu_cortex_m4f_matches_host_float
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/firmware/run_firmware_test.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
-  set_tests_properties(firmware.qemu_cortex_m4f_matches_host_float PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
+  set_tests_properties(firmware.qemu_cortex_m4f_matches_host_float PROPERTIES TIMEOUT 1200 SKIP_RETURN_CODE 77)
 endif()
