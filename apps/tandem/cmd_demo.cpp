@@ -1,16 +1,26 @@
-// `tandem demo`: the main job on bundled data. Until the closed-loop simulation lands it
-//  1. loads the paper's CLME level-walking preset and runs it over the bundled recorded gait (BTK
-//     Plug-in-Gait trials, each leg in turn as the "sound" side, the other knee as ground truth);
-//  2. fits CLME on one bundled trial and runs it on the other (leave-one-trial-out),
-// and prints the knee estimate's error (raw regression of Eq. 1 and Kalman-filtered).
+// `tandem demo`: the main job on bundled data, no hardware and no other input (docs/simulation.md,
+// "make demo").
+//  1. Closed-loop simulation (level 1) of the three controllers on the same scenario (default: steady
+//     walking built from the bundled BTK trial PiG_Motion3_FF, right knee prosthetic):
+//       CLME fitted on the other bundled trial (leave-one-trial-out; the paper's preset was fitted to
+//       another subject and sensors and is biased on this data, see section 2), MLCM with the paper's
+//       subject-1 preset, FSM with its default preset; each behind its supervisor, plus one run each
+//       with a missed heel strike. One run directory per run under --out, a side-by-side table, and an
+//       HTML report.
+//  2. The offline CLME estimate on the bundled recordings (paper preset vs. leave-one-trial-out fit).
+#include <chrono>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
+#include "sim_job.hpp"
 #include "tandem/eval/offline.hpp"
 #include "tandem/fit/clme_fit.hpp"
 #include "tandem/fit/signal.hpp"
 #include "tandem/io/params.hpp"
+#include "tandem/io/run_record.hpp"
 
 namespace tandem::app {
 namespace {
@@ -19,8 +29,15 @@ struct DemoOptions {
   std::string params = "params/clme/vallery2009_level.json";
   std::vector<std::string> trials = {"data/btk_plugingait/PiG_Motion3_FF_angles.csv",
                                      "data/btk_plugingait/PiG_Motion-FlatFoot-Full_angles.csv"};
+  std::string out = "demo_out";
+  std::string scenario = "steady";
+  std::string fault = "missed_heel_strike@8.2-9.2";
+  int level = 1;
   bool json = false;
+  bool offline = true;
 };
+
+// ---- 2. offline CLME (the demo before the simulation existed) ----------------------------------
 
 struct Errors {
   double raw_deg, kf_deg, kf_degps;
@@ -34,15 +51,23 @@ Errors evaluate(const ClmeParams<double>& p, const eval::SagittalTrial& t) {
           fit::rmse(r.filtered.col(1), t.P.col(1)) * r2d, static_cast<int>((r.faults.array() != 0).count())};
 }
 
-int run_demo(const DemoOptions& o) {
-  const io::LoadedClme<double> loaded = io::load_clme<double>(resource_path(o.params));
-  std::vector<std::vector<eval::SagittalTrial>> per_file;
-  for (const std::string& rel : o.trials)
-    per_file.push_back({eval::sagittal_trial_from_csv(resource_path(rel), "l"),
-                        eval::sagittal_trial_from_csv(resource_path(rel), "r")});
+/// CLME fitted (BLUE, Eq. 2-6) on the given trials (both legs), Kalman noise from its residuals,
+/// every other setting from the preset.
+ClmeParams<double> fit_on(const std::vector<eval::SagittalTrial>& train, const ClmeParams<double>& preset) {
+  Eigen::MatrixXd H, P;
+  eval::stack_trials(train, H, P);
+  const fit::ClmeFitResult f = fit::fit_clme(H, P, 2, 2, 1, 2);
+  ClmeParams<double> p = preset;
+  p.mapping.K = f.mapping.K;
+  p.mapping.k = f.mapping.k;
+  p.kalman[0].R = f.residual_cov[0];
+  const Status st = p.configure();
+  if (!st.ok()) throw std::runtime_error(std::string("fitted CLME: ") + st.error);
+  return p;
+}
 
-  nlohmann::json out;
-  out["params"] = {{"path", o.params}, {"name", loaded.info.name}, {"hash", loaded.info.hash}};
+void run_offline(const DemoOptions& o, const io::LoadedClme<double>& loaded,
+                 const std::vector<std::vector<eval::SagittalTrial>>& per_file, nlohmann::json& out) {
   auto row = [&](const char* section, const eval::SagittalTrial& t, const Errors& e) {
     out[section].push_back({{"trial", t.name}, {"samples", t.t.size()}, {"rmse_raw_deg", e.raw_deg},
                             {"rmse_kf_deg", e.kf_deg}, {"rmse_kf_velocity_degps", e.kf_degps},
@@ -56,48 +81,248 @@ int run_demo(const DemoOptions& o) {
                 "faulty");
   };
   if (!o.json) {
-    std::printf("tandem demo: CLME on bundled recorded gait (sound hip + knee in, other knee estimated)\n\n");
-    std::printf("1. Paper preset '%s' (%s, hash %s)\n", loaded.info.name.c_str(), o.params.c_str(), loaded.info.hash.c_str());
+    std::printf("\n2. Offline CLME estimate on the bundled recordings (sound hip + knee in, other knee estimated)\n");
+    std::printf("  a. Paper preset '%s' (%s, hash %s)\n", loaded.info.name.c_str(), o.params.c_str(), loaded.info.hash.c_str());
     header();
   }
   for (const auto& f : per_file)
     for (const auto& t : f) row("paper_preset", t, evaluate(loaded.params, t));
-
   if (!o.json) {
-    std::printf("\n2. CLME fitted (BLUE, Eq. 2-6) on the other bundled trial, both legs; Kalman noise from its residuals\n");
+    std::printf("  b. CLME fitted on the other bundled trial, both legs; Kalman noise from its residuals\n");
     header();
   }
   for (std::size_t i = 0; i < per_file.size() && per_file.size() > 1; ++i) {
     std::vector<eval::SagittalTrial> train;
     for (std::size_t j = 0; j < per_file.size(); ++j)
       if (j != i) train.insert(train.end(), per_file[j].begin(), per_file[j].end());
-    Eigen::MatrixXd H, P;
-    eval::stack_trials(train, H, P);
-    const fit::ClmeFitResult f = fit::fit_clme(H, P, 2, 2, 1, 2);
-    ClmeParams<double> p = loaded.params;  // same filter settings, limits and controller as the preset
-    p.mapping.K = f.mapping.K;
-    p.mapping.k = f.mapping.k;
-    p.kalman[0].R = f.residual_cov[0];
-    const Status st = p.configure();
-    if (!st.ok()) throw std::runtime_error(std::string("fitted CLME: ") + st.error);
+    const ClmeParams<double> p = fit_on(train, loaded.params);
     for (const auto& t : per_file[i]) row("leave_one_trial_out", t, evaluate(p, t));
   }
-  if (o.json) {
-    std::printf("%s\n", out.dump(2).c_str());
-  } else {
-    std::printf("\nThe preset was fitted to another subject and other sensors (goniometers, 3 km/h): its velocity\n"
-                "offset k2 = -573.82 deg/s presumes that subject's mean hip and knee angles, so on this data the\n"
-                "regressed velocity is biased and the Kalman filter, which integrates it, drifts. A mapping\n"
-                "fitted to comparable data (section 2) shows what the method does: the filter improves the angle.\n");
+  if (!o.json)
+    std::printf("  The preset was fitted to another subject and other sensors (goniometers, 3 km/h): its velocity\n"
+                "  offset k2 = -573.82 deg/s presumes that subject's mean hip and knee angles, so on this data the\n"
+                "  regressed velocity is biased and the Kalman filter, which integrates it, drifts. This is why the\n"
+                "  simulation above uses the fitted CLME.\n");
+}
+
+// ---- the report ---------------------------------------------------------------------------------
+
+std::string html_escape(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    if (c == '<') o += "&lt;";
+    else if (c == '>') o += "&gt;";
+    else if (c == '&') o += "&amp;";
+    else o += c;
   }
+  return o;
+}
+
+/// THE single call site of the demo's report. TODO(merge): replace the body by the gnuplot/HTML
+/// report library of `tandem report` (figures of every run directory). For now it writes a minimal
+/// HTML page with the metrics table of the run directories (read back with io::read_run).
+void write_demo_report(const std::vector<std::string>& run_dirs, const std::string& out_html) {
+  std::vector<io::RunRecord> runs;
+  for (const std::string& d : run_dirs) runs.push_back(io::read_run(d));
+  std::vector<std::string> keys;
+  for (const auto& r : runs)
+    for (const auto& [k, v] : r.metrics)
+      if (std::find(keys.begin(), keys.end(), k) == keys.end()) keys.push_back(k);
+  std::string h = "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>tandem demo</title>"
+                  "<style>body{font-family:sans-serif}td,th{padding:2px 8px;border-bottom:1px solid #ccc}"
+                  "td{text-align:right}</style></head><body>\n<h1>tandem demo: level-1 closed-loop simulation</h1>\n"
+                  "<p>Minimal report (figures come with <code>tandem report</code>). Runs:</p><ul>\n";
+  for (std::size_t i = 0; i < runs.size(); ++i)
+    h += "<li><code>" + html_escape(run_dirs[i]) + "</code>: " + html_escape(runs[i].controller) + " (" +
+         html_escape(runs[i].params_name) + ") on " + html_escape(runs[i].input) + "</li>\n";
+  h += "</ul>\n<table><tr><th>metric</th>";
+  for (std::size_t i = 0; i < runs.size(); ++i)
+    h += "<th>" + html_escape(std::filesystem::path(run_dirs[i]).filename().string()) + "</th>";
+  h += "</tr>\n";
+  for (const std::string& k : keys) {
+    h += "<tr><th style=\"text-align:left\">" + html_escape(k) + "</th>";
+    for (const auto& r : runs) {
+      const auto it = r.metrics.find(k);
+      char buf[64] = "";
+      if (it != r.metrics.end()) std::snprintf(buf, sizeof buf, "%.4g", it->second);
+      h += std::string("<td>") + buf + "</td>";
+    }
+    h += "</tr>\n";
+  }
+  h += "</table>\n<h2>Notes</h2>\n";
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    h += "<h3>" + html_escape(run_dirs[i]) + "</h3><ul>";
+    for (const auto& n : runs[i].notes) h += "<li>" + html_escape(n) + "</li>";
+    h += "</ul>\n";
+  }
+  h += "</body></html>\n";
+  const std::string tmp = out_html + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::binary);
+    f << h;
+    if (!f) throw std::runtime_error(out_html + ": cannot write");
+  }
+  std::filesystem::rename(tmp, out_html);
+}
+
+// ---- 1. the simulation comparison ---------------------------------------------------------------
+
+struct Row {
+  const char* key;
+  const char* label;
+  int decimals;
+};
+constexpr Row kRows[] = {
+    {"knee_rmse_deg", "knee vs recorded, RMSE deg", 2},
+    {"knee_correlation", "knee vs recorded, r", 3},
+    {"peak_flexion_error_deg", "peak swing flexion error, deg", 2},
+    {"peak_timing_error_pct", "peak flexion timing error, % cycle", 2},
+    {"ref_rmse_deg", "knee vs own reference, RMSE deg", 2},
+    {"max_abs_torque_nm", "max |torque|, N m", 1},
+    {"rms_torque_nm", "RMS torque, N m", 1},
+    {"torque_limit_nm", "supervisor torque limit, N m", 0},
+    {"knee_min_deg", "knee min, deg", 1},
+    {"knee_max_deg", "knee max, deg", 1},
+    {"actuator_abs_work_j", "actuator |work|, J", 1},
+    {"faulty_step_fraction", "steps with fault bits", 3},
+    {"heel_strikes_detected", "heel strikes detected", 0},
+    {"heel_strikes_expected", "heel strikes in the scenario", 0},
+    {"supervisor_latched", "supervisor latched (1 = yes)", 0},
+};
+
+int run_demo(const DemoOptions& o) {
+  const auto t_start = std::chrono::steady_clock::now();
+  namespace fs = std::filesystem;
+  const io::LoadedClme<double> loaded = io::load_clme<double>(resource_path(o.params));
+  std::vector<std::vector<eval::SagittalTrial>> per_file;
+  for (const std::string& rel : o.trials)
+    per_file.push_back({eval::sagittal_trial_from_csv(resource_path(rel), "l"),
+                        eval::sagittal_trial_from_csv(resource_path(rel), "r")});
+
+  // CLME for the simulation: fitted on every bundled trial except the first (the scenario's).
+  std::vector<eval::SagittalTrial> train;
+  for (std::size_t j = 1; j < per_file.size(); ++j) train.insert(train.end(), per_file[j].begin(), per_file[j].end());
+  if (train.empty()) train = per_file[0];
+  const ClmeParams<double> fitted = fit_on(train, loaded.params);
+  fs::create_directories(fs::path(o.out) / "params");
+  const std::string clme_path = (fs::path(o.out) / "params" / "clme_fitted_btk.json").string();
+  io::ClmeFileMeta meta;
+  meta.name = "clme_fitted_btk";
+  meta.source = "tandem demo: fitted (BLUE, Eq. 2-6) on the bundled trial(s) other than the scenario's; "
+                "filter, limits and controller from " + o.params;
+  meta.inputs = loaded.inputs;
+  meta.outputs = loaded.outputs;
+  io::save_clme(clme_path, fitted, meta);
+
+  struct Entry {
+    std::string name, params;
+  };
+  const std::vector<Entry> controllers = {{"clme", clme_path},
+                                          {"mlcm", resource_path(default_params("mlcm"))},
+                                          {"fsm", resource_path(default_params("fsm"))}};
+  std::vector<SimJobResult> results, fault_results;
+  std::vector<std::string> dirs;
+  for (const Entry& e : controllers) {
+    SimJob job;
+    job.params = e.params;
+    job.scenario = o.scenario;
+    job.level = o.level;
+    job.out = (fs::path(o.out) / ("sim_" + e.name)).string();
+    results.push_back(run_sim_job(job));
+    dirs.push_back(job.out);
+    if (!o.fault.empty()) {
+      job.faults = {o.fault};
+      job.out = (fs::path(o.out) / ("sim_" + e.name + "_fault")).string();
+      fault_results.push_back(run_sim_job(job));
+      dirs.push_back(job.out);
+    }
+  }
+  const std::string report = (fs::path(o.out) / "report.html").string();
+  write_demo_report(dirs, report);
+
+  nlohmann::json out;
+  if (!o.json) {
+    std::printf("tandem demo: level-%d closed-loop simulation on scenario '%s' (bundled data only)\n\n", o.level,
+                results[0].scenario.c_str());
+    std::printf("1. The three controllers, each behind its supervisor on its paper's actuator\n");
+    std::printf("  %-38s", "");
+    for (const auto& r : results) std::printf(" %10s", r.controller.c_str());
+    std::printf("\n  %-38s", "parameters");
+    for (const auto& r : results) std::printf(" %10.10s", r.params_name.c_str());
+    std::printf("\n  %-38s", "control rate, Hz / transmission");
+    for (const auto& r : results) std::printf("  %4.0f/%3.0f:1", r.rate_hz, r.transmission_ratio);
+    std::printf("\n");
+    for (const Row& row : kRows) {
+      std::printf("  %-38s", row.label);
+      for (const auto& r : results) {
+        const auto it = r.metrics.values.find(row.key);
+        if (it == r.metrics.values.end())
+          std::printf(" %10s", "-");
+        else
+          std::printf(" %10.*f", row.decimals, it->second);
+      }
+      std::printf("\n");
+    }
+    std::printf("  %-38s", "bounds (torque, angle) held");
+    for (const auto& r : results)
+      std::printf(" %10s", r.metrics.torque_within_limit && r.metrics.angle_within_limits ? "yes" : "NO");
+    std::printf("\n");
+    if (!fault_results.empty()) {
+      std::printf("\n  With the fault %s (one stance load pulse removed):\n", o.fault.c_str());
+      auto frow = [&](const char* label, auto get, int decimals) {
+        std::printf("  %-38s", label);
+        for (const auto& r : fault_results) {
+          if (r.outcomes.empty()) {
+            std::printf(" %10s", "-");
+            continue;
+          }
+          const double v = get(r.outcomes[0]);
+          if (v < 0)
+            std::printf(" %10s", "never");
+          else
+            std::printf(" %10.*f", decimals, v);
+        }
+        std::printf("\n");
+      };
+      frow("max |torque| until recovery, N m", [](const sim::FaultOutcome& f) { return f.max_abs_torque; }, 1);
+      frow("recovery (knee within 5 deg of", [](const sim::FaultOutcome& f) { return f.recovery_time; }, 3);
+      std::printf("  %-38s\n", "  the fault-free run for 0.5 s), s");
+      frow("supervisor latched (1 = yes)", [](const sim::FaultOutcome& f) { return f.latched ? 1.0 : 0.0; }, 0);
+      std::printf("  %-38s", "bounds (torque, angle) held");
+      for (const auto& r : fault_results)
+        std::printf(" %10s", r.metrics.torque_within_limit && r.metrics.angle_within_limits ? "yes" : "NO");
+      std::printf("\n");
+    }
+    std::printf("\n  Run directories: %s/sim_*  (tandem report reads them)\n  Report: %s\n", o.out.c_str(), report.c_str());
+    std::printf("  CLME: fitted on the other bundled trial (%s); MLCM: paper preset (subject 1 of Lv et al.);\n"
+                "  FSM: default preset. Level 1: the knee on a prescribed thigh with synthesised stance loads, no\n"
+                "  balance and no ground contact of the foot (docs/simulation.md).\n",
+                clme_path.c_str());
+  }
+  for (const auto& r : results) out["simulation"].push_back(r.to_json());
+  for (const auto& r : fault_results) out["simulation_fault"].push_back(r.to_json());
+  out["report"] = report;
+  if (o.offline) run_offline(o, loaded, per_file, out);
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  out["elapsed_s"] = secs;
+  if (o.json)
+    std::printf("%s\n", out.dump(2).c_str());
+  else
+    std::printf("\ntandem demo finished in %.1f s\n", secs);
   return 0;
 }
 
 const RegisterCommand reg("demo", [](CLI::App& app) -> std::function<int()> {
   auto opts = std::make_shared<DemoOptions>();
   CLI::App* sub = app.add_subcommand("demo", "Run the main job on bundled data (no hardware needed)");
-  sub->add_option("--params", opts->params, "CLME parameter file")->capture_default_str();
-  sub->add_option("--trial", opts->trials, "Angle CSV trial(s): time_s, hip/knee_flexion_{l,r}_deg");
+  sub->add_option("--out", opts->out, "Output folder (run directories, fitted CLME, report.html)")->capture_default_str();
+  sub->add_option("--scenario", opts->scenario, "Scenario of the comparison (see tandem sim --help)")->capture_default_str();
+  sub->add_option("--fault", opts->fault, "Fault of the second run of each controller (empty: none)")->capture_default_str();
+  sub->add_option("--level", opts->level, "Simulation level (1; 2 once the MuJoCo walker is built in)")->capture_default_str();
+  sub->add_option("--params", opts->params, "CLME preset (filter, limits, controller) for the fit and section 2")
+      ->capture_default_str();
+  sub->add_option("--trial", opts->trials, "Angle CSV trial(s): time_s, hip/knee_flexion_{l,r}_deg (section 2)");
+  sub->add_flag("!--no-offline", opts->offline, "Skip section 2 (offline CLME)");
   sub->add_flag("--json", opts->json, "Machine-readable output");
   return [opts] { return run_demo(*opts); };
 });

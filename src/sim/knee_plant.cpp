@@ -34,7 +34,7 @@ double knee_acceleration(const ShankParams& s, const ActuatorParams& a, const En
   const double friction = a.viscous * dtheta + a.coulomb * std::tanh(dtheta / a.coulomb_width);
   const double gravity = s.mass * s.com_distance * ((kG + ay) * std::sin(psi) + ax * std::cos(psi));
   // A shank moment tau (increasing psi) decreases theta: it enters with a minus sign.
-  return (Ik * m.ddphi + gravity - tau_grf + M + stop - friction) / (Ik + Jr);
+  return (Ik * m.ddphi + gravity - tau_grf + m.knee_moment + M + stop - friction) / (Ik + Jr);
 }
 
 void rk4_step(const ShankParams& s, const ActuatorParams& a, const EndStopParams& e, const ThighMotion& m,
@@ -47,6 +47,11 @@ void rk4_step(const ShankParams& s, const ActuatorParams& a, const EndStopParams
   x.theta += dt / 6.0 * (k1x + 2 * k2x + 2 * k3x + k4x);
   x.dtheta += dt / 6.0 * (k1v + 2 * k2v + 2 * k3v + k4v);
   x.t += dt;
+}
+
+double knee_load_moment(double F, double theta, double l1, double l2) {
+  const double D = std::sqrt(l1 * l1 + l2 * l2 + 2.0 * l1 * l2 * std::cos(theta));
+  return D > 1e-9 ? F * l1 * l2 * std::sin(theta) / D : 0.0;
 }
 
 double pendulum_energy(const ShankParams& s, const ActuatorParams& a, const PlantState& x) {

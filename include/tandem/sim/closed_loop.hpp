@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <string>
+#include <vector>
 
 #include "tandem/core/controller.hpp"
 #include "tandem/sim/knee_plant.hpp"
@@ -19,6 +20,18 @@ struct Scenario {
   Eigen::MatrixXd human;        ///< N x 2n: sound-side joint angles then velocities (rad, rad/s), CLME inputs
   Eigen::VectorXd grf_y;        ///< N, vertical ground reaction on the prosthetic foot (empty: none)
   Eigen::VectorXd knee_recorded;  ///< rad, the recorded knee of the prosthetic side (for metrics; may be empty)
+  // Added for the scenario library (scenarios.hpp); simulate() ignores them, run_closed_loop() uses them.
+  Eigen::VectorXd grf_x;        ///< N, fore-aft ground reaction on the prosthetic foot (empty: none)
+  Eigen::VectorXd speed;        ///< m/s, walking speed the scenario was built for (empty: unknown)
+  struct Event {
+    double t = 0;               ///< s
+    char side = 'R';            ///< 'L' or 'R'
+    bool heel_strike = true;    ///< false: toe off
+  };
+  std::vector<Event> events;    ///< gait events of both sides (sorted by time)
+  char prosthetic_side = 'R';   ///< the simulated knee's side ('L' or 'R')
+  double walk_start = 0;        ///< s, end of the off-ground pre-roll: metrics are taken from here on
+  std::vector<std::string> notes;  ///< where the scenario differs from a recording (for reports)
 };
 
 struct SimConfig {
@@ -29,6 +42,10 @@ struct SimConfig {
   double control_dt = 0.001;    ///< s, controller period
   int substeps = 1;             ///< RK4 steps per control period
   double initial_knee = 0.0;    ///< rad
+  /// run_closed_loop(): the stance load acts as knee_load_moment(grf_y, recorded knee) (a prescribed
+  /// moment, see docs/simulation.md) when the scenario has a recorded knee; false: as a force on the
+  /// foot's contact point at the simulated geometry (as simulate() does; unstable under body weight).
+  bool load_at_recorded_knee = true;
 };
 
 struct SimResult {

@@ -50,6 +50,9 @@ struct ThighMotion {
   double phi = 0, dphi = 0, ddphi = 0;  ///< rad, rad/s, rad/s^2
   double hip_ax = 0, hip_ay = 0;        ///< m/s^2, acceleration of the hip joint centre
   double grf_x = 0, grf_y = 0;          ///< N, ground reaction force on the foot (0 in swing)
+  /// N m, an external moment on the knee, flexion positive, added to the equation of motion (the
+  /// level-1 stance load of run_closed_loop(), knee_load_moment()). 0 by default.
+  double knee_moment = 0;
 };
 
 struct PlantState {
@@ -69,6 +72,12 @@ double knee_acceleration(const ShankParams& s, const ActuatorParams& a, const En
 /// the prescription; call at 1 kHz or faster) and the torque command held.
 void rk4_step(const ShankParams& s, const ActuatorParams& a, const EndStopParams& e, const ThighMotion& m,
               double torque_cmd, double dt, PlantState& x);
+
+/// Moment about the knee (N m, flexion positive) of an axial leg load F (N) along the line from the
+/// foot to the hip, for thigh length l1, shank length l2 and knee flexion theta: F l1 l2 sin(theta) / D
+/// with D = |hip - foot| = sqrt(l1^2 + l2^2 + 2 l1 l2 cos theta). The ground reaction directed at the
+/// hip (near the body's centre of mass) passes behind a flexed knee and flexes it further.
+double knee_load_moment(double F, double theta, double l1, double l2);
 
 /// Mechanical energy of the shank with the thigh fixed (phi = 0, pivot at rest): kinetic + potential.
 double pendulum_energy(const ShankParams& s, const ActuatorParams& a, const PlantState& x);

@@ -1,0 +1,71 @@
+// `tandem sim`: one closed-loop simulation of a controller on a scenario, with optional faults; writes
+// the run directory (run.json + timeseries.csv, the format `tandem report` reads) and prints the
+// metrics (docs/simulation.md).
+#include <cstdio>
+#include <memory>
+
+#include "command.hpp"
+#include "sim_job.hpp"
+#include "tandem/sim/scenarios.hpp"
+
+namespace tandem::app {
+namespace {
+
+struct SimOptions {
+  SimJob job;
+  bool json = false;
+  bool no_progress = false;
+};
+
+void print_text(const SimJobResult& r) {
+  std::printf("tandem sim: %s (%s) on '%s', %.0f Hz, transmission %.0f:1 -> %s\n", r.controller.c_str(),
+              r.params_name.c_str(), r.scenario.c_str(), r.rate_hz, r.transmission_ratio, r.dir.c_str());
+  for (const auto& [k, v] : r.metrics.values) std::printf("  %-40s %12.4g\n", k.c_str(), v);
+  for (std::size_t i = 0; i < r.outcomes.size(); ++i) {
+    const auto& o = r.outcomes[i];
+    std::printf("  fault %zu %-28s max|M| %6.1f N m, knee %6.1f..%6.1f deg, %s, %s", i + 1, o.spec.c_str(),
+                o.max_abs_torque, o.knee_min * 180 / kPi<double>, o.knee_max * 180 / kPi<double>,
+                o.latched ? "supervisor latched" : "no latch", o.recovered ? "recovered after" : "not recovered");
+    if (o.recovered) std::printf(" %.3f s", o.recovery_time);
+    std::printf("\n");
+  }
+  std::printf("  bounds: torque %s, knee angle %s, values %s\n", r.metrics.torque_within_limit ? "held" : "VIOLATED",
+              r.metrics.angle_within_limits ? "held" : "VIOLATED", r.metrics.finite ? "finite" : "NOT FINITE");
+}
+
+const RegisterCommand reg("sim", [](CLI::App& app) -> std::function<int()> {
+  auto o = std::make_shared<SimOptions>();
+  std::string scen_help = "Scenario name or angle CSV:";
+  for (const auto& [k, d] : sim::scenario_names()) scen_help += "\n  " + k + ": " + d;
+  CLI::App* sub = app.add_subcommand("sim", "Closed-loop simulation of one controller on a scenario (level 1: knee plant)");
+  sub->add_option("--controller", o->job.controller, "clme | mlcm | fsm (default: the --params file's method)")
+      ->check(CLI::IsMember({"clme", "mlcm", "fsm"}));
+  sub->add_option("--params", o->job.params, "Controller parameter file (default: the controller's preset)")
+      ->check(CLI::ExistingFile);
+  sub->add_option("--supervisor", o->job.supervisor, "Supervisor parameter file (default: the params file's block or defaults)")
+      ->check(CLI::ExistingFile);
+  sub->add_option("--scenario", o->job.scenario, scen_help)->capture_default_str();
+  sub->add_option("--fault", o->job.faults,
+                  "Fault KIND[:CHANNEL]@T0-T1[=VALUE], repeatable; kinds dropout, missing, nan, stuck, bias, delay, "
+                  "missed_heel_strike, saturation; channels knee, thigh, load, human, all (docs/simulation.md)");
+  sub->add_option("--level", o->job.level, "1: knee on a prescribed thigh; 2: MuJoCo planar walker")
+      ->capture_default_str();
+  sub->add_option("--seed", o->job.seed, "Seed of the sensor noise")->capture_default_str();
+  sub->add_option("--rate", o->job.rate_hz, "Control rate, Hz (default: the controller's own)");
+  sub->add_option("--body-mass", o->job.body_mass, "Body mass for the synthesised loads, kg")->capture_default_str();
+  sub->add_option("--out", o->job.out, "Run directory to write (run.json + timeseries.csv)")->required();
+  sub->add_flag("--json", o->json, "Print the metrics as JSON");
+  sub->add_flag("--no-progress", o->no_progress, "No progress bar on stderr");
+  return [o] {
+    o->job.progress = !o->no_progress;
+    const SimJobResult r = run_sim_job(o->job);
+    if (o->json)
+      std::printf("%s\n", r.to_json().dump(2).c_str());
+    else
+      print_text(r);
+    return r.metrics.finite ? 0 : 2;
+  };
+});
+
+}  // namespace
+}  // namespace tandem::app

@@ -1,0 +1,45 @@
+// One simulation run as `tandem sim` and `tandem demo` do it: the controller stack from a parameter
+// file, a scenario, optional faults (then a fault-free baseline first, for the recovery times), the
+// run directory written with io::write_run (docs/simulation.md, "tandem sim").
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "tandem/sim/sim_run.hpp"
+
+namespace tandem::app {
+
+struct SimJob {
+  std::string controller;          ///< "clme" | "mlcm" | "fsm"; empty: the parameter file's method
+  std::string params;              ///< parameter file; empty: the controller's default preset
+  std::string supervisor;          ///< optional supervisor file (runtime::make_controller_stack)
+  std::string scenario = "steady"; ///< name (sim::scenario_names) or angle CSV
+  std::vector<std::string> faults; ///< specs (sim::parse_fault)
+  int level = 1;                   ///< 1: knee plant; 2: MuJoCo walker (wired in at merge)
+  std::uint64_t seed = 1;
+  double rate_hz = 0;              ///< <= 0: the controller's own rate (MLCM control_rate, CLME 1/nominal_dt, FSM 100 Hz)
+  double body_mass = 75;           ///< kg, synthesised loads
+  std::string out;                 ///< run directory
+  bool progress = false;           ///< progress bar on stderr
+};
+
+struct SimJobResult {
+  std::string dir, controller, params_name, scenario;
+  double rate_hz = 0, transmission_ratio = 0;
+  sim::SimMetrics metrics;
+  std::vector<sim::FaultOutcome> outcomes;
+  nlohmann::json to_json() const;
+};
+
+/// The default preset of a controller (repository-relative).
+std::string default_params(const std::string& controller);
+
+/// Runs the job and writes its run directory. Throws (std::invalid_argument, io::ParamError,
+/// io::DataError) with a one-line message on bad options or files; nothing is written then.
+SimJobResult run_sim_job(const SimJob& job);
+
+}  // namespace tandem::app
