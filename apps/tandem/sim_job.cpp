@@ -175,8 +175,8 @@ SimJobResult run_sim_job(const SimJob& job) {
   cfg.initial_knee = sc.knee_recorded.size() ? sc.knee_recorded(0) : 0.0;
   cfg.stops.min_angle = stack->supervisor_params.angle_min;
   cfg.stops.max_angle = stack->supervisor_params.angle_max;
-  cfg.stops.stiffness = 2.0e4;  // N m/rad: a mechanical stop (critically damped with the reflected inertia)
-  cfg.stops.damping = 200;
+  cfg.stops.stiffness = 5.0e4;  // N m/rad: a mechanical stop (~1.5 deg at 1300 N m)
+  cfg.stops.damping = 300;
 
   SimJobResult res;
   res.controller = stack->primary->name();

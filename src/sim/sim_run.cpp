@@ -102,7 +102,12 @@ SimTrace run_closed_loop(Controller<double>& ctl, SupervisedController<double>* 
   Sensors sensors(cfg.sensors);
   FaultInjector inj(opt.faults, dt, cfg.actuator.transmission_ratio);
   ctl.reset();
-  if (sup) sup->enable();
+  if (sup) {
+    // A powered-up device: supervisor_reset() keeps the last torque and the i^2 t estimate on purpose
+    // (a reset must not make a hot motor look cold); a new simulation run starts from zero.
+    static_cast<SupervisorVars<double>&>(sup->supervisor()) = SupervisorVars<double>{};
+    sup->enable();
+  }
   PlantState x;
   x.theta = cfg.initial_knee;
   x.t = t0;

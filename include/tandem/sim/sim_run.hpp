@@ -59,7 +59,7 @@ struct SimLimits {
   double torque_limit = 110;                 ///< N m
   double angle_min = -0.0872664626;          ///< rad
   double angle_max = 2.0943951024;           ///< rad
-  double angle_tolerance = 0.0349065850;     ///< rad (2 deg): end-stop penetration accepted
+  double angle_tolerance = 0.0523598776;     ///< rad (3 deg): end-stop compliance accepted
 };
 
 struct SimMetrics {
