@@ -31,7 +31,7 @@ struct DemoOptions {
                                      "data/btk_plugingait/PiG_Motion-FlatFoot-Full_angles.csv"};
   std::string out = "demo_out";
   std::string scenario = "steady";
-  std::string fault = "missed_heel_strike@8.2-9.2";
+  std::string fault = "missed_heel_strike@8.5-9.6";
   int level = 1;
   bool json = false;
   bool offline = true;
