@@ -356,7 +356,7 @@ const char* kBtkEvents = "data/btk_plugingait/PiG_Motion3_FF_events.csv";
 std::vector<std::pair<std::string, std::string>> scenario_names() {
   return {{"steady", "10 strides of the mean cycle of the bundled BTK trial at its speed (~4 km/h)"},
           {"recorded", "the bundled BTK trial PiG_Motion3_FF as recorded (~3 s)"},
-          {"ramp", "speed 0 -> 4.5 -> 0 km/h at 0.1 km/h per s (MLCM paper), ~92 s"},
+          {"ramp", "speed 0 -> 4.5 -> 0 km/h at 0.1 km/h per s (MLCM paper), 94 s"},
           {"start_stop", "stand 3 s, start, 6 strides, sudden stop, stand 3 s"},
           {"FILE_angles.csv", "any angle CSV like data/btk_plugingait/ (with FILE_events.csv), as recorded"}};
 }

@@ -2,6 +2,7 @@
 #include "tandem/sim/scenarios.hpp"
 
 #include <cmath>
+#include <map>
 
 #include "tandem/eval/metrics.hpp"
 #include "tandem/io/errors.hpp"
@@ -108,6 +109,35 @@ TEST(Scenarios, UnknownNamesAndMissingFilesAreClearErrors) {
   bad.dt = 0;
   EXPECT_THROW(make_scenario("steady", bad, res), std::invalid_argument);
   EXPECT_EQ(make_scenario(kAngles, ScenarioOptions{}, res).t.size(), 493);
+}
+
+}  // namespace
+}  // namespace tandem::sim
+
+namespace tandem::sim {
+namespace {
+
+// Optional (shared data, not bundled): the knee-excursion exponent of the generated scenarios against
+// Moissenet et al. 2019's speed regression (15 Froude speeds): knee range ratio = hip range ratio^0.5.
+TEST(Scenarios, KneeExponentMatchesTheMoissenetSpeedPatterns) {
+  TANDEM_REQUIRE_SHARED(csv, "moissenet2019_speed_patterns/speed_patterns.csv");
+  const io::Table tb = io::read_table(csv);
+  const Eigen::VectorXd fr = tb.column("froude_speed"), hip = tb.column("hip_flexion_r_deg"),
+                        knee = tb.column("knee_flexion_r_deg");
+  std::map<double, std::pair<double, double>> hmin, kmin;  // speed -> (min, max)
+  for (Eigen::Index i = 0; i < fr.size(); ++i) {
+    auto& h = hmin.try_emplace(fr(i), hip(i), hip(i)).first->second;
+    auto& k = kmin.try_emplace(fr(i), knee(i), knee(i)).first->second;
+    h = {std::min(h.first, hip(i)), std::max(h.second, hip(i))};
+    k = {std::min(k.first, knee(i)), std::max(k.second, knee(i))};
+  }
+  ASSERT_EQ(hmin.size(), 15u);
+  const double h0 = hmin.at(0.4).second - hmin.at(0.4).first, k0 = kmin.at(0.4).second - kmin.at(0.4).first;
+  const GaitScaling g;
+  for (const auto& [f, h] : hmin) {
+    const double hr = (h.second - h.first) / h0, kr = (kmin.at(f).second - kmin.at(f).first) / k0;
+    EXPECT_NEAR(kr, std::pow(hr, g.knee_exponent), 0.01) << "Froude " << f;
+  }
 }
 
 }  // namespace
