@@ -8,6 +8,7 @@
 //       with a missed heel strike. One run directory per run under --out, a side-by-side table, and an
 //       HTML report.
 //  2. The offline CLME estimate on the bundled recordings (paper preset vs. leave-one-trial-out fit).
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
