@@ -129,6 +129,11 @@ if(NOT TANDEM_CORE_ONLY)
     target_link_libraries(tandem_cli PRIVATE ${TANDEM_EXPORTED_TARGETS} CLI11::CLI11 nlohmann_json::nlohmann_json
                                              tandem_warnings)
     target_compile_definitions(tandem_cli PRIVATE TANDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    if(TARGET tandem_sim_mujoco)
+      # `tandem sim --level 2`: the MuJoCo walker (the installed program then needs libmujoco at run time)
+      target_link_libraries(tandem_cli PRIVATE tandem_sim_mujoco)
+      target_compile_definitions(tandem_cli PRIVATE TANDEM_HAVE_MUJOCO=1)
+    endif()
     install(TARGETS tandem_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
   endif()
 

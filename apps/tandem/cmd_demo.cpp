@@ -5,11 +5,13 @@
 //       CLME fitted on the other bundled trial (leave-one-trial-out; the paper's preset was fitted to
 //       another subject and sensors and is biased on this data, see section 2), MLCM with the paper's
 //       subject-1 preset, FSM with its default preset; each behind its supervisor, plus one run each
-//       with a missed heel strike. One run directory per run under --out, a side-by-side table, and an
-//       HTML report.
+//       with a missed heel strike; when MuJoCo is built in, the same three stacks on the level-2 walker
+//       following the recorded trial. One run directory per run under --out, side-by-side tables, and
+//       the HTML report of `tandem report` (gnuplot figures) in --out/report/.
 //  2. The offline CLME estimate on the bundled recordings (paper preset vs. leave-one-trial-out fit).
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -18,6 +20,7 @@
 #include "command.hpp"
 #include "sim_job.hpp"
 #include "tandem/eval/offline.hpp"
+#include "tandem/eval/report.hpp"
 #include "tandem/fit/clme_fit.hpp"
 #include "tandem/fit/signal.hpp"
 #include "tandem/io/params.hpp"
@@ -36,6 +39,7 @@ struct DemoOptions {
   int level = 1;
   bool json = false;
   bool offline = true;
+  bool walker = true;
 };
 
 // ---- 2. offline CLME (the demo before the simulation existed) ----------------------------------
@@ -108,62 +112,18 @@ void run_offline(const DemoOptions& o, const io::LoadedClme<double>& loaded,
 
 // ---- the report ---------------------------------------------------------------------------------
 
-std::string html_escape(const std::string& s) {
-  std::string o;
-  for (char c : s) {
-    if (c == '<') o += "&lt;";
-    else if (c == '>') o += "&gt;";
-    else if (c == '&') o += "&amp;";
-    else o += c;
-  }
-  return o;
-}
-
-/// THE single call site of the demo's report. TODO(merge): replace the body by the gnuplot/HTML
-/// report library of `tandem report` (figures of every run directory). For now it writes a minimal
-/// HTML page with the metrics table of the run directories (read back with io::read_run).
-void write_demo_report(const std::vector<std::string>& run_dirs, const std::string& out_html) {
-  std::vector<io::RunRecord> runs;
-  for (const std::string& d : run_dirs) runs.push_back(io::read_run(d));
-  std::vector<std::string> keys;
-  for (const auto& r : runs)
-    for (const auto& [k, v] : r.metrics)
-      if (std::find(keys.begin(), keys.end(), k) == keys.end()) keys.push_back(k);
-  std::string h = "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>tandem demo</title>"
-                  "<style>body{font-family:sans-serif}td,th{padding:2px 8px;border-bottom:1px solid #ccc}"
-                  "td{text-align:right}</style></head><body>\n<h1>tandem demo: level-1 closed-loop simulation</h1>\n"
-                  "<p>Minimal report (figures come with <code>tandem report</code>). Runs:</p><ul>\n";
-  for (std::size_t i = 0; i < runs.size(); ++i)
-    h += "<li><code>" + html_escape(run_dirs[i]) + "</code>: " + html_escape(runs[i].controller) + " (" +
-         html_escape(runs[i].params_name) + ") on " + html_escape(runs[i].input) + "</li>\n";
-  h += "</ul>\n<table><tr><th>metric</th>";
-  for (std::size_t i = 0; i < runs.size(); ++i)
-    h += "<th>" + html_escape(std::filesystem::path(run_dirs[i]).filename().string()) + "</th>";
-  h += "</tr>\n";
-  for (const std::string& k : keys) {
-    h += "<tr><th style=\"text-align:left\">" + html_escape(k) + "</th>";
-    for (const auto& r : runs) {
-      const auto it = r.metrics.find(k);
-      char buf[64] = "";
-      if (it != r.metrics.end()) std::snprintf(buf, sizeof buf, "%.4g", it->second);
-      h += std::string("<td>") + buf + "</td>";
-    }
-    h += "</tr>\n";
-  }
-  h += "</table>\n<h2>Notes</h2>\n";
-  for (std::size_t i = 0; i < runs.size(); ++i) {
-    h += "<h3>" + html_escape(run_dirs[i]) + "</h3><ul>";
-    for (const auto& n : runs[i].notes) h += "<li>" + html_escape(n) + "</li>";
-    h += "</ul>\n";
-  }
-  h += "</body></html>\n";
-  const std::string tmp = out_html + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary);
-    f << h;
-    if (!f) throw std::runtime_error(out_html + ": cannot write");
-  }
-  std::filesystem::rename(tmp, out_html);
+/// The demo's report: `tandem report` over every run directory of the demo (gnuplot figures, metrics
+/// side by side, parameter hashes, commands). Returns the path of index.html.
+std::string write_demo_report(const std::vector<std::string>& run_dirs, const std::string& out_dir, bool quiet) {
+  std::vector<std::pair<std::string, io::RunRecord>> runs;
+  for (const std::string& d : run_dirs) runs.emplace_back(std::filesystem::path(d).filename().string(), io::read_run(d));
+  eval::ReportOptions ro;
+  ro.out_dir = out_dir;
+  ro.command = invocation().empty() ? "tandem demo" : invocation();
+  const eval::ReportResult rr = eval::write_report(runs, ro);
+  if (!quiet)
+    for (const std::string& w : rr.warnings) std::fprintf(stderr, "tandem demo: report: %s\n", w.c_str());
+  return rr.html;
 }
 
 // ---- 1. the simulation comparison ---------------------------------------------------------------
@@ -238,8 +198,20 @@ int run_demo(const DemoOptions& o) {
       dirs.push_back(job.out);
     }
   }
-  const std::string report = (fs::path(o.out) / "report.html").string();
-  write_demo_report(dirs, report);
+  // Level 2 (when built): the same three stacks on the MuJoCo walker following the recorded trial.
+  std::vector<SimJobResult> walker_results;
+  if (o.walker && o.level == 1 && level2_available()) {
+    for (const Entry& e : controllers) {
+      SimJob job;
+      job.params = e.params;
+      job.scenario = "recorded";
+      job.level = 2;
+      job.out = (fs::path(o.out) / ("walker_" + e.name)).string();
+      walker_results.push_back(run_sim_job(job));
+      dirs.push_back(job.out);
+    }
+  }
+  const std::string report = write_demo_report(dirs, (fs::path(o.out) / "report").string(), o.json);
 
   nlohmann::json out;
   if (!o.json) {
@@ -294,7 +266,41 @@ int run_demo(const DemoOptions& o) {
         std::printf(" %10s", r.metrics.torque_within_limit && r.metrics.angle_within_limits ? "yes" : "NO");
       std::printf("\n");
     }
-    std::printf("\n  Run directories: %s/sim_*  (tandem report reads them)\n  Report: %s\n", o.out.c_str(), report.c_str());
+    if (!walker_results.empty()) {
+      std::printf("\n  Level 2: MuJoCo planar walker following the recorded trial (both legs), same stacks\n");
+      struct WRow {
+        const char* key;
+        const char* label;
+        double scale;
+        int decimals;
+      };
+      const WRow wrows[] = {{"knee_rmse_deg", "knee vs recorded, RMSE deg", 1, 2},
+                            {"ref_rmse_deg", "knee vs own reference, RMSE deg", 1, 2},
+                            {"max_abs_torque_command_nm", "max |commanded torque|, N m", 1, 1},
+                            {"stance_percent_prosthetic", "prosthetic stance, % cycle", 1, 1},
+                            {"stance_percent_sound", "sound stance, % cycle", 1, 1},
+                            {"stride_length_prosthetic_m", "prosthetic stride, m", 1, 2},
+                            {"min_toe_clearance_prosthetic_m", "min toe clearance in swing, mm", 1000, 1},
+                            {"support_fz_body_weight", "pelvis support, % body weight", 100, 1},
+                            {"support_my_peak_nm", "peak pitch support, N m", 1, 0}};
+      for (const WRow& row : wrows) {
+        std::printf("  %-38s", row.label);
+        for (const auto& r : walker_results) {
+          const auto it = r.metrics.values.find(row.key);
+          if (it == r.metrics.values.end() || !std::isfinite(it->second))
+            std::printf(" %10s", "-");
+          else
+            std::printf(" %10.*f", row.decimals, it->second * row.scale);
+        }
+        std::printf("\n");
+      }
+      std::printf("  %-38s", "bounds (torque, angle) held");
+      for (const auto& r : walker_results)
+        std::printf(" %10s", r.metrics.torque_within_limit && r.metrics.angle_within_limits ? "yes" : "NO");
+      std::printf("\n  (a pelvis support holds the walker up; its share is the price of having no trunk balance)\n");
+    }
+    std::printf("\n  Run directories: %s/sim_*, %s/walker_*  (tandem report reads them)\n  Report: %s\n", o.out.c_str(),
+                o.out.c_str(), report.c_str());
     std::printf("  CLME: fitted on the other bundled trial (%s); MLCM: paper preset (subject 1 of Lv et al.);\n"
                 "  FSM: default preset. Level 1: the knee on a prescribed thigh with synthesised stance loads, no\n"
                 "  balance and no ground contact of the foot (docs/simulation.md).\n",
@@ -302,6 +308,7 @@ int run_demo(const DemoOptions& o) {
   }
   for (const auto& r : results) out["simulation"].push_back(r.to_json());
   for (const auto& r : fault_results) out["simulation_fault"].push_back(r.to_json());
+  for (const auto& r : walker_results) out["simulation_level2"].push_back(r.to_json());
   out["report"] = report;
   if (o.offline) run_offline(o, loaded, per_file, out);
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
@@ -319,7 +326,9 @@ const RegisterCommand reg("demo", [](CLI::App& app) -> std::function<int()> {
   sub->add_option("--out", opts->out, "Output folder (run directories, fitted CLME, report.html)")->capture_default_str();
   sub->add_option("--scenario", opts->scenario, "Scenario of the comparison (see tandem sim --help)")->capture_default_str();
   sub->add_option("--fault", opts->fault, "Fault of the second run of each controller (empty: none)")->capture_default_str();
-  sub->add_option("--level", opts->level, "Simulation level (1; 2 once the MuJoCo walker is built in)")->capture_default_str();
+  sub->add_option("--level", opts->level, "Simulation level of the comparison (1: knee plant; 2: MuJoCo walker)")
+      ->capture_default_str();
+  sub->add_flag("!--no-walker", opts->walker, "At level 1, skip the extra level-2 (MuJoCo walker) runs");
   sub->add_option("--params", opts->params, "CLME preset (filter, limits, controller) for the fit and section 2")
       ->capture_default_str();
   sub->add_option("--trial", opts->trials, "Angle CSV trial(s): time_s, hip/knee_flexion_{l,r}_deg (section 2)");

@@ -13,6 +13,9 @@
 #include "tandem/io/run_record.hpp"
 #include "tandem/runtime/runner.hpp"
 #include "tandem/sim/scenarios.hpp"
+#ifdef TANDEM_HAVE_MUJOCO
+#include "tandem/sim/walker.hpp"
+#endif
 
 namespace tandem::app {
 
@@ -59,6 +62,7 @@ io::RunRecord make_record(const SimJob& job, const runtime::ControllerStack& st,
   for (const std::string& n : sc.notes) rec.notes.push_back(n);
   for (std::size_t i = 0; i < res.outcomes.size(); ++i) rec.notes.push_back("fault " + std::to_string(i + 1) + ": " + res.outcomes[i].spec);
   rec.metrics = res.metrics.values;
+  rec.metrics["prosthetic_side_left"] = 0;  // the scenarios' prosthetic side is the right (docs/simulation.md)
   for (std::size_t i = 0; i < res.outcomes.size(); ++i) {
     const sim::FaultOutcome& o = res.outcomes[i];
     const std::string p = "fault" + std::to_string(i + 1) + "_";
@@ -136,10 +140,148 @@ nlohmann::json SimJobResult::to_json() const {
   return j;
 }
 
+bool level2_available() {
+#ifdef TANDEM_HAVE_MUJOCO
+  return true;
+#else
+  return false;
+#endif
+}
+
+#ifdef TANDEM_HAVE_MUJOCO
+namespace {
+// The stack as a device powering up: simulate_walker() resets its controller at the start of the run;
+// the supervised chain is disabled by reset(), so this enables it again (soft start), with a cold
+// supervisor (no last torque, no i^2 t), as sim::run_closed_loop does at level 1.
+class PoweredOnStack final : public Controller<double> {
+ public:
+  explicit PoweredOnStack(SupervisedController<double>& s) : s_(s) {}
+  const char* name() const override { return s_.name(); }
+  void reset() override {
+    s_.reset();
+    static_cast<SupervisorVars<double>&>(s_.supervisor()) = SupervisorVars<double>{};
+    s_.enable();
+  }
+  Command<double> step(const Sample<double>& in) override { return s_.step(in); }
+  const FaultCounters& counters() const override { return s_.counters(); }
+
+ private:
+  SupervisedController<double>& s_;
+};
+
+// Level 2: the MuJoCo planar walker follows a recorded trial (both legs); the prosthetic knee is the
+// controller stack's. Faults are injected by the level-1 runner only.
+SimJobResult run_walker_job(const SimJob& job, const std::string& params, double rate) {
+  if (!job.faults.empty())
+    throw std::invalid_argument("--fault is supported at --level 1 only (the walker has no fault injector yet)");
+  std::string trial_csv;
+  if (job.scenario == "recorded" || job.scenario == "steady")
+    trial_csv = resource_path("data/btk_plugingait/PiG_Motion3_FF_angles.csv");
+  else if (std::filesystem::path(job.scenario).extension() == ".csv")
+    trial_csv = job.scenario;
+  else
+    throw std::invalid_argument("--level 2 follows a recorded trial of both legs: --scenario recorded (or steady, "
+                                "the same) or an angle CSV, got '" + job.scenario + "'");
+  const double phys_dt = 0.001;
+  const double every = 1.0 / (rate * phys_dt);
+  if (std::abs(every - std::round(every)) > 1e-9 || every < 1)
+    throw std::invalid_argument("--level 2: the control period must be a multiple of the 1 ms physics step, rate " +
+                                std::to_string(rate) + " Hz");
+  const sim::WalkerTrial trial = sim::walker_trial_from_angles_csv(trial_csv, "r");
+  auto stack = runtime::make_controller_stack(params, rate, job.supervisor);
+  sim::WalkerConfig cfg;
+  cfg.actuator = sim::actuator_preset(stack->transmission_ratio);
+  cfg.sensors.seed = job.seed;
+  cfg.timestep = phys_dt;
+  cfg.control_every = static_cast<int>(std::round(every));
+  cfg.stops.min_angle = stack->supervisor_params.angle_min;
+  cfg.stops.max_angle = stack->supervisor_params.angle_max;
+  PoweredOnStack device(stack->supervised);
+  const sim::WalkerResult r = sim::simulate_walker(device, trial, cfg);
+  const sim::WalkerMetrics& m = r.metrics;
+
+  SimJobResult res;
+  res.controller = stack->primary->name();
+  res.params_name = stack->info.name;
+  res.scenario = std::filesystem::path(trial_csv).filename().string();
+  res.rate_hz = rate;
+  res.transmission_ratio = stack->transmission_ratio;
+  res.dir = job.out;
+  auto& v = res.metrics.values;
+  v["knee_rmse_deg"] = m.knee_vs_recorded.rmse * kR2D;
+  v["knee_correlation"] = m.knee_vs_recorded.correlation;
+  v["ref_rmse_deg"] = m.knee_vs_reference.rmse * kR2D;
+  v["max_abs_torque_nm"] = m.max_abs_torque;
+  v["max_abs_torque_command_nm"] = m.max_abs_torque_command;
+  v["torque_limit_nm"] = stack->supervisor_params.torque_limit;
+  v["knee_min_deg"] = m.min_knee * kR2D;
+  v["knee_max_deg"] = m.max_knee * kR2D;
+  v["stance_to_swing_sound"] = m.stance_swing[0].stance_to_swing;
+  v["stance_to_swing_prosthetic"] = m.stance_swing[1].stance_to_swing;
+  v["stance_percent_sound"] = m.stance_swing[0].stance_percent;
+  v["stance_percent_prosthetic"] = m.stance_swing[1].stance_percent;
+  v["min_toe_clearance_sound_m"] = m.min_toe_clearance[0];
+  v["min_toe_clearance_prosthetic_m"] = m.min_toe_clearance[1];
+  v["stride_length_sound_m"] = m.mean_stride_length[0];
+  v["stride_length_prosthetic_m"] = m.mean_stride_length[1];
+  v["support_fz_mean_n"] = m.support_fz_mean;
+  v["support_fz_peak_n"] = m.support_fz_peak;
+  v["support_fz_body_weight"] = m.support_fz_body_weight;
+  v["support_my_mean_nm"] = m.support_my_mean;
+  v["support_my_peak_nm"] = m.support_my_peak;
+  v["min_pelvis_height_m"] = m.min_pelvis_height;
+  v["mujoco_warnings"] = m.mujoco_warnings;
+  res.metrics.finite = m.finite;
+  // the drive saturates at the actuator's limit; the supervisor's limit is the one the commands must keep
+  res.metrics.torque_within_limit = m.max_abs_torque_command <= stack->supervisor_params.torque_limit + 1e-9;
+  res.metrics.angle_within_limits = m.min_knee >= cfg.stops.min_angle - 0.06 && m.max_knee <= cfg.stops.max_angle + 0.06;
+  v["finite"] = m.finite ? 1 : 0;
+
+  io::RunRecord rec;
+  rec.kind = "sim";
+  rec.controller = res.controller;
+  rec.params_path = params;
+  rec.params_name = stack->info.name;
+  rec.params_hash = stack->info.hash;
+  rec.input = trial_csv;
+  rec.command = invocation().empty() ? "tandem sim --level 2" : invocation();
+  rec.notes.push_back("level 2: MuJoCo planar walker following the recorded trial, prosthetic side right "
+                      "(docs/simulation.md, Level 2); ankles held neutral (the trial has no ankle angles)");
+  rec.notes.push_back("pelvis support (PD on height and pitch) carries on average " +
+                      std::to_string(100 * m.support_fz_body_weight).substr(0, 4) +
+                      " % of body weight: the walker has no trunk balance");
+  rec.notes.push_back("controller " + res.controller + " behind its supervisor at " + std::to_string(rate).substr(0, 6) +
+                      " Hz; actuator transmission " + std::to_string(res.transmission_ratio).substr(0, 4) + ":1; seed " +
+                      std::to_string(job.seed));
+  rec.metrics = v;
+  rec.metrics["prosthetic_side_left"] = 0;  // walker_trial_from_angles_csv(trial, "r")
+  for (const auto& e : r.events)
+    rec.events.push_back({e.t, e.side == 'P' ? 'R' : 'L', e.kind == eval::GaitEvent::kHeelStrike ? "heel_strike" : "toe_off"});
+  rec.columns = {"t_s", "knee_measured_deg", "knee_velocity_degps", "knee_recorded_deg", "ref_angle_deg",
+                 "ref_velocity_degps", "torque_nm", "torque_command_nm", "faults", "thigh_deg", "sound_hip_deg",
+                 "sound_knee_deg", "load_n", "sound_load_n", "toe_height_prosthetic_m", "toe_height_sound_m",
+                 "pelvis_z_m", "support_fz_n", "support_my_nm"};
+  const Eigen::Index n = r.t.size();
+  rec.series.resize(n, static_cast<Eigen::Index>(rec.columns.size()));
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const double row[] = {r.t(k), r.knee(k) * kR2D, r.knee_velocity(k) * kR2D, r.knee_recorded(k) * kR2D,
+                          r.ref_angle(k) * kR2D, r.ref_velocity(k) * kR2D, r.torque(k), r.torque_command(k),
+                          static_cast<double>(r.faults(k)), r.prosthetic_hip(k) * kR2D, r.sound_hip(k) * kR2D,
+                          r.sound_knee(k) * kR2D, r.contact_force[1](k), r.contact_force[0](k), r.toe_height[1](k),
+                          r.toe_height[0](k), r.pelvis_z(k), r.support_fz(k), r.support_my(k)};
+    for (Eigen::Index c = 0; c < rec.series.cols(); ++c) rec.series(k, c) = row[c];
+  }
+  io::write_run(job.out, rec);
+  return res;
+}
+}  // namespace
+#endif
+
 SimJobResult run_sim_job(const SimJob& job) {
-  // ---- level: 1 is the knee plant; 2 (the MuJoCo walker) is wired in here at merge -------------
-  if (job.level == 2) throw std::invalid_argument("--level 2 (MuJoCo planar walker) is not built into this tandem yet");
-  if (job.level != 1) throw std::invalid_argument("--level must be 1 or 2, got " + std::to_string(job.level));
+  if (job.level != 1 && job.level != 2) throw std::invalid_argument("--level must be 1 or 2, got " + std::to_string(job.level));
+  if (job.level == 2 && !level2_available())
+    throw std::invalid_argument("--level 2 (MuJoCo planar walker) is not built into this tandem: MuJoCo was not found "
+                                "at configure time (Debian: libmujoco-dev libqhull-dev libgl-dev)");
   if (job.out.empty()) throw std::invalid_argument("no output directory (--out DIR)");
   if (!(std::isfinite(job.body_mass) && job.body_mass > 0)) throw std::invalid_argument("--body-mass must be > 0 kg");
 
@@ -157,6 +299,9 @@ SimJobResult run_sim_job(const SimJob& job) {
   const double rate = job.rate_hz > 0 ? job.rate_hz : default_rate(info.method, params);
   if (!(std::isfinite(rate) && rate >= 10 && rate <= 20000))
     throw std::invalid_argument("control rate must be in 10..20000 Hz, got " + std::to_string(rate));
+#ifdef TANDEM_HAVE_MUJOCO
+  if (job.level == 2) return run_walker_job(job, params, rate);
+#endif
 
   sim::ScenarioOptions so;
   so.body_mass = job.body_mass;

@@ -19,7 +19,7 @@ struct SimJob {
   std::string supervisor;          ///< optional supervisor file (runtime::make_controller_stack)
   std::string scenario = "steady"; ///< name (sim::scenario_names) or angle CSV
   std::vector<std::string> faults; ///< specs (sim::parse_fault)
-  int level = 1;                   ///< 1: knee plant; 2: MuJoCo walker (wired in at merge)
+  int level = 1;                   ///< 1: knee plant; 2: MuJoCo walker (recorded trials only, no faults)
   std::uint64_t seed = 1;
   double rate_hz = 0;              ///< <= 0: the controller's own rate (MLCM control_rate, CLME 1/nominal_dt, FSM 100 Hz)
   double body_mass = 75;           ///< kg, synthesised loads
@@ -34,6 +34,9 @@ struct SimJobResult {
   std::vector<sim::FaultOutcome> outcomes;
   nlohmann::json to_json() const;
 };
+
+/// Whether this build has the level-2 MuJoCo walker (tandem::sim_mujoco).
+bool level2_available();
 
 /// The default preset of a controller (repository-relative).
 std::string default_params(const std::string& controller);

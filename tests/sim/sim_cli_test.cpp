@@ -55,6 +55,7 @@ TEST(SimCli, WritesARunDirectoryAndJsonMetrics) {
   EXPECT_EQ(r.metrics.at("fault1_faults_raised") >= 0, true);
   EXPECT_NE(r.command.find("sim"), std::string::npos);
   EXPECT_EQ(r.events.size(), 12u);
+  EXPECT_EQ(r.metrics.at("prosthetic_side_left"), 0.0);  // the report cycles on the right (prosthetic) side
 }
 
 TEST(SimCli, BadOptionsGiveOneErrorLineAndWriteNothing) {
@@ -64,7 +65,13 @@ TEST(SimCli, BadOptionsGiveOneErrorLineAndWriteNothing) {
   };
   const std::string fsm_file = "--controller mlcm --params " + test::repo_path("params/fsm/default_knee.json");
   for (const Bad& b : {Bad{"--controller fsm --fault glitch@1-2", "unknown kind 'glitch'"},
+                       Bad{"--controller fsm --level 3", "--level must be 1 or 2"},
+#ifdef TANDEM_HAVE_MUJOCO
+                       Bad{"--controller fsm --level 2 --scenario ramp", "follows a recorded trial"},
+                       Bad{"--controller fsm --level 2 --fault nan:knee@1-2", "--level 1 only"},
+#else
                        Bad{"--controller fsm --level 2", "not built"},
+#endif
                        Bad{"--controller fsm --scenario sprint", "unknown scenario 'sprint'"},
                        Bad{fsm_file.c_str(), "'fsm' parameter file"},
                        Bad{"--controller fsm --fault nan:knee@100-101", "starts after the scenario ends"}}) {
@@ -76,6 +83,27 @@ TEST(SimCli, BadOptionsGiveOneErrorLineAndWriteNothing) {
     EXPECT_FALSE(std::filesystem::exists(dir)) << b.args;
   }
 }
+
+#ifdef TANDEM_HAVE_MUJOCO
+TEST(SimCli, LevelTwoRunsTheWalkerOnTheRecordedTrialAndReportsTheSupport) {
+  const std::string dir = tmpdir("walker_fsm");
+  std::string out, err;
+  ASSERT_EQ(run("--controller fsm --level 2 --scenario recorded --json --out " + dir, out, err), 0) << err;
+  const io::RunRecord r = io::read_run(dir);
+  EXPECT_EQ(r.kind, "sim");
+  EXPECT_EQ(r.controller, "fsm");
+  // physics at 1 ms over the 2.92 s trial; the FSM at its 100 Hz
+  EXPECT_NEAR(static_cast<double>(r.series.rows()), 2920.0, 2.0);
+  for (const char* c : {"knee_measured_deg", "knee_recorded_deg", "torque_command_nm", "support_fz_n", "toe_height_prosthetic_m"})
+    EXPECT_GE(r.column_index(c), 0) << c;
+  // the commands keep the supervisor's torque limit; the support the walker needed is in the metrics
+  EXPECT_LE(r.column("torque_command_nm").cwiseAbs().maxCoeff(), r.metrics.at("torque_limit_nm") + 1e-9);
+  EXPECT_GT(r.metrics.at("support_fz_mean_n"), 0.0);
+  EXPECT_EQ(r.metrics.at("finite"), 1.0);
+  EXPECT_FALSE(r.events.empty());
+  EXPECT_NE(out.find("\"support_fz_body_weight\""), std::string::npos) << out;
+}
+#endif
 
 }  // namespace
 }  // namespace tandem
