@@ -25,6 +25,8 @@
 #include "tandem/fit/signal.hpp"
 #include "tandem/io/params.hpp"
 #include "tandem/io/run_record.hpp"
+#include "tandem/sim/faults.hpp"
+#include "tandem/sim/scenarios.hpp"
 
 namespace tandem::app {
 namespace {
@@ -183,6 +185,22 @@ int run_demo(const DemoOptions& o) {
                                           {"fsm", resource_path(default_params("fsm"))}};
   std::vector<SimJobResult> results, fault_results;
   std::vector<std::string> dirs;
+  // The fault run of each controller: level 1 only (the walker has no fault injector), and only when the
+  // fault starts within the scenario (e.g. the ~3 s `recorded` trial ends before the default window).
+  std::string fault_skipped;
+  bool with_fault = !o.fault.empty();
+  if (with_fault && o.level != 1) {
+    with_fault = false;
+    fault_skipped = "fault runs skipped: faults are injected at level 1 only";
+  } else if (with_fault) {
+    const sim::FaultSpec f = sim::parse_fault(o.fault);
+    const sim::Scenario sc = sim::make_scenario(o.scenario, sim::ScenarioOptions{},
+                                                [](const std::string& p) { return resource_path(p); });
+    if (f.t0 > sc.t(sc.t.size() - 1)) {
+      with_fault = false;
+      fault_skipped = "fault runs skipped: '" + o.fault + "' starts after scenario '" + o.scenario + "' ends";
+    }
+  }
   for (const Entry& e : controllers) {
     SimJob job;
     job.params = e.params;
@@ -191,7 +209,7 @@ int run_demo(const DemoOptions& o) {
     job.out = (fs::path(o.out) / ("sim_" + e.name)).string();
     results.push_back(run_sim_job(job));
     dirs.push_back(job.out);
-    if (!o.fault.empty()) {
+    if (with_fault) {
       job.faults = {o.fault};
       job.out = (fs::path(o.out) / ("sim_" + e.name + "_fault")).string();
       fault_results.push_back(run_sim_job(job));
@@ -240,6 +258,7 @@ int run_demo(const DemoOptions& o) {
     for (const auto& r : results)
       std::printf(" %10s", r.metrics.torque_within_limit && r.metrics.angle_within_limits ? "yes" : "NO");
     std::printf("\n");
+    if (!fault_skipped.empty()) std::printf("\n  (%s)\n", fault_skipped.c_str());
     if (!fault_results.empty()) {
       std::printf("\n  With the fault %s (one stance load pulse removed):\n", o.fault.c_str());
       auto frow = [&](const char* label, auto get, int decimals) {
@@ -309,6 +328,7 @@ int run_demo(const DemoOptions& o) {
   for (const auto& r : results) out["simulation"].push_back(r.to_json());
   for (const auto& r : fault_results) out["simulation_fault"].push_back(r.to_json());
   for (const auto& r : walker_results) out["simulation_level2"].push_back(r.to_json());
+  if (!fault_skipped.empty()) out["fault_skipped"] = fault_skipped;
   out["report"] = report;
   if (o.offline) run_offline(o, loaded, per_file, out);
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();

@@ -62,7 +62,8 @@ io::RunRecord make_record(const SimJob& job, const runtime::ControllerStack& st,
   for (const std::string& n : sc.notes) rec.notes.push_back(n);
   for (std::size_t i = 0; i < res.outcomes.size(); ++i) rec.notes.push_back("fault " + std::to_string(i + 1) + ": " + res.outcomes[i].spec);
   rec.metrics = res.metrics.values;
-  rec.metrics["prosthetic_side_left"] = 0;  // the scenarios' prosthetic side is the right (docs/simulation.md)
+  rec.metrics["prosthetic_side_left"] = sc.prosthetic_side == 'L' ? 1 : 0;
+  rec.metrics["rate_hz"] = res.rate_hz;
   for (std::size_t i = 0; i < res.outcomes.size(); ++i) {
     const sim::FaultOutcome& o = res.outcomes[i];
     const std::string p = "fault" + std::to_string(i + 1) + "_";
@@ -231,6 +232,14 @@ SimJobResult run_walker_job(const SimJob& job, const std::string& params, double
   v["support_my_peak_nm"] = m.support_my_peak;
   v["min_pelvis_height_m"] = m.min_pelvis_height;
   v["mujoco_warnings"] = m.mujoco_warnings;
+  if (!m.finite) {
+    // walker_metrics stops at a non-finite state or command: no tracking or gait figure is meaningful
+    for (const char* k : {"knee_rmse_deg", "knee_correlation", "ref_rmse_deg", "stance_to_swing_sound",
+                          "stance_to_swing_prosthetic", "stance_percent_sound", "stance_percent_prosthetic",
+                          "min_toe_clearance_sound_m", "min_toe_clearance_prosthetic_m", "stride_length_sound_m",
+                          "stride_length_prosthetic_m"})
+      v[k] = std::nan("");
+  }
   res.metrics.finite = m.finite;
   // the drive saturates at the actuator's limit; the supervisor's limit is the one the commands must keep
   res.metrics.torque_within_limit = m.max_abs_torque_command <= stack->supervisor_params.torque_limit + 1e-9;
@@ -255,6 +264,7 @@ SimJobResult run_walker_job(const SimJob& job, const std::string& params, double
                       std::to_string(job.seed));
   rec.metrics = v;
   rec.metrics["prosthetic_side_left"] = 0;  // walker_trial_from_angles_csv(trial, "r")
+  rec.metrics["rate_hz"] = rate;
   for (const auto& e : r.events)
     rec.events.push_back({e.t, e.side == 'P' ? 'R' : 'L', e.kind == eval::GaitEvent::kHeelStrike ? "heel_strike" : "toe_off"});
   rec.columns = {"t_s", "knee_measured_deg", "knee_velocity_degps", "knee_recorded_deg", "ref_angle_deg",

@@ -388,7 +388,10 @@ std::vector<double> read_stance_profile(const std::string& path, int which) {
         contact = false;
         std::size_t end = i - 5;  // last sample before the release
         while (end > start && !(fy[end] > 0.0)) --end;
-        if (start > 0 && ++found == which) return std::vector<double>(fy.begin() + long(start), fy.begin() + long(end) + 1);
+        if (start > 0 && ++found == which) {
+          if (end < start + 1) throw DataError(path + ": stance " + std::to_string(which) + " has fewer than 2 samples");
+          return std::vector<double>(fy.begin() + long(start), fy.begin() + long(end) + 1);
+        }
       }
     }
   }

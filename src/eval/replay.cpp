@@ -197,8 +197,13 @@ io::RunRecord replay(Controller<S>& c, const ReplayInputs& in, const ReplayMeta&
   for (int b = 0; b < kFaultBitCount; ++b)
     if (fc.count[b]) r.metrics[std::string("fault_") + fault_name(1u << b)] = fc.count[b];
   double tmax = 0;
-  for (const auto& k : cmd) tmax = std::max(tmax, std::abs(double(k.torque)));
-  r.metrics["max_abs_torque_nm"] = tmax;
+  int nonfinite = 0;
+  for (const auto& k : cmd) {
+    if (!std::isfinite(double(k.torque))) ++nonfinite;
+    else tmax = std::max(tmax, std::abs(double(k.torque)));
+  }
+  r.metrics["max_abs_torque_nm"] = nonfinite ? std::nan("") : tmax;  // std::max would hide a NaN
+  r.metrics["nonfinite_torque_steps"] = nonfinite;
   if (fsm)
     r.notes.push_back("FSM: ref_angle_deg is the phase's impedance equilibrium, not an estimate of the knee; the "
                       "tracking metrics compare it with the measured knee anyway");
@@ -213,6 +218,10 @@ io::RunRecord replay(Controller<S>& c, const ReplayInputs& in, const ReplayMeta&
 void add_run_metrics(io::RunRecord& r) {
   auto& m = r.metrics;
   const Eigen::VectorXd t = r.column("t_s");
+  if (t.size() < 2) {
+    m["cycles"] = 0;
+    return;
+  }
   const bool has_meas = r.column_index("knee_measured_deg") >= 0;
   // Cycles of the prosthetic side.
   std::vector<GaitEvent> ev;

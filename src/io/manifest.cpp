@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstdint>
 #include <filesystem>
 
 #include "json_fields.hpp"
@@ -43,7 +44,8 @@ TrialManifest read_trial_manifest(const std::string& path) {
   const detail::json j = detail::parse_json_file(path);
   const Field root(j, path, "");
   allowed_keys(root, {"tandem_manifest", "activity", "prosthetic_side", "map", "trials", "notes"});
-  if (root.has("tandem_manifest") && root["tandem_manifest"].integer() != 1)
+  if (root.has("tandem_manifest") &&
+      !(root["tandem_manifest"].value().is_number_integer() && root["tandem_manifest"].value().get<std::int64_t>() == 1))
     root["tandem_manifest"].fail("1 (the only manifest version)");
   TrialManifest m;
   m.path = path;
@@ -62,7 +64,8 @@ TrialManifest read_trial_manifest(const std::string& path) {
     TrialSpec s;
     s.file = relative_to(dir, t["file"].str());
     if (s.file.empty()) t["file"].fail("a file name");
-    s.subject = t["subject"].value().is_number_integer() ? std::to_string(t["subject"].integer()) : t["subject"].str();
+    // an integer id as written (dump(): no wrap-around of ids beyond int, which would merge subjects)
+    s.subject = t["subject"].value().is_number_integer() ? t["subject"].value().dump() : t["subject"].str();
     if (s.subject.empty()) t["subject"].fail("a non-empty subject id");
     const std::string mp = t.has("map") ? t["map"].str() : default_map;
     if (mp.empty()) t.fail_msg("no column map (give \"map\" here or at the top level)");

@@ -25,10 +25,12 @@ Eigen::VectorXd RunRecord::column(const std::string& name) const {
 
 namespace {
 
-std::string format_cell(double v) {
+/// %.9g for the data; time (column 0) with all 17 digits, so that times that increase in double still
+/// increase once written (e.g. 1 kHz samples after 1e5 s).
+std::string format_cell(double v, bool full = false) {
   if (!std::isfinite(v)) return std::isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf");
   char buf[32];
-  std::snprintf(buf, sizeof buf, "%.9g", v);
+  std::snprintf(buf, sizeof buf, full ? "%.17g" : "%.9g", v);
   return buf;
 }
 
@@ -65,7 +67,7 @@ void write_run(const std::string& dir, const RunRecord& r) {
   for (Eigen::Index i = 0; i < r.series.rows(); ++i) {
     for (Eigen::Index c = 0; c < r.series.cols(); ++c) {
       if (c) csv += ',';
-      csv += format_cell(r.series(i, c));
+      csv += format_cell(r.series(i, c), c == 0);
     }
     csv += '\n';
   }

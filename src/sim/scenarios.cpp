@@ -281,6 +281,8 @@ Scenario scenario_recorded(const std::string& angles_csv, const std::string& eve
   std::vector<double> hs = event_times(ev, side, io::kFootStrike), to = event_times(ev, side, io::kFootOff);
   for (double& x : hs) x += shift;
   for (double& x : to) x += shift;
+  std::sort(hs.begin(), hs.end());  // an events file need not be in time order
+  std::sort(to.begin(), to.end());
   const double t_walk_end = s.t(n - 1);
   std::vector<std::pair<double, double>> stance;
   for (double h : hs) {

@@ -96,6 +96,19 @@ TEST(RunRecord, DamagedRunDirectoriesNameTheFileAndProblem) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(RunRecord, LateTimesAtOneKilohertzStillIncreaseAfterTheRoundTrip) {
+  test::TempDir tmp;
+  const std::string dir = tmp.write("marker", "") + "_late";
+  io::RunRecord r = sample_record();
+  r.series.resize(3, 3);
+  // 1 kHz after a day and a half: %.9g would print 130000.001 for all three
+  r.series << 130000.0012, 1, 0, 130000.0013, 2, 0, 130000.0014, 3, 0;
+  io::write_run(dir, r);
+  const io::RunRecord back = io::read_run(dir);
+  for (Eigen::Index i = 0; i < 3; ++i) EXPECT_EQ(back.series(i, 0), r.series(i, 0));
+  std::filesystem::remove_all(dir);
+}
+
 TEST(RunRecord, CommandLineQuotesOnlyWhatTheShellWouldSplit) {
   const char* argv[] = {"tandem", "replay", "--trial", "data/a b.csv", "--x=it's"};
   EXPECT_EQ(io::command_line(5, argv), "tandem replay --trial 'data/a b.csv' '--x=it'\\''s'");

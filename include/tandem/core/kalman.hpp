@@ -212,7 +212,7 @@ void kalman_reset(const KalmanParams<S>& p, KalmanState<S>& s, const KfVec<S>& z
 }
 
 /// Reference implementation of kalman_predict() on the generic (max-size, dynamic) matrices. Same
-/// results as kalman_predict() (tests/core/kalman_test.cpp: KalmanFastPath*); kept as the
+/// results as kalman_predict() (tests/core/kalman_fast_path_test.cpp: KalmanFastPath*); kept as the
 /// definition the fixed-size path is checked against.
 template <typename S>
 void kalman_predict_generic(const KalmanParams<S>& p, KalmanState<S>& s, S dt) {
@@ -280,7 +280,7 @@ namespace detail {
 // generic reference (kalman_*_generic: Eigen's coefficient-based small products sum over
 // k = 0..D-1). The one difference: the innovation covariance is factorised square-root free
 // (LDL', fixed_ldl) instead of by SmallCholesky, with the same positive-definiteness test; the
-// solves agree up to rounding (tests/core/kalman_test.cpp: KalmanFastPath* checks the two paths
+// solves agree up to rounding (tests/core/kalman_fast_path_test.cpp: KalmanFastPath* checks the two paths
 // against each other over a recorded gait trial).
 template <typename S, int D>
 struct KfFixed {
