@@ -245,7 +245,9 @@ LoopResult Loop::run() {
       std::uint64_t next = k + 1;
       const std::int64_t next_deadline = start + static_cast<std::int64_t>(next) * period_ns_;
       if (end > next_deadline + period_ns_) {
-        const auto skip = static_cast<std::uint64_t>((end - next_deadline) / period_ns_);
+        // only deadlines within the run count as missed (not the ones after its last tick)
+        const auto skip = std::min(static_cast<std::uint64_t>((end - next_deadline) / period_ns_),
+                                   next < ticks_ ? ticks_ - next : std::uint64_t{0});
         missed += skip;
         next += skip;
       }

@@ -3,8 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <numeric>
 #include <random>
+#include <thread>
 
 namespace tandem::runtime {
 namespace {
@@ -105,6 +107,24 @@ TEST(Loop, RealClockRunsEveryDeadlineOrCountsItMissedAndDegradesWithoutPrivilege
   EXPECT_EQ(r.timing.ticks, n);
   EXPECT_GE(r.timing.latency_p50_ns, 0) << "never woken before the deadline (absolute sleep)";
   for (const std::string& w : r.warnings) std::printf("[ warning ] %s\n", w.c_str());
+}
+
+// An overrun near the end: the deadlines it passes after the run's last tick are not "missed".
+TEST(Loop, OverrunAtTheEndCountsOnlyDeadlinesWithinTheRun) {
+  LoopConfig c;
+  c.rate_hz = 1000;
+  c.duration_s = 0.02;  // 20 ticks
+  c.realtime = false;
+  Loop loop(c);
+  std::uint64_t n = 0;
+  loop.add_task("t", 1, [&](const Tick& t) {
+    ++n;
+    if (t.index == 17) std::this_thread::sleep_for(std::chrono::milliseconds(12));  // passes ~12 deadlines
+    return true;
+  });
+  const LoopResult r = loop.run();
+  EXPECT_EQ(n + r.timing.missed_deadlines, 20u);
+  EXPECT_GE(r.timing.missed_deadlines, 2u);  // ticks 18 and 19 at least were missed
 }
 
 TEST(TimingStats, SyntheticPeriodSequenceMatchesHandComputedFigures) {
