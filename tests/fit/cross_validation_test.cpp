@@ -11,13 +11,14 @@
 
 #include "io/temp_files.hpp"
 #include "tandem/io/mlcm_groups.hpp"
+#include "mlcm_paper_groups.hpp"
 #include "test_util.hpp"
 
 namespace tandem::fit {
 namespace {
 
 using ::testing::HasSubstr;
-constexpr double kPiD = 3.14159265358979323846;
+constexpr double kPiD = test::kPaperPi;
 
 // Paper 1, Appendix (level): K in deg units (unit-free), k in deg -> rad.
 Eigen::MatrixXd paper_K() {
@@ -150,43 +151,18 @@ TEST(ScorePrediction, HandComputedRmseAndCorrelation) {
 
 // ---- MLCM leave-one-group-out ---------------------------------------------------------------
 
-const double kPhi[6] = {-0.7104, 0.0124 * 3.6, -0.8533, 0.0595 * 3.6, 1.7419, -0.0622 * 3.6};
-constexpr double kA0 = 0.2681, kA1 = -0.0310 * 3.6, kA2 = 0.1077;
-
-MlcmMapping<double> paper_mapping() {
-  MlcmMapping<double> m;
-  for (int k = 0; k < 3; ++k) {
-    m.b0[k] = kPhi[2 * k];
-    m.b1[k] = kPhi[2 * k + 1];
-  }
-  return m;
-}
-
-double hip_cycle_rad(double phase, double v) {
-  return deg2rad(8 + (18 + 6 * v) * std::cos(2 * kPiD * phase) + 4 * std::sin(4 * kPiD * phase + 0.5));
-}
+constexpr const auto& kPhi = test::kPaperPhi;
+constexpr double kA0 = test::kPaperA0, kA1 = test::kPaperA1, kA2 = test::kPaperA2;
+using test::make_group;
+using test::paper_mapping;
 
 // 7 speeds x 2 periods; T chosen so that Eq. 9's lag is exactly k of n samples (as tests/fit/mlcm_fit_test.cpp).
 std::vector<MlcmGroup> paper_groups(int n = 100) {
   std::vector<MlcmGroup> gs;
-  const MlcmMapping<double> m = paper_mapping();
   for (int s = 0; s < 7; ++s) {
     const double v = 0.4 + 0.14 * s;
-    for (double d : {0.20, 0.24}) {
-      const int k = static_cast<int>(std::lround(n * (kA2 + kA1 * v + d)));
-      MlcmGroup g;
-      g.speed_ms = v;
-      g.period_s = kA0 / (static_cast<double>(k) / n - kA1 * v - kA2);
-      g.label = std::to_string(gs.size());
-      g.hip_rad.resize(n);
-      g.knee_rad.resize(n);
-      for (int i = 0; i < n; ++i) {
-        const double ph = static_cast<double>(i) / n;
-        g.hip_rad(i) = hip_cycle_rad(ph, v);
-        g.knee_rad(i) = mlcm_map(m, hip_cycle_rad(ph - static_cast<double>(k) / n, v), v);
-      }
-      gs.push_back(g);
-    }
+    for (double d : {0.20, 0.24})
+      gs.push_back(make_group(v, static_cast<int>(std::lround(n * (kA2 + kA1 * v + d))), n, std::to_string(gs.size())));
   }
   return gs;
 }

@@ -14,6 +14,7 @@
 
 #include "tandem/io/mlcm_groups.hpp"
 #include "tandem/io/params_mlcm.hpp"
+#include "mlcm_paper_groups.hpp"
 #include "test_util.hpp"
 
 namespace tandem {
@@ -22,43 +23,13 @@ namespace {
 using fit::MlcmGroup;
 using ::testing::HasSubstr;
 
-constexpr double kPiD = 3.14159265358979323846;
-// Paper Phi (Sec. III-B), B1m per m/s; paper A (Sec. III-B), A1 per m/s.
-const double kPhi[6] = {-0.7104, 0.0124 * 3.6, -0.8533, 0.0595 * 3.6, 1.7419, -0.0622 * 3.6};
-constexpr double kA0 = 0.2681, kA1 = -0.0310 * 3.6, kA2 = 0.1077;
-
-MlcmMapping<double> paper_mapping() {
-  MlcmMapping<double> m;
-  for (int k = 0; k < 3; ++k) {
-    m.b0[k] = kPhi[2 * k];
-    m.b1[k] = kPhi[2 * k + 1];
-  }
-  return m;
-}
-
-// A thigh-like cycle (two harmonics, so no half-cycle symmetry), phase in cycles.
-double hip_cycle_rad(double phase, double v) {
-  const double amp = 18 + 6 * v;
-  return deg2rad(8 + amp * std::cos(2 * kPiD * phase) + 4 * std::sin(4 * kPiD * phase + 0.5));
-}
-
-// A group at speed v whose Eq. 9 lag is exactly `k` of `n` samples: T follows from
-// k/n T = A0 + A1 v T + A2 T. Knee = Eq. 1-3 of the paper's Phi on hip(t - tau).
-MlcmGroup make_group(double v, int k, int n, const std::string& label) {
-  MlcmGroup g;
-  g.speed_ms = v;
-  g.period_s = kA0 / (static_cast<double>(k) / n - kA1 * v - kA2);
-  g.label = label;
-  g.hip_rad.resize(n);
-  g.knee_rad.resize(n);
-  const MlcmMapping<double> m = paper_mapping();
-  for (int i = 0; i < n; ++i) {
-    const double ph = static_cast<double>(i) / n;
-    g.hip_rad(i) = hip_cycle_rad(ph, v);
-    g.knee_rad(i) = mlcm_map(m, hip_cycle_rad(ph - static_cast<double>(k) / n, v), v);
-  }
-  return g;
-}
+// The paper's Phi and A and the generated groups: tests/fit/mlcm_paper_groups.hpp.
+constexpr double kPiD = test::kPaperPi;
+constexpr const auto& kPhi = test::kPaperPhi;
+constexpr double kA0 = test::kPaperA0, kA1 = test::kPaperA1, kA2 = test::kPaperA2;
+using test::hip_cycle_rad;
+using test::make_group;
+using test::paper_mapping;
 
 // 7 speeds x 2 stride modes (periods), as the paper's 14 groups; returns the true lags in samples.
 std::vector<MlcmGroup> paper_groups(std::vector<int>* lags = nullptr, int n = 200) {
