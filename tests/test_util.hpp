@@ -3,9 +3,13 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <atomic>
 #include <cstddef>
 #include <filesystem>
+#include <mutex>
+#include <set>
 #include <string>
 
 namespace tandem::test {
@@ -31,6 +35,36 @@ inline std::string shared_data(const std::string& rel) {
 #define TANDEM_REQUIRE_SHARED(var, rel)                                             \
   const std::string var = ::tandem::test::shared_data(rel);                        \
   if (var.empty()) GTEST_SKIP() << "../shared/data/" << (rel) << " not present"
+
+/// A folder of temporary files private to the running test *and* process: ctest runs every test
+/// in its own process, in parallel, so fixed names in the temp or build folder race between tests.
+/// Created on first use; every such folder is removed when the test process exits.
+inline std::filesystem::path test_temp_dir() {
+  struct Registry {
+    std::mutex m;
+    std::set<std::filesystem::path> dirs;
+    ~Registry() {
+      std::error_code ec;
+      for (const auto& d : dirs) std::filesystem::remove_all(d, ec);
+    }
+  };
+  static Registry reg;
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  std::string name = std::string("tandem_") + (info ? info->test_suite_name() : "global") + "." +
+                     (info ? info->name() : "none") + "." + std::to_string(::getpid());
+  for (char& c : name)
+    if (c == '/') c = '_';
+  const auto dir = std::filesystem::temp_directory_path() / name;
+  std::lock_guard<std::mutex> lock(reg.m);
+  if (reg.dirs.insert(dir).second) {
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+  }
+  return dir;
+}
+
+/// The path of `file` inside test_temp_dir() (the file itself is not created).
+inline std::string temp_path(const std::string& file) { return (test_temp_dir() / file).string(); }
 
 /// Counts heap allocations made by this thread while a guard is alive (global operator new hook).
 class AllocationCounter {

@@ -176,7 +176,7 @@ TEST(MlcmFit, MalformedInputsNameTheProblem) {
 TEST(MlcmFit, SaveLoadRoundTrip) {
   const fit::MlcmFitResult r = fit::fit_mlcm(paper_groups(), fit::MlcmRanges{});
   const std::string tmpl = test::repo_path("params/mlcm/lv2024_subject1.json");
-  const std::string out = (std::filesystem::temp_directory_path() / "tandem_mlcm_fit_roundtrip.json").string();
+  const std::string out = test::temp_path("roundtrip.json");
   io::save_mlcm(out, r.mapping, r.lag, tmpl, "fit_test", "tests/fit/mlcm_fit_test.cpp");
   const io::LoadedMlcm<double> got = io::load_mlcm<double>(out);
   const io::LoadedMlcm<double> base = io::load_mlcm<double>(tmpl);
@@ -209,7 +209,7 @@ TEST(MlcmFit, SaveLoadRoundTrip) {
 
 TEST(MlcmFit, SaveRejectsInvalidWithoutWriting) {
   const std::string tmpl = test::repo_path("params/mlcm/lv2024_subject1.json");
-  const std::string out = (std::filesystem::temp_directory_path() / "tandem_mlcm_fit_invalid.json").string();
+  const std::string out = test::temp_path("invalid.json");
   std::filesystem::remove(out);
   MlcmLagParams<double> lag;
   lag.a0 = -0.1;
@@ -227,7 +227,7 @@ int run_cli(const std::string& args) { return std::system((std::string(TANDEM_CL
 
 TEST(MlcmFitCli, CsvToParameterFileRecoversPaperValues) {
   namespace fs = std::filesystem;
-  const fs::path dir = fs::temp_directory_path() / "tandem_mlcm_fit_cli";
+  const fs::path dir = test::test_temp_dir() / "cli";
   fs::create_directories(dir);
   const std::string csv = (dir / "groups.csv").string(), out = (dir / "fit.json").string();
   fs::remove(out);

@@ -55,7 +55,7 @@ std::string load_error(const std::function<void(json&)>& edit, const std::string
   std::ifstream f(test::repo_path("params/clme/vallery2009_level.json"));
   json j = json::parse(f);
   edit(j);
-  const std::string path = std::string(TANDEM_BINARY_DIR) + "/" + name;
+  const std::string path = test::temp_path(name);
   std::ofstream(path) << j.dump(2);
   try {
     (void)load_clme<double>(path);
@@ -96,7 +96,7 @@ TEST(ClmeParamFile, EveryMalformedFieldIsNamed) {
   expect_contains(load_error([](json& j) { j["mapping"]["k"][1] = std::nan(""); }),
                   "field mapping.k[1]: expected a number, got null");
   // a file that is not JSON at all
-  const std::string path = std::string(TANDEM_BINARY_DIR) + "/notjson.json";
+  const std::string path = test::temp_path("notjson.json");
   std::ofstream(path) << "{ \"method\": \"clme\", ";
   try {
     (void)load_clme<double>(path);
@@ -116,7 +116,7 @@ TEST(ClmeParamFile, SaveThenLoadRoundTrips) {
   meta.outputs = a.outputs;
   for (AngleUnit u : {AngleUnit::kDeg, AngleUnit::kRad}) {
     meta.unit = u;
-    const std::string path = std::string(TANDEM_BINARY_DIR) + "/roundtrip.json";
+    const std::string path = test::temp_path("roundtrip.json");
     save_clme(path, a.params, meta);
     EXPECT_FALSE(std::filesystem::exists(path + ".tmp~"));
     const LoadedClme<double> b = load_clme<double>(path);

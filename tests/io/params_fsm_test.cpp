@@ -27,11 +27,9 @@ json default_json() {
 
 std::string write_temp(const std::string& text) {
   static std::atomic<int> n{0};
-  const std::filesystem::path p = std::filesystem::temp_directory_path() /
-                                  ("tandem_params_fsm_test_" + std::to_string(::getpid()) + "_" +
-                                   std::to_string(n++) + ".json");
+  const std::string p = test::temp_path("fsm_" + std::to_string(n++) + ".json");
   std::ofstream(p) << text;
-  return p.string();
+  return p;
 }
 
 template <typename S>

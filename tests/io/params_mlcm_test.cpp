@@ -110,9 +110,7 @@ class MlcmParamsErrors : public ::testing::Test {
     return json::parse(f);
   }
   std::string write(const json& j) {
-    const std::string dir = std::string(TANDEM_BINARY_DIR) + "/test_tmp";
-    std::filesystem::create_directories(dir);
-    const std::string path = dir + "/mlcm_bad_" + std::to_string(n_++) + ".json";
+    const std::string path = test::temp_path("mlcm_bad_" + std::to_string(n_++) + ".json");
     std::ofstream(path) << j.dump(2);
     return path;
   }

@@ -117,7 +117,7 @@ namespace tandem::io {
 namespace {
 
 TEST(SupervisorFile, OverflowingNumberInAFileIsAParamError) {
-  const std::string path = std::string(TANDEM_BINARY_DIR) + "/supervisor_overflow_test.json";
+  const std::string path = test::temp_path("supervisor_overflow_test.json");
   {
     std::FILE* f = std::fopen(path.c_str(), "w");
     ASSERT_NE(f, nullptr);

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -18,12 +20,13 @@ inline std::string slurp(const std::string& path) {
   return ss.str();
 }
 
-/// A folder under the system temp dir, removed when the test ends.
+/// A folder under the system temp dir, private to the test and process, removed when the test ends.
 class TempDir {
  public:
   TempDir() {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    std::string name = std::string("tandem_") + (info ? info->test_suite_name() : "x") + "_" + (info ? info->name() : "y");
+    std::string name = std::string("tandem_") + (info ? info->test_suite_name() : "x") + "_" + (info ? info->name() : "y") +
+                       "_" + std::to_string(::getpid());
     for (char& c : name)
       if (c == '/') c = '_';
     dir_ = std::filesystem::temp_directory_path() / name;

@@ -9,12 +9,13 @@
 #include <limits>
 
 #include "tandem/io/errors.hpp"
+#include "test_util.hpp"
 
 namespace tandem::runtime {
 namespace {
 
 std::string tmp(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / ("tandem_log_test_" + name)).string();
+  return test::temp_path(name);
 }
 
 std::vector<LogRecord> sample_records(std::size_t n) {

@@ -16,7 +16,7 @@ namespace tandem::runtime {
 namespace {
 
 std::string tmp(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / ("tandem_run_test_" + name)).string();
+  return test::temp_path(name);
 }
 std::string bytes_of(const std::string& p) {
   std::ifstream f(p, std::ios::binary);

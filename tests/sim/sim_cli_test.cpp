@@ -15,9 +15,7 @@ namespace {
 
 // Per-test names: ctest runs the tests of this file in parallel processes.
 std::string tmpdir(const std::string& name) {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const std::string test = info ? info->name() : "x";
-  const auto p = std::filesystem::temp_directory_path() / ("tandem_sim_cli_" + test + "_" + name);
+  const auto p = test::test_temp_dir() / name;
   std::filesystem::remove_all(p);
   return p.string();
 }
