@@ -6,6 +6,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <iterator>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
@@ -16,7 +18,9 @@
 #include "tandem/eval/clme_training.hpp"
 #include "tandem/fit/cross_validation.hpp"
 #include "tandem/fit/mlcm_fit.hpp"
+#include "tandem/io/c3d.hpp"
 #include "tandem/io/manifest.hpp"
+#include "tandem/io/markers.hpp"
 #include "tandem/io/mlcm_groups.hpp"
 #include "tandem/io/params_mlcm.hpp"
 
@@ -54,6 +58,9 @@ class Progress {
 
 struct MlcmOptions {
   std::string input;
+  std::vector<std::string> c3d;
+  int samples_per_stride = 100;
+  std::string cv_by = "group";
   std::string group_col, speed_col, froude_col, period_col, phase_col, hip_col, knee_col;
   std::string speed_unit = "m/s";
   double leg_length = 0;
@@ -71,8 +78,7 @@ struct MlcmOptions {
   bool json = false;
 };
 
-int run_fit_mlcm(const MlcmOptions& o) {
-  const auto t0 = std::chrono::steady_clock::now();
+std::vector<fit::MlcmGroup> read_groups_from_table(const MlcmOptions& o) {
   io::MlcmGroupColumns c;
   c.group = o.group_col;
   c.speed = o.speed_col;
@@ -92,7 +98,38 @@ int run_fit_mlcm(const MlcmOptions& o) {
   c.knee_deg = o.knee_col;
   c.hip_sign = o.negate_hip ? -1 : 1;
   c.knee_sign = o.negate_knee ? -1 : 1;
-  const std::vector<fit::MlcmGroup> groups = io::read_mlcm_groups(o.input, c);
+  return io::read_mlcm_groups(o.input, c);
+}
+
+int run_fit_mlcm(const MlcmOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<fit::MlcmGroup> groups;
+  std::vector<std::string> fold_keys;  // --cv-by: the fold of each group
+  std::vector<std::string> notes;  // strides refused, marker frames trimmed: printed, never dropped silently
+  std::string input_desc = o.input;
+  if (!o.c3d.empty()) {
+    // Whole strides from marker trajectories (io/markers.hpp): one group per stride and side.
+    io::MlcmStrideOptions so;
+    so.hip = o.hip_angle_def == "hip_joint" ? io::Joint::kHip : io::Joint::kThigh;
+    so.samples_per_cycle = o.samples_per_stride;
+    for (const std::string& file : o.c3d) {
+      const io::SagittalKinematics k = io::sagittal_from_markers(io::read_c3d(file));
+      const double a = k.trial.metadata.at("marker_frames_trimmed_start"), b = k.trial.metadata.at("marker_frames_trimmed_end");
+      if (a > 0 || b > 0)
+        notes.push_back(file + ": " + std::to_string(static_cast<int>(a)) + " leading and " +
+                        std::to_string(static_cast<int>(b)) + " trailing frames without every marker left out");
+      std::vector<std::string> rejected;
+      std::vector<fit::MlcmGroup> g = io::mlcm_groups_from_strides(k, so, &rejected);
+      for (auto& r : rejected) notes.push_back(file + ": " + r);
+      const std::string stem = std::filesystem::path(file).stem().string();
+      for (const auto& x : g)
+        fold_keys.push_back(o.cv_by == "file" ? stem : o.cv_by == "subject" ? stem.substr(0, stem.find('_')) : x.label);
+      groups.insert(groups.end(), std::make_move_iterator(g.begin()), std::make_move_iterator(g.end()));
+    }
+    input_desc = std::to_string(o.c3d.size()) + " C3D file(s) (marker strides, " + o.hip_angle_def + ")";
+  } else {
+    groups = read_groups_from_table(o);
+  }
 
   const std::string tmpl = resource_path(o.tmpl);
   const io::LoadedMlcm<double> base = io::load_mlcm<double>(tmpl);
@@ -117,11 +154,11 @@ int run_fit_mlcm(const MlcmOptions& o) {
   if (o.cv) {
     Progress cvbar("leave-one-group-out");
     fo.progress = [&cvbar](std::size_t d, std::size_t n) { cvbar(d, n); };
-    cv = fit::cross_validate_mlcm(groups, ranges, fo);
+    cv = fit::cross_validate_mlcm(groups, ranges, fo, o.cv_by == "group" ? nullptr : &fold_keys);
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
-  std::string source = "tandem fit mlcm on " + o.input + " (" + std::to_string(groups.size()) +
+  std::string source = "tandem fit mlcm on " + input_desc + " (" + std::to_string(groups.size()) +
                        " groups; lag search at dt/" + std::to_string(o.lag_subdivisions) + "; Eq. 9 " +
                        (r.lag_fitted ? "fitted" : "from the template") + "); untrained fields from " + o.tmpl;
   if (!o.output.empty()) io::save_mlcm(o.output, r.mapping, r.lag, tmpl, o.name, source, o.hip_angle_def);
@@ -129,7 +166,9 @@ int run_fit_mlcm(const MlcmOptions& o) {
   const double r2d = 180.0 / kPi<double>;
   if (o.json) {
     nlohmann::json j;
-    j["input"] = o.input;
+    j["input"] = input_desc;
+    j["c3d"] = o.c3d;
+    j["notes"] = notes;
     j["template"] = o.tmpl;
     j["output"] = o.output.empty() ? nlohmann::json(nullptr) : nlohmann::json(o.output);
     j["lag_subdivisions"] = o.lag_subdivisions;
@@ -163,15 +202,17 @@ int run_fit_mlcm(const MlcmOptions& o) {
                                {"correlation", g.correlation}});
       jc["rmse_deg"] = cv.rmse_deg;
       jc["rmse_deg_interior"] = cv.rmse_deg_interior;
-      jc["scheme"] = "leave-one-group-out; held-out knee = training Phi on the hip lagged by the training Eq. 9";
+      jc["scheme"] = "leave-one-" + o.cv_by + "-out; held-out knee = training Phi on the hip lagged by the training Eq. 9";
       j["cross_validation"] = jc;
     }
     j["seconds"] = seconds;
     std::printf("%s\n", j.dump(2).c_str());
     return 0;
   }
-  std::printf("tandem fit mlcm: %zu groups from %s (lag search at dt/%d)\n\n", groups.size(), o.input.c_str(),
+  std::printf("tandem fit mlcm: %zu groups from %s (lag search at dt/%d)\n", groups.size(), input_desc.c_str(),
               o.lag_subdivisions);
+  for (const auto& n : notes) std::printf("  note: %s\n", n.c_str());
+  std::printf("\n");
   std::printf("  %-10s %7s %7s %6s %8s %6s %9s %8s %8s %9s\n", "group", "v m/s", "v km/h", "T s", "lag s", "lag %",
               "Eq.9 s", "r", "r(Phi)", "RMSE deg");
   for (const auto& g : r.groups)
@@ -185,9 +226,9 @@ int run_fit_mlcm(const MlcmOptions& o) {
               r.lag_rmse_s);
   std::printf("  knee RMSE of the mapping over all groups: %.2f deg; %.3f s\n", r.rmse_deg, seconds);
   if (o.cv) {
-    std::printf("\n  Leave-one-group-out: each group's knee predicted by the fit on the other groups (their Phi, and\n"
-                "  the lag of their Eq. 9 at this group's v and T; %s)\n",
-                o.no_lag_model ? "Eq. 9 from the template" : "Eq. 9 refitted per fold");
+    std::printf("\n  Leave-one-%s-out: each group's knee predicted by the fit on the groups of the other %ss (their\n"
+                "  Phi, and the lag of their Eq. 9 at this group's v and T; %s)\n",
+                o.cv_by.c_str(), o.cv_by.c_str(), o.no_lag_model ? "Eq. 9 from the template" : "Eq. 9 refitted per fold");
     std::printf("  %-10s %7s %6s %9s %8s %9s\n", "group", "v m/s", "T s", "Eq.9 s", "r", "RMSE deg");
     for (const auto& g : cv.groups)
       std::printf("  %-10s %7.3f %6.3f %9.4f %8.4f %9.2f\n", g.label.c_str(), g.speed_ms, g.period_s, g.lag_s,
@@ -204,8 +245,16 @@ FitAction setup_mlcm(CLI::App& fit) {
   CLI::App* s = fit.add_subcommand(
       "mlcm", "Fit MLCM (Lv et al. 2024, Eq. 1-9): per-group motion lag, Phi, and A0..A2 of Eq. 9, from a long-format "
               "CSV with one gait cycle per group (docs/training.md)");
-  s->add_option("--input", o->input, "Long-format CSV: one row per sample")->required()->check(CLI::ExistingFile);
-  s->add_option("--group-column", o->group_col, "Numeric column identifying a group (speed x stride mode)")->required();
+  auto* in = s->add_option("--input", o->input, "Long-format CSV: one row per sample")->check(CLI::ExistingFile);
+  auto* c3 = s->add_option("--c3d", o->c3d,
+                           "C3D trial with markers and Foot Strike events, repeatable: one group per whole stride and "
+                           "side, angles from the lateral leg and pelvis markers (docs/training.md)")
+                 ->check(CLI::ExistingFile);
+  in->excludes(c3);
+  s->add_option("--samples-per-stride", o->samples_per_stride, "With --c3d: uniform samples per stride")
+      ->check(CLI::Range(10, 10000))
+      ->capture_default_str();
+  s->add_option("--group-column", o->group_col, "Numeric column identifying a group (speed x stride mode)");
   auto* sp = s->add_option("--speed-column", o->speed_col, "Walking-speed column (unit: --speed-unit)");
   auto* fr = s->add_option("--froude-column", o->froude_col, "Froude-number column: v = Fr sqrt(g l_leg)");
   sp->excludes(fr);
@@ -220,10 +269,9 @@ FitAction setup_mlcm(CLI::App& fit) {
   auto* pf = s->add_option("--period", o->period, "One gait period for every group, s")->check(CLI::PositiveNumber);
   pc->excludes(pt)->excludes(pf);
   pt->excludes(pf);
-  s->add_option("--phase-column", o->phase_col, "Cycle-phase column, percent 0..100 (uniform; 100 % repeats 0 %)")
-      ->required();
-  s->add_option("--hip-column", o->hip_col, "Hip angle column, deg")->required();
-  s->add_option("--knee-column", o->knee_col, "Knee angle column, deg")->required();
+  s->add_option("--phase-column", o->phase_col, "Cycle-phase column, percent 0..100 (uniform; 100 % repeats 0 %)");
+  s->add_option("--hip-column", o->hip_col, "Hip angle column, deg");
+  s->add_option("--knee-column", o->knee_col, "Knee angle column, deg");
   s->add_flag("--negate-hip", o->negate_hip, "Negate the hip column (to make flexion positive)");
   s->add_flag("--negate-knee", o->negate_knee, "Negate the knee column (e.g. OpenSim knee_angle)");
   s->add_option("--hip-range", o->hip_range, "Eq. 2 normalisation range MIN,MAX deg (default: the template's)")
@@ -247,9 +295,29 @@ FitAction setup_mlcm(CLI::App& fit) {
   s->add_flag("--no-lag-model", o->no_lag_model, "Do not fit Eq. 9; keep the template's A0, A1, A2");
   s->add_flag("--cv", o->cv,
               "Also cross-validate: leave one group out, predict its knee from its hip with the other groups' fit");
+  s->add_option("--cv-by", o->cv_by,
+                "Folds of --cv: group (one group out), or with --c3d: file (one trial out) or subject (the file name "
+                "up to its first '_', e.g. 2014001 in 2014001_C4_05.c3d: leave-one-subject-out)")
+      ->check(CLI::IsMember({"group", "file", "subject"}))
+      ->capture_default_str();
   s->add_flag("--json", o->json, "Machine-readable output");
   return [o, s]() -> int {
     if (!s->parsed()) return -1;
+    if (o->cv_by != "group" && o->c3d.empty()) throw std::invalid_argument("fit mlcm: --cv-by file|subject needs --c3d");
+    if (o->input.empty() == o->c3d.empty()) throw std::invalid_argument("fit mlcm: give --input (a CSV) or --c3d (trials)");
+    if (!o->c3d.empty()) {
+      if (o->hip_angle_def.empty())
+        throw std::invalid_argument("fit mlcm: --c3d needs --hip-angle-def: thigh_inclination or hip_joint (which "
+                                    "marker angle is the MLCM hip input)");
+      if (!o->group_col.empty() || !o->speed_col.empty() || !o->froude_col.empty() || !o->period_col.empty() ||
+          !o->period_table.empty() || o->period > 0 || !o->phase_col.empty() || !o->hip_col.empty() ||
+          !o->knee_col.empty() || o->negate_hip || o->negate_knee)
+        throw std::invalid_argument("fit mlcm: the column, period and sign options belong to --input, not --c3d "
+                                    "(speed and period come from the markers and events)");
+      return run_fit_mlcm(*o);
+    }
+    if (o->group_col.empty() || o->phase_col.empty() || o->hip_col.empty() || o->knee_col.empty())
+      throw std::invalid_argument("fit mlcm: --input needs --group-column, --phase-column, --hip-column and --knee-column");
     if (o->speed_col.empty() == o->froude_col.empty())
       throw std::invalid_argument("fit mlcm: give --speed-column or --froude-column");
     if (!o->froude_col.empty() && !(o->leg_length > 0))

@@ -44,9 +44,7 @@ std::vector<io::Event> events_from_file(const std::string& path) {
   } else {
     ev = io::read_events_csv(path);
   }
-  // Data sets that number their strikes (Schreiber 2019: "Foot Strike1", "Foot Strike2").
-  for (auto& e : ev)
-    if (e.label.rfind(io::kFootStrike, 0) == 0) e.label = io::kFootStrike;
+  io::canonical_event_labels(ev);  // "Foot Strike1" (Schreiber 2019) -> "Foot Strike"
   io::sort_events(ev);
   return ev;
 }
@@ -161,8 +159,7 @@ ReplayInputs load_replay_trial(const ReplayTrialOptions& o) {
       }
       tr = io::c3d_to_trial(f, m);
     }
-    for (auto& e : tr.events)
-      if (e.label.rfind(io::kFootStrike, 0) == 0) e.label = io::kFootStrike;
+    io::canonical_event_labels(tr.events);
   } else {
     throw io::DataError(o.trial + ": unknown trial format '" + ext + "' (expected .csv, .mot, .sto or .c3d)");
   }

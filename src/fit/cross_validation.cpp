@@ -1,6 +1,7 @@
 #include "tandem/fit/cross_validation.hpp"
 
 #include <algorithm>
+#include <map>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -127,9 +128,14 @@ Eigen::VectorXd mlcm_predict_knee(const MlcmMapping<double>& mapping, const Mlcm
 }
 
 MlcmCvResult cross_validate_mlcm(const std::vector<MlcmGroup>& groups, const MlcmRanges& ranges,
-                                 const MlcmFitOptions& options) {
+                                 const MlcmFitOptions& options, const std::vector<std::string>* fold_keys) {
   if (groups.size() < 4)
     fail("leave-one-group-out: needs at least 4 groups (3 to train on), got " + std::to_string(groups.size()));
+  if (fold_keys && fold_keys->size() != groups.size())
+    fail("cross-validation: " + std::to_string(fold_keys->size()) + " fold keys for " + std::to_string(groups.size()) +
+         " groups");
+  auto key = [&](std::size_t i) { return fold_keys ? (*fold_keys)[i] : std::to_string(i); };
+  std::map<std::string, MlcmFitResult> fits;  // one training fit per fold
   double vmin = groups[0].speed_ms, vmax = groups[0].speed_ms;
   for (const MlcmGroup& g : groups) {
     vmin = std::min(vmin, g.speed_ms);
@@ -141,16 +147,20 @@ MlcmCvResult cross_validate_mlcm(const std::vector<MlcmGroup>& groups, const Mlc
   double se = 0, se_in = 0;
   std::size_t n = 0, n_in = 0;
   for (std::size_t gi = 0; gi < groups.size(); ++gi) {
-    std::vector<MlcmGroup> train;
-    for (std::size_t j = 0; j < groups.size(); ++j)
-      if (j != gi) train.push_back(groups[j]);
     const MlcmGroup& g = groups[gi];
-    MlcmFitResult f;
-    try {
-      f = fit_mlcm(train, ranges, fo);
-    } catch (const std::invalid_argument& e) {
-      fail("leave-one-group-out, fold without group '" + g.label + "': " + e.what());
+    const std::string k = key(gi);
+    if (fits.find(k) == fits.end()) {
+      std::vector<MlcmGroup> train;
+      for (std::size_t j = 0; j < groups.size(); ++j)
+        if (key(j) != k) train.push_back(groups[j]);
+      try {
+        fits[k] = fit_mlcm(train, ranges, fo);
+      } catch (const std::invalid_argument& e) {
+        fail(std::string(fold_keys ? "leave-one-fold-out, fold without '" + k + "'" : "leave-one-group-out, fold without group '" + g.label + "'") +
+             ": " + e.what());
+      }
     }
+    const MlcmFitResult& f = fits[k];
     MlcmHeldOutGroup h;
     h.label = g.label;
     h.speed_ms = g.speed_ms;

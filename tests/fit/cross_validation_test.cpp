@@ -217,6 +217,31 @@ TEST(MlcmCrossValidation, FoldEqualsDirectFitOnTheOtherGroupsAndHeldOutErrorExce
   EXPECT_LT(r.rmse_deg, 1.25 * in_deg);
 }
 
+TEST(MlcmCrossValidation, FoldKeysHoldOutAllGroupsOfAKeyTogether) {
+  // the 14 paper groups as 7 "subjects" of two groups each (the two lags at one speed)
+  auto gs = paper_groups();
+  std::mt19937 rng(9);
+  std::normal_distribution<double> nd(0.0, deg2rad(1.0));
+  for (auto& g : gs)
+    for (Eigen::Index i = 0; i < g.knee_rad.size(); ++i) g.knee_rad(i) += nd(rng);
+  std::vector<std::string> keys;
+  for (std::size_t i = 0; i < gs.size(); ++i) keys.push_back("s" + std::to_string(i / 2));
+  const MlcmCvResult r = cross_validate_mlcm(gs, MlcmRanges{}, {}, &keys);
+  std::vector<MlcmGroup> others;  // subject s2 = groups 4 and 5 out
+  for (std::size_t j = 0; j < gs.size(); ++j)
+    if (keys[j] != "s2") others.push_back(gs[j]);
+  const MlcmFitResult direct = fit_mlcm(others, MlcmRanges{});
+  for (std::size_t held : {4u, 5u}) {
+    EXPECT_LT((r.groups[held].phi - direct.phi).cwiseAbs().maxCoeff(), 1e-12);
+    EXPECT_NEAR(r.groups[held].lag_s, mlcm_lag(direct.lag, gs[held].speed_ms, gs[held].period_s), 1e-12);
+  }
+  // holding out a whole speed is harder than holding out one group: no smaller pooled error
+  EXPECT_GE(r.rmse_deg, cross_validate_mlcm(gs, MlcmRanges{}).rmse_deg);
+  keys.pop_back();
+  test::expect_error<std::invalid_argument>([&] { cross_validate_mlcm(gs, MlcmRanges{}, {}, &keys); },
+                                            {"13 fold keys for 14 groups"});
+}
+
 TEST(MlcmCrossValidation, RejectsTooFewGroups) {
   auto gs = paper_groups();
   gs.resize(3);

@@ -103,7 +103,9 @@ struct MlcmCvResult {
 
 /// Leave-one-group-out. At least 4 groups (each training set needs 3, with 2 speeds, and, to fit
 /// Eq. 9, 2 periods); `options` as for fit_mlcm (its progress callback is called per fold).
+/// With `fold_keys` (one per group), all groups sharing a key are held out together, e.g. the
+/// subject, for leave-one-subject-out; each distinct key is one fit.
 MlcmCvResult cross_validate_mlcm(const std::vector<MlcmGroup>& groups, const MlcmRanges& ranges,
-                                 const MlcmFitOptions& options = {});
+                                 const MlcmFitOptions& options = {}, const std::vector<std::string>* fold_keys = nullptr);
 
 }  // namespace tandem::fit

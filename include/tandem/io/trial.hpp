@@ -115,6 +115,23 @@ inline void rename_events(Trial& t, const std::map<std::string, std::string>& fr
     if (auto it = from_to.find(e.label); it != from_to.end()) e.label = it->second;
 }
 
+/// Data sets that number their events (Schreiber & Moissenet 2019: "Foot Strike1", "Foot Strike2")
+/// get the canonical kFootStrike / kFootOff labels: only a label that is the canonical one followed by
+/// digits is changed. Returns how many labels changed.
+inline int canonical_event_labels(std::vector<Event>& ev) {
+  int n = 0;
+  for (auto& e : ev)
+    for (const char* base : {kFootStrike, kFootOff}) {
+      const std::string b = base;
+      if (e.label.size() > b.size() && e.label.compare(0, b.size(), b) == 0 &&
+          e.label.find_first_not_of("0123456789", b.size()) == std::string::npos) {
+        e.label = b;
+        ++n;
+      }
+    }
+  return n;
+}
+
 /// Checks what every reader guarantees and throws a DataError naming `trial.source` otherwise: time
 /// finite and strictly increasing (the sample index of a duplicated or backwards step is named), every
 /// channel as long as the time vector and finite (the first non-finite sample is named), analog
