@@ -51,6 +51,21 @@ std::string html_escape(const std::string& s) {
   return o;
 }
 
+/// One CSV field (RFC 4180): quoted when it holds a comma, a quote or a line break.
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"\r\n") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+
+/// A value for metrics.csv: round-trips to the same double (the HTML table rounds, the CSV does not).
+std::string full_precision(double v) {
+  char b[40];
+  std::snprintf(b, sizeof b, "%.17g", v);
+  return b;
+}
+
 std::string fmt(double v, int prec = 4) {
   if (!std::isfinite(v)) return "n/a";
   char b[64];
@@ -86,8 +101,10 @@ std::vector<Group> panel_groups(const io::RunRecord& r) {
       ivel{"inputs (velocities)", "deg/s", {}}, tq{"torque", "N m", {}}, load{"load", "N", {}}, spd{"speed", "km/h", {}},
       sec{"period and lag", "s", {}}, ph{"FSM phase", "phase", {}};
   for (const std::string& c : r.columns) {
-    const bool kneeish = c.find("knee_measured") == 0 || c.find("knee_recorded") == 0 || c.find("ref_") == 0 ||
-                         c.find("raw_") == 0;
+    // the prosthetic knee: measured (replay: knee_measured_*; sim: knee_measured_deg, knee_velocity_degps),
+    // recorded, reference and raw mapping; other angles and velocities are inputs
+    const bool kneeish = c.find("knee_measured") == 0 || c.find("knee_recorded") == 0 || c == "knee_velocity_degps" ||
+                         c.find("ref_") == 0 || c.find("raw_") == 0;
     if (c == "t_s" || c == "faults" || c == "heel_strike" || ends_with(c, "_m")) continue;
     if (ends_with(c, "_degps")) (kneeish ? kvel : ivel).cols.push_back(c);
     else if (ends_with(c, "_deg")) (kneeish ? knee : inp).cols.push_back(c);
@@ -254,18 +271,17 @@ ReportResult write_report(const std::vector<std::pair<std::string, io::RunRecord
   std::string csv = "metric";
   for (const auto& [label, r] : runs) {
     html << "<th>" << html_escape(label) << "</th>";
-    csv += "," + label;
+    csv += "," + csv_field(label);
   }
   html << "</tr>\n";
   csv += "\n";
   for (const std::string& k : keys) {
     html << "<tr><td>" << html_escape(k) << "</td>";
-    csv += k;
+    csv += csv_field(k);
     for (const auto& [label, r] : runs) {
       auto it = r.metrics.find(k);
-      const std::string v = it == r.metrics.end() ? "" : fmt(it->second, 5);
-      html << "<td class=\"n\">" << v << "</td>";
-      csv += "," + v;
+      html << "<td class=\"n\">" << (it == r.metrics.end() ? "" : fmt(it->second, 5)) << "</td>";
+      csv += "," + (it == r.metrics.end() ? std::string() : full_precision(it->second));
     }
     html << "</tr>\n";
     csv += "\n";

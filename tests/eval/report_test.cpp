@@ -3,6 +3,9 @@
 // figure is a non-empty valid image (PNG magic or an SVG root element).
 #include <gtest/gtest.h>
 
+#include <cstdlib>
+#include <sstream>
+
 #include <filesystem>
 #include <fstream>
 
@@ -104,6 +107,31 @@ TEST(Report, WithoutGnuplotStillWritesTheTablesAndSaysSo) {
   const std::string html = test::slurp(r.html);
   EXPECT_NE(html.find("gnuplot was not found"), std::string::npos);
   EXPECT_NE(html.find("knee_rmse_deg"), std::string::npos);
+}
+
+TEST(Report, MetricsCsvQuotesLabelsAndKeepsFullPrecision) {
+  test::TempDir dir;
+  std::vector<std::pair<std::string, io::RunRecord>> runs;
+  runs.emplace_back("fsm, left \"A\"", replay_btk("params/fsm/default_knee.json", 'L'));
+  eval::ReportOptions o;
+  o.out_dir = dir.path("report");
+  o.gnuplot = "/nonexistent/gnuplot";  // tables only
+  (void)eval::write_report(runs, o);
+  std::istringstream csv(test::slurp(dir.path("report/metrics.csv")));
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line, "metric,\"fsm, left \"\"A\"\"\"");  // RFC 4180: quoted, inner quotes doubled
+  std::size_t rows = 0;
+  while (std::getline(csv, line)) {
+    const auto comma = line.find(',');
+    ASSERT_NE(comma, std::string::npos) << line;
+    const std::string key = line.substr(0, comma);
+    const auto& m = runs[0].second.metrics;
+    ASSERT_TRUE(m.count(key)) << key;
+    EXPECT_EQ(std::strtod(line.c_str() + comma + 1, nullptr), m.at(key)) << key;  // bit-exact round trip
+    ++rows;
+  }
+  EXPECT_EQ(rows, runs[0].second.metrics.size());
 }
 
 }  // namespace
