@@ -1,6 +1,7 @@
 // The "supervisor" block of parameter files: paper units converted to SI, defaults, and a clear
 // message naming the field for every malformed or impossible value.
 #include "tandem/io/params_supervisor.hpp"
+#include "tandem/io/params.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -41,6 +42,22 @@ TYPED_TEST(SupervisorFileTyped, VendoredKneeFileGivesThePaperHardwareInSi) {
   EXPECT_EQ(l.params.estop_action, EstopAction::kZeroTorque);
   EXPECT_TRUE(l.fallback.hot_standby);
   EXPECT_NEAR(double(l.fallback.fallback_time), 0.1, 1e-7);
+  EXPECT_TRUE(l.params.validate().ok());
+}
+
+TYPED_TEST(SupervisorFileTyped, ClmeKneeFileMatchesTheClmeHardwareAndPreset) {
+  using S = TypeParam;
+  const auto l = load_supervisor<S>(test::repo_path("params/supervisor/vallery2009_knee.json"));
+  const auto c = load_clme<double>(test::repo_path("params/clme/vallery2009_level.json"));
+  EXPECT_EQ(double(l.params.gear_ratio), 91.0);                        // paper 1: planetary gear i = 91
+  EXPECT_EQ(double(l.params.gear_ratio), double(c.params.joint.transmission_ratio));
+  EXPECT_EQ(double(l.params.torque_limit), double(c.params.joint.torque_limit));  // 40 N m
+  // the motor can deliver the limit: 0.0603 N m/A x 10 A x 91 = 54.9 N m peak at the knee;
+  // continuous 0.0603 x 3.17 x 91 = 17.4 N m
+  EXPECT_NEAR(double(l.params.torque_constant * l.params.current_peak * l.params.gear_ratio), 54.87, 0.01);
+  EXPECT_GT(double(l.params.torque_constant * l.params.current_peak * l.params.gear_ratio), double(l.params.torque_limit));
+  EXPECT_NEAR(double(l.params.torque_constant * l.params.current_continuous * l.params.gear_ratio), 17.39, 0.01);
+  EXPECT_NEAR(double(l.params.nominal_dt), 0.001, 1e-9);                 // 1 kHz
   EXPECT_TRUE(l.params.validate().ok());
 }
 
