@@ -175,20 +175,26 @@ class PoweredOnStack final : public Controller<double> {
 SimJobResult run_walker_job(const SimJob& job, const std::string& params, double rate) {
   if (!job.faults.empty())
     throw std::invalid_argument("--fault is supported at --level 1 only (the walker has no fault injector yet)");
-  std::string trial_csv;
+  // The bundled trial is read from its C3D (the angle CSV beside it is the same trial without the
+  // ankles): the feet then follow the recorded ankle motion (toe clearance, push-off).
+  std::string trial_file;
   if (job.scenario == "recorded" || job.scenario == "steady")
-    trial_csv = resource_path("data/btk_plugingait/PiG_Motion3_FF_angles.csv");
-  else if (std::filesystem::path(job.scenario).extension() == ".csv")
-    trial_csv = job.scenario;
+    trial_file = resource_path("data/btk_plugingait/PiG_Motion3_FF.c3d");
+  else if (std::filesystem::path(job.scenario).extension() == ".csv" ||
+           std::filesystem::path(job.scenario).extension() == ".c3d")
+    trial_file = job.scenario;
   else
     throw std::invalid_argument("--level 2 follows a recorded trial of both legs: --scenario recorded (or steady, "
-                                "the same) or an angle CSV, got '" + job.scenario + "'");
+                                "the same), an angle CSV (ankles held neutral) or a Plug-in-Gait C3D, got '" +
+                                job.scenario + "'");
   const double phys_dt = 0.001;
   const double every = 1.0 / (rate * phys_dt);
   if (std::abs(every - std::round(every)) > 1e-9 || every < 1)
     throw std::invalid_argument("--level 2: the control period must be a multiple of the 1 ms physics step, rate " +
                                 std::to_string(rate) + " Hz");
-  const sim::WalkerTrial trial = sim::walker_trial_from_angles_csv(trial_csv, "r");
+  const sim::WalkerTrial trial = std::filesystem::path(trial_file).extension() == ".c3d"
+                                     ? sim::walker_trial_from_c3d(trial_file, "r")
+                                     : sim::walker_trial_from_angles_csv(trial_file, "r");
   auto stack = runtime::make_controller_stack(params, rate, job.supervisor);
   sim::WalkerConfig cfg;
   cfg.actuator = sim::actuator_preset(stack->transmission_ratio);
@@ -204,7 +210,7 @@ SimJobResult run_walker_job(const SimJob& job, const std::string& params, double
   SimJobResult res;
   res.controller = stack->primary->name();
   res.params_name = stack->info.name;
-  res.scenario = std::filesystem::path(trial_csv).filename().string();
+  res.scenario = std::filesystem::path(trial_file).filename().string();
   res.rate_hz = rate;
   res.transmission_ratio = stack->transmission_ratio;
   res.dir = job.out;
@@ -252,7 +258,7 @@ SimJobResult run_walker_job(const SimJob& job, const std::string& params, double
   rec.params_path = params;
   rec.params_name = stack->info.name;
   rec.params_hash = stack->info.hash;
-  rec.input = trial_csv;
+  rec.input = trial_file;
   rec.command = invocation().empty() ? "tandem sim --level 2" : invocation();
   rec.notes.push_back("level 2: MuJoCo planar walker following the recorded trial, prosthetic side right "
                       "(docs/simulation.md, Level 2); ankles held neutral (the trial has no ankle angles)");
@@ -263,7 +269,7 @@ SimJobResult run_walker_job(const SimJob& job, const std::string& params, double
                       " Hz; actuator transmission " + std::to_string(res.transmission_ratio).substr(0, 4) + ":1; seed " +
                       std::to_string(job.seed));
   rec.metrics = v;
-  rec.metrics["prosthetic_side_left"] = 0;  // walker_trial_from_angles_csv(trial, "r")
+  rec.metrics["prosthetic_side_left"] = 0;  // walker_trial_from_{angles_csv,c3d}(trial, "r")
   rec.metrics["rate_hz"] = rate;
   for (const auto& e : r.events)
     rec.events.push_back({e.t, e.side == 'P' ? 'R' : 'L', e.kind == eval::GaitEvent::kHeelStrike ? "heel_strike" : "toe_off"});

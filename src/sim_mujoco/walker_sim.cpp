@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "tandem/fit/signal.hpp"
+#include "tandem/io/c3d.hpp"
 #include "tandem/io/opensim.hpp"
 #include "tandem/io/table.hpp"
 #include "tandem/sim/walker.hpp"
@@ -83,6 +84,24 @@ WalkerTrial walker_trial_from_angles_csv(const std::string& path, const std::str
   tr.sound_knee = tb.column("knee_flexion_" + sound + "_deg") * k;
   tr.prosthetic_hip = tb.column("hip_flexion_" + prosthetic + "_deg") * k;
   tr.prosthetic_knee = tb.column("knee_flexion_" + prosthetic + "_deg") * k;
+  return tr;
+}
+
+WalkerTrial walker_trial_from_c3d(const std::string& path, const std::string& prosthetic) {
+  const std::string sound = other_side(prosthetic);
+  const io::C3dFile f = io::read_c3d(path);
+  const std::string suffix = f.point_index("LHipAnglesV") >= 0 ? "V" : "";
+  const io::Trial t = io::c3d_to_trial(f, io::plugin_gait_map(suffix, false));
+  auto side = [](const std::string& s) { return s == "l" ? io::Side::kLeft : io::Side::kRight; };
+  WalkerTrial tr;
+  tr.name = path.substr(path.find_last_of('/') + 1);
+  tr.t = t.time;
+  tr.sound_hip = t.get(io::Joint::kHip, side(sound)).values;
+  tr.sound_knee = t.get(io::Joint::kKnee, side(sound)).values;
+  tr.sound_ankle = t.get(io::Joint::kAnkle, side(sound)).values;
+  tr.prosthetic_hip = t.get(io::Joint::kHip, side(prosthetic)).values;
+  tr.prosthetic_knee = t.get(io::Joint::kKnee, side(prosthetic)).values;
+  tr.prosthetic_ankle = t.get(io::Joint::kAnkle, side(prosthetic)).values;
   return tr;
 }
 

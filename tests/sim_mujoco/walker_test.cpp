@@ -387,5 +387,26 @@ TEST(Walker, OpenSimTrialLoadsWithAnkles) {
   EXPECT_NEAR(tr.sound_hip(0), -8.21971913 * M_PI / 180, 1e-9);
 }
 
+TEST(Walker, PlugInGaitC3dTrialEqualsItsCsvExportAndAddsTheAnkles) {
+  // The bundled trial's angle CSV was exported from this C3D (data/btk_plugingait/PROVENANCE.md).
+  const WalkerTrial c = walker_trial_from_c3d(test::repo_path("data/btk_plugingait/PiG_Motion3_FF.c3d"), "r");
+  const WalkerTrial v = walker_trial_from_angles_csv(test::repo_path(kBtk), "r");
+  ASSERT_EQ(c.t.size(), v.t.size());
+  EXPECT_NEAR(c.t(0), 7.24, 1e-9);  // first frame 725 at 100 Hz
+  const double tol = 1e-4 * M_PI / 180;  // the CSV has 4 decimals of a degree
+  EXPECT_LT((c.t - v.t).cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_LT((c.sound_hip - v.sound_hip).cwiseAbs().maxCoeff(), tol);
+  EXPECT_LT((c.sound_knee - v.sound_knee).cwiseAbs().maxCoeff(), tol);
+  EXPECT_LT((c.prosthetic_hip - v.prosthetic_hip).cwiseAbs().maxCoeff(), tol);
+  EXPECT_LT((c.prosthetic_knee - v.prosthetic_knee).cwiseAbs().maxCoeff(), tol);
+  // the CSV has no ankles (held neutral); the C3D's RAnkleAnglesV.X spans -14.68..15.13 deg
+  EXPECT_EQ(v.prosthetic_ankle.size(), 0);
+  ASSERT_EQ(c.prosthetic_ankle.size(), c.t.size());
+  EXPECT_NEAR(c.prosthetic_ankle.minCoeff() * 180 / M_PI, -14.6761, 1e-3);
+  EXPECT_NEAR(c.prosthetic_ankle.maxCoeff() * 180 / M_PI, 15.1271, 1e-3);
+  EXPECT_EQ(c.sound_ankle.size(), c.t.size());
+  EXPECT_THROW(walker_trial_from_c3d(test::repo_path("data/btk_plugingait/PiG_Motion3_FF.c3d"), "x"), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace tandem::sim

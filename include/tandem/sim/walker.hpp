@@ -45,6 +45,11 @@ struct WalkerTrial {
 /// knee_flexion_<l|r>_deg; no ankle: the ankles are held neutral). `prosthetic` is "l" or "r".
 WalkerTrial walker_trial_from_angles_csv(const std::string& path, const std::string& prosthetic);
 
+/// A trial from a Vicon Plug-in-Gait C3D (io::plugin_gait_map, with the "V" suffix when the file's
+/// angle points carry it, e.g. data/btk_plugingait/PiG_Motion3_FF.c3d): hip, knee **and ankle** of
+/// both legs (PiG: dorsiflexion positive), so the feet follow the recorded ankle motion.
+WalkerTrial walker_trial_from_c3d(const std::string& path, const std::string& prosthetic);
+
 /// A trial from an OpenSim IK .mot (hip_flexion_*, knee_angle_* (`knee_sign` as io::opensim_ik_map),
 /// ankle_angle_*).
 WalkerTrial walker_trial_from_opensim_ik(const std::string& path, const std::string& prosthetic, double knee_sign);
