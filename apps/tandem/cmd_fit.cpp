@@ -244,7 +244,7 @@ FitAction setup_mlcm(CLI::App& fit) {
   auto o = std::make_shared<MlcmOptions>();
   CLI::App* s = fit.add_subcommand(
       "mlcm", "Fit MLCM (Lv et al. 2024, Eq. 1-9): per-group motion lag, Phi, and A0..A2 of Eq. 9, from a long-format "
-              "CSV with one gait cycle per group (docs/training.md)");
+              "CSV with one gait cycle per group, or from C3D marker trials, one group per stride (docs/training.md)");
   auto* in = s->add_option("--input", o->input, "Long-format CSV: one row per sample")->check(CLI::ExistingFile);
   auto* c3 = s->add_option("--c3d", o->c3d,
                            "C3D trial with markers and Foot Strike events, repeatable: one group per whole stride and "
