@@ -61,6 +61,7 @@ struct MlcmOptions {
   std::vector<std::string> c3d;
   int samples_per_stride = 100;
   std::string cv_by = "group";
+  std::vector<std::string> leg_markers, side_prefixes, pelvis_markers;  // --c3d marker set (empty: ISB defaults)
   std::string group_col, speed_col, froude_col, period_col, phase_col, hip_col, knee_col;
   std::string speed_unit = "m/s";
   double leg_length = 0;
@@ -112,8 +113,22 @@ int run_fit_mlcm(const MlcmOptions& o) {
     io::MlcmStrideOptions so;
     so.hip = o.hip_angle_def == "hip_joint" ? io::Joint::kHip : io::Joint::kThigh;
     so.samples_per_cycle = o.samples_per_stride;
+    io::SagittalMarkerSet ms;
+    if (!o.leg_markers.empty()) {
+      ms.hip = o.leg_markers.at(0);
+      ms.knee = o.leg_markers.at(1);
+      ms.ankle = o.leg_markers.at(2);
+    }
+    if (!o.side_prefixes.empty()) {
+      ms.left_prefix = o.side_prefixes.at(0);
+      ms.right_prefix = o.side_prefixes.at(1);
+    }
+    if (!o.pelvis_markers.empty()) {
+      ms.pelvis_anterior = {o.pelvis_markers.at(0), o.pelvis_markers.at(1)};
+      ms.pelvis_posterior = {o.pelvis_markers.at(2), o.pelvis_markers.at(3)};
+    }
     for (const std::string& file : o.c3d) {
-      const io::SagittalKinematics k = io::sagittal_from_markers(io::read_c3d(file));
+      const io::SagittalKinematics k = io::sagittal_from_markers(io::read_c3d(file), ms);
       const double a = k.trial.metadata.at("marker_frames_trimmed_start"), b = k.trial.metadata.at("marker_frames_trimmed_end");
       if (a > 0 || b > 0)
         notes.push_back(file + ": " + std::to_string(static_cast<int>(a)) + " leading and " +
@@ -251,6 +266,19 @@ FitAction setup_mlcm(CLI::App& fit) {
                            "side, angles from the lateral leg and pelvis markers (docs/training.md)")
                  ->check(CLI::ExistingFile);
   in->excludes(c3);
+  s->add_option("--leg-markers", o->leg_markers,
+                "With --c3d: hip (greater trochanter), knee (lateral epicondyle), ankle (lateral malleolus) marker "
+                "names without the side prefix (default FTC,FLE,FAL)")
+      ->expected(3)
+      ->delimiter(',');
+  s->add_option("--side-prefixes", o->side_prefixes, "With --c3d: left and right marker prefixes (default L_,R_)")
+      ->expected(2)
+      ->delimiter(',');
+  s->add_option("--pelvis-markers", o->pelvis_markers,
+                "With --c3d: left and right anterior, then left and right posterior superior iliac spine markers "
+                "(default L_IAS,R_IAS,L_IPS,R_IPS)")
+      ->expected(4)
+      ->delimiter(',');
   s->add_option("--samples-per-stride", o->samples_per_stride, "With --c3d: uniform samples per stride")
       ->check(CLI::Range(10, 10000))
       ->capture_default_str();
@@ -304,6 +332,8 @@ FitAction setup_mlcm(CLI::App& fit) {
   return [o, s]() -> int {
     if (!s->parsed()) return -1;
     if (o->cv_by != "group" && o->c3d.empty()) throw std::invalid_argument("fit mlcm: --cv-by file|subject needs --c3d");
+    if (o->c3d.empty() && (!o->leg_markers.empty() || !o->side_prefixes.empty() || !o->pelvis_markers.empty()))
+      throw std::invalid_argument("fit mlcm: --leg-markers, --side-prefixes and --pelvis-markers belong to --c3d");
     if (o->input.empty() == o->c3d.empty()) throw std::invalid_argument("fit mlcm: give --input (a CSV) or --c3d (trials)");
     if (!o->c3d.empty()) {
       if (o->hip_angle_def.empty())

@@ -306,6 +306,13 @@ TEST(SagittalMarkersSchreiber, FitMlcmFromThreeVendoredC3dFiles) {
   EXPECT_TRUE(fails(files + " --hip-angle-def thigh_inclination --hip-column hip"));
   EXPECT_TRUE(fails(files + " --hip-angle-def thigh_inclination --input " + d + "manifest.json"));
   EXPECT_TRUE(fails(" --c3d " + d + "2014001_C4_05.c3d --hip-angle-def thigh_inclination"));  // 2 groups < 3
+  // another marker set: the Plug-in-Gait trial has no L_FTC, but LTHI/LKNE/LANK and L/RASI, L/RPSI
+  const std::string pig = " --c3d " + test::repo_path("data/btk_plugingait/PiG_Motion3_FF.c3d") +
+                          " --hip-angle-def thigh_inclination";
+  EXPECT_TRUE(fails(pig));
+  EXPECT_FALSE(fails(pig + " --leg-markers THI,KNE,ANK --side-prefixes L,R --pelvis-markers LASI,RASI,LPSI,RPSI"));
+  EXPECT_TRUE(fails(pig + " --leg-markers THI,KNE --side-prefixes L,R"));  // three names expected
+  EXPECT_TRUE(fails(" --input " + d + "manifest.json --leg-markers THI,KNE,ANK"));  // marker options need --c3d
 }
 #endif
 
