@@ -44,28 +44,36 @@ Status ClmeParams<S>::configure() {
   return joint.validate();
 }
 
+namespace {
+
+// y = K u + k as plain loops over the used sizes (Eigen's dynamic GEMV kernel costs more than the
+// arithmetic at these sizes). Same sums in the same order (k = 0..cols-1) as y.noalias() = K * u.
+// K column-major with outer stride `rows`. Inline: with compile-time sizes the loops unroll.
 template <typename S>
-void clme_regress(const ClmeMapping<S>& m, const RegInVec<S>& u, RegOutVec<S>& y) {
-  // y = K u + k as plain loops over the used sizes (Eigen's dynamic GEMV kernel costs more than the
-  // arithmetic at these sizes). Same sums in the same order (k = 0..cols-1) as y.noalias() = K * u.
-  const Eigen::Index rows = m.K.rows(), cols = m.K.cols();
-  y.resize(rows);
-  const S* K = m.K.data();  // column-major, outer stride = rows
-  const S* x = u.data();
+inline void regress_kernel(const S* K, const S* k, Eigen::Index rows, Eigen::Index cols, const S* x, S* y) {
   for (Eigen::Index i = 0; i < rows; ++i) {
     S acc = cols > 0 ? K[i] * x[0] : S(0);
     for (Eigen::Index c = 1; c < cols; ++c) acc += K[i + c * rows] * x[c];
-    y(i) = acc + m.k(i);
+    y[i] = acc + k[i];
   }
+}
+
+}  // namespace
+
+template <typename S>
+void clme_regress(const ClmeMapping<S>& m, const RegInVec<S>& u, RegOutVec<S>& y) {
+  const Eigen::Index rows = m.K.rows(), cols = m.K.cols();
+  y.resize(rows);
+  regress_kernel(m.K.data(), m.k.data(), rows, cols, u.data(), y.data());
 }
 
 namespace {
 
-// Checks one sample's CLME channels; returns fault bits (0 = usable).
+// Checks one sample's CLME channels for n observed joints of input order io; returns fault bits
+// (0 = usable).
 template <typename S>
-std::uint32_t check_inputs(const ClmeParams<S>& p, const Sample<S>& in) {
+inline std::uint32_t check_inputs(const ClmeParams<S>& p, const Sample<S>& in, int n, int io) {
   std::uint32_t f = 0;
-  const int n = p.mapping.n_human;
   for (int i = 0; i < n; ++i) {
     const S a = in.human_angle[i], v = in.human_velocity[i];
     if (!is_finite(a) || !is_finite(v)) {
@@ -74,7 +82,7 @@ std::uint32_t check_inputs(const ClmeParams<S>& p, const Sample<S>& in) {
     }
     if (a < p.angle_min[i] || a > p.angle_max[i] || v > p.velocity_abs_max || v < -p.velocity_abs_max)
       f |= kFaultInputOutOfRange;
-    if (p.mapping.input_order == 3) {
+    if (io == 3) {
       const S acc = in.human_accel[i];
       if (!is_finite(acc))
         f |= kFaultNonFiniteInput;
@@ -123,11 +131,21 @@ void hold_or_decay(const ClmeParams<S>& p, ClmeState<S>& s, S dt, std::uint32_t&
 
 }  // namespace
 
-template <typename S>
-ClmeEstimate<S> clme_estimate(const ClmeParams<S>& p, ClmeState<S>& s, const Sample<S>& in) {
+namespace {
+
+// clme_estimate for a mapping shape: kN observed human joints, input order kIO, output order kOO,
+// kNP prosthetic joints, each 0 for "read from the mapping at run time". One source for the generic
+// shape <0, 0, 0, 0> and the compile-time shape of the paper's case <2, 2, 2, 1> (all presets),
+// whose loops the compiler unrolls; the same operations in the same order either way.
+template <typename S, int kN, int kIO, int kOO, int kNP>
+ClmeEstimate<S> estimate_impl(const ClmeParams<S>& p, ClmeState<S>& s, const Sample<S>& in) {
   ClmeEstimate<S> out;
   std::uint32_t faults = 0;
   const ClmeMapping<S>& m = p.mapping;
+  const int n = kN ? kN : m.n_human;
+  const int io = kIO ? kIO : m.input_order;
+  const int oo = kOO ? kOO : m.output_order;
+  const int np = kNP ? kNP : m.n_prosthetic;
 
   // Time handling: dt from timestamps; first sample uses the nominal dt.
   S dt = p.kalman[0].nominal_dt;
@@ -156,33 +174,33 @@ ClmeEstimate<S> clme_estimate(const ClmeParams<S>& p, ClmeState<S>& s, const Sam
     s.has_prev = true;
   }
 
-  const std::uint32_t input_faults = check_inputs(p, in);
+  const std::uint32_t input_faults = check_inputs(p, in, n, io);
   faults |= input_faults;
 
   if (time_ok && input_faults == 0) {
-    RegInVec<S> u(m.inputs());
-    const int n = m.n_human;
+    S u[kMaxRegInputs];  // (phi_h, dphi_h, [ddphi_h]), io * n entries
     for (int i = 0; i < n; ++i) {
-      u(i) = in.human_angle[i];
-      u(n + i) = in.human_velocity[i];
-      if (m.input_order == 3) u(2 * n + i) = in.human_accel[i];
+      u[i] = in.human_angle[i];
+      u[n + i] = in.human_velocity[i];
+      if (io == 3) u[2 * n + i] = in.human_accel[i];
     }
-    RegOutVec<S> y(m.outputs());
-    clme_regress(m, u, y);
-    const int np = m.n_prosthetic;
+    S y[kMaxRegOutputs];  // (phi_p, dphi_p, [ddphi_p]), K.rows() = oo * np entries
+    const Eigen::Index rows = kOO && kNP ? Eigen::Index(kOO * kNP) : m.K.rows();
+    const Eigen::Index cols = kIO && kN ? Eigen::Index(kIO * kN) : m.K.cols();
+    regress_kernel(m.K.data(), m.k.data(), rows, cols, u, y);
     s.invalid_time = S(0);  // recovery: the filter simply continues from its held state
     for (int j = 0; j < np; ++j) {
-      KfVec<S> z(m.output_order);
-      for (int d = 0; d < m.output_order; ++d) z(d) = y(d * np + j);
-      out.raw_angle[j] = z(0);
-      out.raw_velocity[j] = z(1);
-      faults |= kalman_step(p.kalman[j], s.kf[j], z, dt);
+      S z[kMaxKalmanOrder];
+      for (int d = 0; d < oo; ++d) z[d] = y[d * np + j];
+      out.raw_angle[j] = z[0];
+      out.raw_velocity[j] = z[1];
+      faults |= kalman_step(p.kalman[j], s.kf[j], z, oo, dt);
     }
   } else {
     hold_or_decay(p, s, dt, faults);
   }
 
-  for (int j = 0; j < m.n_prosthetic; ++j) {
+  for (int j = 0; j < np; ++j) {
     out.angle[j] = s.kf[j].x(0);
     out.velocity[j] = s.kf[j].x(1);
     if (!is_finite(out.angle[j]) || !is_finite(out.velocity[j])) {  // defensive: never reached by design
@@ -194,6 +212,17 @@ ClmeEstimate<S> clme_estimate(const ClmeParams<S>& p, ClmeState<S>& s, const Sam
   }
   out.faults = faults;
   return out;
+}
+
+}  // namespace
+
+template <typename S>
+ClmeEstimate<S> clme_estimate(const ClmeParams<S>& p, ClmeState<S>& s, const Sample<S>& in) {
+  const ClmeMapping<S>& m = p.mapping;
+  if (m.n_human == 2 && m.input_order == 2 && m.output_order == 2 && m.n_prosthetic == 1 && m.K.rows() == 2 &&
+      m.K.cols() == 4 && m.k.size() == 2)
+    return estimate_impl<S, 2, 2, 2, 1>(p, s, in);
+  return estimate_impl<S, 0, 0, 0, 0>(p, s, in);
 }
 
 template <typename S>

@@ -211,6 +211,16 @@ void kalman_reset(const KalmanParams<S>& p, KalmanState<S>& s, const KfVec<S>& z
   s.consecutive_gated = 0;
 }
 
+/// kalman_reset() from the n (1..kMaxKalmanOrder) entries at z.
+template <typename S>
+void kalman_reset(const KalmanParams<S>& p, KalmanState<S>& s, const S* z, Eigen::Index n) {
+  s.x.resize(n);
+  for (Eigen::Index i = 0; i < n; ++i) s.x(i) = z[i];
+  s.P = p.R;
+  s.initialised = true;
+  s.consecutive_gated = 0;
+}
+
 /// Reference implementation of kalman_predict() on the generic (max-size, dynamic) matrices. Same
 /// results as kalman_predict() (tests/core/kalman_fast_path_test.cpp: KalmanFastPath*); kept as the
 /// definition the fixed-size path is checked against.
@@ -432,13 +442,13 @@ inline bool fixed_all_finite(const KfFixed<S, D>& f) {
 }
 
 template <typename S, int D>
-[[nodiscard]] std::uint32_t kalman_step_fixed(const KalmanParams<S>& p, KalmanState<S>& s, const KfVec<S>& z, S dt) {
+[[nodiscard]] std::uint32_t kalman_step_fixed(const KalmanParams<S>& p, KalmanState<S>& s, const S* z, S dt) {
   std::uint32_t faults = 0;
   KfFixed<S, D> f;
   f.load(s);
   fixed_predict<S, D>(p, f, dt);
   S y[D];
-  for (int i = 0; i < D; ++i) y[i] = z(i) - f.x[i];
+  for (int i = 0; i < D; ++i) y[i] = z[i] - f.x[i];
   S d2;
   if (p.mode == KalmanGainMode::kTimeVarying) {
     S R[D][D], Sm[D][D], L[D][D], dinv[D];
@@ -448,7 +458,7 @@ template <typename S, int D>
         Sm[i][j] = f.P[i][j] + R[i][j];
       }
     if (!fixed_ldl<S, D>(Sm, L, dinv)) {
-      kalman_reset(p, s, z);
+      kalman_reset(p, s, z, D);
       return kFaultFilterReset;
     }
     S w[D];
@@ -508,7 +518,7 @@ template <typename S, int D>
   if (!(d2 <= p.gate_chi2)) {  // also catches a NaN distance
     faults |= kFaultInnovationGated;
     if (++s.consecutive_gated >= p.max_consecutive_gated) {
-      kalman_reset(p, s, z);
+      kalman_reset(p, s, z, D);
       faults |= kFaultFilterReset;
       was_reset = true;
     }
@@ -517,7 +527,7 @@ template <typename S, int D>
   }
   // f holds the stored state (f.P = s.P in both modes) unless the filter was just reset
   if (was_reset ? !(s.x.allFinite() && s.P.allFinite()) : !fixed_all_finite<S, D>(f)) {
-    kalman_reset(p, s, z);
+    kalman_reset(p, s, z, D);
     faults |= kFaultFilterReset | kFaultNonFiniteOutput;
   }
   return faults;
@@ -550,26 +560,33 @@ void kalman_predict(const KalmanParams<S>& p, KalmanState<S>& s, S dt) {
 /// Fixed-size path for the configured order (the result of kalman_step_generic). A measurement or
 /// a state whose size is not the configured order (2 or 3) resets the filter to the measurement's
 /// first entries, zero-padded, with kFaultFilterReset (the generic code's behaviour there was
-/// undefined: Eigen dimension mismatch).
+/// undefined: Eigen dimension mismatch). The measurement is the nz (0..kMaxKalmanOrder) entries at z.
 template <typename S>
-[[nodiscard]] std::uint32_t kalman_step(const KalmanParams<S>& p, KalmanState<S>& s, const KfVec<S>& z, S dt) {
+[[nodiscard]] std::uint32_t kalman_step(const KalmanParams<S>& p, KalmanState<S>& s, const S* z, Eigen::Index nz, S dt) {
   const Eigen::Index d = p.order;
-  if (z.size() != d || (d != 2 && d != 3)) {
-    KfVec<S> zz = KfVec<S>::Zero(d < 1 ? 1 : (d > kMaxKalmanOrder ? kMaxKalmanOrder : d));
-    for (Eigen::Index i = 0; i < zz.size() && i < z.size(); ++i) zz(i) = z(i);
-    kalman_reset(p, s, zz);
+  if (nz != d || (d != 2 && d != 3)) {
+    S zz[kMaxKalmanOrder] = {};
+    const Eigen::Index nzz = d < 1 ? 1 : (d > kMaxKalmanOrder ? kMaxKalmanOrder : d);
+    for (Eigen::Index i = 0; i < nzz && i < nz; ++i) zz[i] = z[i];
+    kalman_reset(p, s, zz, nzz);
     return kFaultFilterReset;
   }
   if (!s.initialised) {
-    kalman_reset(p, s, z);
+    kalman_reset(p, s, z, d);
     return 0;
   }
   if (s.x.size() != d || s.P.rows() != d || s.P.cols() != d) {  // a corrupted state
-    kalman_reset(p, s, z);
+    kalman_reset(p, s, z, d);
     return kFaultFilterReset;
   }
   if (d == 2) return detail::kalman_step_fixed<S, 2>(p, s, z, dt);
   return detail::kalman_step_fixed<S, 3>(p, s, z, dt);
+}
+
+/// kalman_step() with the measurement as a vector.
+template <typename S>
+[[nodiscard]] std::uint32_t kalman_step(const KalmanParams<S>& p, KalmanState<S>& s, const KfVec<S>& z, S dt) {
+  return kalman_step(p, s, z.data(), z.size(), dt);
 }
 
 }  // namespace tandem

@@ -11,6 +11,7 @@
 //  - Faults are data: a bitfield per step plus counters; never a NaN or an unbounded command.
 #pragma once
 
+#include <bit>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -95,6 +96,7 @@ enum Fault : std::uint32_t {
   kFaultFallback = 1u << 22,          ///< a fallback controller (not the primary) is driving the joint
 };
 inline constexpr int kFaultBitCount = 23;
+static_assert(kFaultBitCount < 32, "fault bits are a std::uint32_t");
 
 /// Human-readable name of a single fault bit (static storage), for logs and reports.
 const char* fault_name(std::uint32_t single_bit);
@@ -107,8 +109,13 @@ struct FaultCounters {
     ++steps;
     if (faults == 0) return;
     ++faulty_steps;
-    for (int b = 0; b < kFaultBitCount; ++b)
-      if (faults & (1u << b)) ++count[b];
+    // Visit only the raised bits (lowest first), not all kFaultBitCount: the same counts; most
+    // faulty steps raise one or two bits.
+    std::uint32_t bits = faults & ((1u << kFaultBitCount) - 1u);
+    while (bits != 0) {
+      ++count[std::countr_zero(bits)];
+      bits &= bits - 1u;
+    }
   }
   void reset() { *this = FaultCounters{}; }
 };
