@@ -86,6 +86,54 @@ TYPED_TEST(ClmeTyped, StepDoesNotAllocate) {
   }
 }
 
+// clme_estimate runs the paper's shape (2 joints, orders 2/2, 1 knee) on a path with compile-time
+// sizes and every other shape on the generic one. The same mapping padded to 3 observed joints
+// (a third joint fixed at 0 with zero gains) takes the generic path; adding exact zeros changes no
+// sum, so both paths must give bit-identical commands, faults and states, with gating, resets and
+// the invalid-input paths (NaN, out of range, repeated and stale samples) exercised.
+TYPED_TEST(ClmeTyped, PaperShapePathEqualsGenericPathBitForBit) {
+  using S = TypeParam;
+  for (const S gate : {std::numeric_limits<S>::infinity(), S(13.816)}) {
+    ClmeParams<S> fixed = paper_level_params<S>();
+    fixed.kalman[0].gate_chi2 = gate;
+    ASSERT_TRUE(fixed.configure().ok());
+    ClmeParams<S> generic = fixed;
+    generic.mapping.n_human = 3;
+    generic.mapping.K = RegMat<S>::Zero(2, 6);
+    for (int r = 0; r < 2; ++r) {
+      generic.mapping.K(r, 0) = fixed.mapping.K(r, 0);  // (phi_0, phi_1, phi_2, dphi_0, dphi_1, dphi_2)
+      generic.mapping.K(r, 1) = fixed.mapping.K(r, 1);
+      generic.mapping.K(r, 3) = fixed.mapping.K(r, 2);
+      generic.mapping.K(r, 4) = fixed.mapping.K(r, 3);
+    }
+    ASSERT_TRUE(generic.configure().ok());
+    ClmeState<S> sf, sg;
+    int gated = 0, faulty = 0;
+    for (int i = 0; i < 3000; ++i) {
+      Sample<S> in = gait_sample<S>(i < 1500 ? i : i - 1);      // i = 1500 repeats a timestamp
+      if (i % 700 == 350) in.human_velocity[1] = std::numeric_limits<S>::quiet_NaN();
+      if (i >= 900 && i < 1200) in.human_angle[0] = S(4);      // out of range past hold_time: safe state
+      if (i == 2000) in.seq += 5;                              // a gap in the sequence
+      const Command<S> cf = clme_step(fixed, sf, in);
+      const Command<S> cg = clme_step(generic, sg, in);
+      ASSERT_EQ(cf.faults, cg.faults) << i;
+      ASSERT_EQ(cf.torque, cg.torque) << i;
+      ASSERT_EQ(cf.ref_angle, cg.ref_angle) << i;
+      ASSERT_EQ(cf.ref_velocity, cg.ref_velocity) << i;
+      ASSERT_EQ(cf.raw_angle, cg.raw_angle) << i;
+      ASSERT_EQ(cf.raw_velocity, cg.raw_velocity) << i;
+      for (int r = 0; r < 2; ++r)
+        for (int c = 0; c < 2; ++c) ASSERT_EQ(sf.kf[0].P(r, c), sg.kf[0].P(r, c)) << i;
+      gated += (cf.faults & kFaultInnovationGated) != 0;
+      faulty += cf.faults != 0;
+    }
+    for (int b = 0; b < kFaultBitCount; ++b) EXPECT_EQ(sf.counters.count[b], sg.counters.count[b]) << b;
+    EXPECT_GT(faulty, 300);  // the fault paths ran
+    if (!std::isfinite(double(gate))) EXPECT_EQ(gated, 0);
+    else EXPECT_GT(gated, 0);
+  }
+}
+
 TYPED_TEST(ClmeTyped, NonFiniteInputHoldsThenDecaysToSafeAndRecovers) {
   using S = TypeParam;
   ClmeParams<S> p = paper_level_params<S>();

@@ -639,6 +639,23 @@ TEST(FaultBits, EveryBitHasANameAndTheCountMatches) {
   EXPECT_EQ(std::uint32_t(kFaultLimitViolation), 1u << 15);  // the existing bits keep their values
 }
 
+TEST(FaultBits, CountersCountEveryRaisedBitOnceAndIgnoreUnknownBits) {
+  FaultCounters c;
+  c.record(0);
+  c.record(kFaultNonFiniteInput | kFaultTorqueLimited | kFaultFallback);  // lowest, middle, highest bit
+  c.record(kFaultTorqueLimited);
+  c.record(0xFFFFFFFFu);  // every known bit once; bits >= kFaultBitCount are not counted (no slot)
+  c.record(1u << 31);     // only an unknown bit: a faulty step, no count
+  EXPECT_EQ(c.steps, 5u);
+  EXPECT_EQ(c.faulty_steps, 4u);
+  for (int b = 0; b < kFaultBitCount; ++b) {
+    const std::uint32_t bit = 1u << b;
+    const std::uint32_t expected = 1u + (bit == kFaultNonFiniteInput || bit == kFaultFallback ? 1u : 0u) +
+                                   (bit == kFaultTorqueLimited ? 2u : 0u);
+    EXPECT_EQ(c.count[b], expected) << fault_name(bit);
+  }
+}
+
 TEST(FaultLog, FullLogDropsAndCountsNewEntries) {
   FaultLog<double, 4> log;
   FaultLogEntry<double> e;
