@@ -123,6 +123,64 @@ TYPED_TEST(KalmanFastPath, Order2ClmeRegressionMatchesGenericOverRecordedGait) {
   }
 }
 
+// Order 2, time-varying gain (the CLME presets): kalman_step runs the kernel written out on named
+// scalars (order2_time_varying_update), which must equal the loop kernel (kalman_step_fixed<S, 2,
+// false>) bit for bit: same fault bits, state and covariance at every sample of both trials
+// (gated innovations and resets included), and with an innovation covariance that is not positive
+// definite.
+TYPED_TEST(KalmanFastPath, Order2NamedScalarsEqualTheLoopKernelBitForBit) {
+  using S = TypeParam;
+  const io::LoadedClme<S> L = io::load_clme<S>(test::repo_path("params/clme/vallery2009_level.json"));
+  KalmanParams<S> kp = L.params.kalman[0];
+  kp.mode = KalmanGainMode::kTimeVarying;
+  ASSERT_TRUE(kalman_configure(kp).ok());
+  ASSERT_EQ(kp.order, 2);
+  auto same = [](const KalmanState<S>& a, const KalmanState<S>& b) {
+    if (a.initialised != b.initialised || a.consecutive_gated != b.consecutive_gated) return false;
+    if (a.x.size() != b.x.size() || a.P.rows() != b.P.rows() || a.P.cols() != b.P.cols()) return false;
+    for (Eigen::Index i = 0; i < a.x.size(); ++i) {
+      if (!(a.x(i) == b.x(i))) return false;
+      for (Eigen::Index j = 0; j < a.P.cols(); ++j)
+        if (!(a.P(i, j) == b.P(i, j))) return false;
+    }
+    return true;
+  };
+  std::size_t gated = 0, resets = 0, steps = 0;
+  for (const char* rel : kTrials) {
+    const Trial tr = load_trial(rel);
+    KalmanState<S> named, loop;
+    for (std::size_t n = 0; n < tr.t.size(); ++n) {
+      RegInVec<S> u(4);
+      u << S(tr.hip[n]), S(tr.knee[n]), S(tr.hip_v[n]), S(tr.knee_v[n]);
+      RegOutVec<S> y;
+      clme_regress(L.params.mapping, u, y);
+      const S dt = n == 0 ? kp.nominal_dt : S(tr.t[n]) - S(tr.t[n - 1]);
+      const std::uint32_t fn = kalman_step(kp, named, y.data(), y.size(), dt);
+      const std::uint32_t fl =
+          loop.initialised ? detail::kalman_step_fixed<S, 2, false>(kp, loop, y.data(), dt) : kalman_step(kp, loop, y.data(), y.size(), dt);
+      ASSERT_EQ(fn, fl) << rel << " sample " << n;
+      ASSERT_TRUE(same(named, loop)) << rel << " sample " << n;
+      gated += (fn & kFaultInnovationGated) != 0;
+      resets += (fn & kFaultFilterReset) != 0;
+      ++steps;
+    }
+  }
+  EXPECT_GT(gated, 0u);
+  EXPECT_GT(resets, 0u);
+  // Not positive definite: R with a negative variance (as if corrupted after configure()).
+  KalmanState<S> named, loop;
+  const S z[2] = {S(0.1), S(0.2)};
+  ASSERT_EQ(kalman_step(kp, named, z, 2, S(0.01)), 0u);
+  ASSERT_EQ(kalman_step(kp, loop, z, 2, S(0.01)), 0u);
+  KalmanParams<S> bad = kp;
+  bad.R(1, 1) = S(-1e3);
+  EXPECT_EQ(kalman_step(bad, named, z, 2, S(0.01)), std::uint32_t(kFaultFilterReset));
+  EXPECT_EQ((detail::kalman_step_fixed<S, 2, false>(bad, loop, z, S(0.01))), std::uint32_t(kFaultFilterReset));
+  EXPECT_TRUE(same(named, loop));
+  std::printf("[ fast path ] order 2 named scalars = loop kernel over %zu steps (%zu gated, %zu resets)\n", steps, gated,
+              resets);
+}
+
 TYPED_TEST(KalmanFastPath, Order3RecordedKneeMatchesGeneric) {
   using S = TypeParam;
   for (KalmanGainMode mode : {KalmanGainMode::kTimeVarying, KalmanGainMode::kSteadyState}) {

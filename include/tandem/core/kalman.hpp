@@ -441,15 +441,85 @@ inline bool fixed_all_finite(const KfFixed<S, D>& f) {
   return ok;
 }
 
+// Order 2, time-varying gain: fixed_predict + the update of kalman_step_fixed<S, 2> written out on
+// named scalars: the same operations in the same order (the constant entries of F kept as operands,
+// as the unrolled loops have them), so bit-identical results (tests/core/kalman_fast_path_test.cpp:
+// KalmanFastPath.Order2NamedScalarsEqualTheLoopKernelBitForBit). Why: with the loop kernel's arrays
+// GCC keeps the covariance in stack slots that it writes as scalars and reads back as vectors
+// (store-to-load forwarding stalls on the filter's step-to-step dependency chain); here it stays in
+// registers (replay: CLME about 1.5x faster, docs/replay.md). Returns false when the innovation
+// covariance is not positive definite (x and P then hold the prediction; the caller resets).
+template <typename S>
+inline bool order2_time_varying_update(const KalmanParams<S>& p, S (&x)[2], S (&P)[2][2], const S* z, S dt, S& d2) {
+  const S F00 = S(1), F01 = S(1) * dt / S(1), F10 = S(0), F11 = S(1);
+  const S x0 = F00 * x[0] + F01 * x[1], x1 = F10 * x[0] + F11 * x[1];
+  const S FP00 = F00 * P[0][0] + F01 * P[1][0], FP01 = F00 * P[0][1] + F01 * P[1][1];
+  const S FP10 = F10 * P[0][0] + F11 * P[1][0], FP11 = F10 * P[0][1] + F11 * P[1][1];
+  const S q = p.process_noise, dt1 = S(1) * dt, dt2 = dt1 * dt, dt3 = dt2 * dt;
+  const S Q00 = q * dt3 / (S(1) * S(1) * S(3)), Q01 = q * dt2 / (S(1) * S(1) * S(2)), Q11 = q * dt1 / (S(1) * S(1) * S(1));
+  S a00 = (FP00 * F00 + FP01 * F01) + Q00, a01 = (FP00 * F10 + FP01 * F11) + Q01;
+  S a10 = (FP10 * F00 + FP11 * F01) + Q01, a11 = (FP10 * F10 + FP11 * F11) + Q11;
+  a01 = a10 = S(0.5) * (a01 + a10);
+  a00 = S(0.5) * (a00 + a00);
+  a11 = S(0.5) * (a11 + a11);
+  x[0] = x0;
+  x[1] = x1;
+  P[0][0] = a00;
+  P[0][1] = a01;
+  P[1][0] = a10;
+  P[1][1] = a11;
+  const S y0 = z[0] - x0, y1 = z[1] - x1;
+  const S R00 = p.R(0, 0), R01 = p.R(0, 1), R10 = p.R(1, 0), R11 = p.R(1, 1);
+  const S s00 = a00 + R00, s10 = a10 + R10, s11 = a11 + R11;
+  // LDL' of the innovation covariance (fixed_ldl)
+  const S e0 = s00;
+  if (!(e0 > S(0))) return false;
+  const S dinv0 = S(1) / e0, L10 = s10 * dinv0;
+  const S e1 = s11 - L10 * (L10 * e0);
+  if (!(e1 > S(0))) return false;
+  const S dinv1 = S(1) / e1;
+  auto solve = [&](S b0, S b1, S& r0, S& r1) {  // fixed_ldl_solve
+    S v0 = b0, v1 = b1 - L10 * v0;
+    v0 *= dinv0;
+    v1 *= dinv1;
+    r1 = v1;
+    r0 = v0 - L10 * v1;
+  };
+  S w0, w1;
+  solve(y0, y1, w0, w1);
+  d2 = y0 * w0 + y1 * w1;
+  if (d2 <= p.gate_chi2) {
+    S K00, K01, K10, K11;
+    solve(a00, a10, K00, K01);
+    solve(a01, a11, K10, K11);
+    const S I00 = S(1) - K00, I01 = S(0) - K01, I10 = S(0) - K10, I11 = S(1) - K11;
+    x[0] += K00 * y0 + K01 * y1;
+    x[1] += K10 * y0 + K11 * y1;
+    const S T00 = I00 * a00 + I01 * a10, T01 = I00 * a01 + I01 * a11;
+    const S T10 = I10 * a00 + I11 * a10, T11 = I10 * a01 + I11 * a11;
+    const S U00 = K00 * R00 + K01 * R10, U01 = K00 * R01 + K01 * R11;
+    const S U10 = K10 * R00 + K11 * R10, U11 = K10 * R01 + K11 * R11;
+    S b00 = (T00 * I00 + T01 * I01) + (U00 * K00 + U01 * K01);
+    S b01 = (T00 * I10 + T01 * I11) + (U00 * K10 + U01 * K11);
+    S b10 = (T10 * I00 + T11 * I01) + (U10 * K00 + U11 * K01);
+    S b11 = (T10 * I10 + T11 * I11) + (U10 * K10 + U11 * K11);
+    b01 = b10 = S(0.5) * (b01 + b10);
+    P[0][0] = S(0.5) * (b00 + b00);
+    P[0][1] = b01;
+    P[1][0] = b10;
+    P[1][1] = S(0.5) * (b11 + b11);
+  }
+  return true;
+}
+
+// Predict + update of kalman_step_fixed on the D x D arrays (loops of constant trip count). d2 is
+// the innovation's squared Mahalanobis distance; false when the innovation covariance is not
+// positive definite (the caller resets).
 template <typename S, int D>
-[[nodiscard]] std::uint32_t kalman_step_fixed(const KalmanParams<S>& p, KalmanState<S>& s, const S* z, S dt) {
-  std::uint32_t faults = 0;
-  KfFixed<S, D> f;
-  f.load(s);
+inline bool fixed_update(const KalmanParams<S>& p, KfFixed<S, D>& f, const S* z, S dt, S& d2) {
   fixed_predict<S, D>(p, f, dt);
   S y[D];
   for (int i = 0; i < D; ++i) y[i] = z[i] - f.x[i];
-  S d2;
   if (p.mode == KalmanGainMode::kTimeVarying) {
     S R[D][D], Sm[D][D], L[D][D], dinv[D];
     for (int i = 0; i < D; ++i)
@@ -457,10 +527,7 @@ template <typename S, int D>
         R[i][j] = p.R(i, j);
         Sm[i][j] = f.P[i][j] + R[i][j];
       }
-    if (!fixed_ldl<S, D>(Sm, L, dinv)) {
-      kalman_reset(p, s, z, D);
-      return kFaultFilterReset;
-    }
+    if (!fixed_ldl<S, D>(Sm, L, dinv)) return false;
     S w[D];
     fixed_ldl_solve<S, D>(L, dinv, y, w);
     d2 = y[0] * w[0];
@@ -511,6 +578,27 @@ template <typename S, int D>
       }
       for (int i = 0; i < D; ++i) f.x[i] += Ky[i];
     }
+  }
+  return true;
+}
+
+/// kNamedOrder2: order 2 with the time-varying gain runs order2_time_varying_update (false: the
+/// loop kernel, kept as its reference).
+template <typename S, int D, bool kNamedOrder2 = true>
+[[nodiscard]] std::uint32_t kalman_step_fixed(const KalmanParams<S>& p, KalmanState<S>& s, const S* z, S dt) {
+  std::uint32_t faults = 0;
+  KfFixed<S, D> f;
+  f.load(s);
+  S d2;
+  bool ok;
+  if constexpr (D == 2 && kNamedOrder2)
+    ok = p.mode == KalmanGainMode::kTimeVarying ? order2_time_varying_update<S>(p, f.x, f.P, z, dt, d2)
+                                                : fixed_update<S, D>(p, f, z, dt, d2);
+  else
+    ok = fixed_update<S, D>(p, f, z, dt, d2);
+  if (!ok) {
+    kalman_reset(p, s, z, D);
+    return kFaultFilterReset;
   }
   f.store_x(s);
   if (p.mode == KalmanGainMode::kTimeVarying) f.store_P(s);
