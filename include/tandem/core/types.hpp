@@ -11,7 +11,6 @@
 //  - Faults are data: a bitfield per step plus counters; never a NaN or an unbounded command.
 #pragma once
 
-#include <bit>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -111,10 +110,17 @@ struct FaultCounters {
     ++faulty_steps;
     // Visit only the raised bits (lowest first), not all kFaultBitCount: the same counts; most
     // faulty steps raise one or two bits.
+    // (The firmware cross build is C++17: __builtin_ctz rather than C++20's std::countr_zero.)
     std::uint32_t bits = faults & ((1u << kFaultBitCount) - 1u);
     while (bits != 0) {
-      ++count[std::countr_zero(bits)];
-      bits &= bits - 1u;
+#if defined(__GNUC__)
+      const int b = __builtin_ctz(bits);
+#else
+      int b = 0;
+      while (!(bits & (1u << b))) ++b;
+#endif
+      ++count[b];
+      bits &= bits - 1u;  // clear the lowest raised bit
     }
   }
   void reset() { *this = FaultCounters{}; }
