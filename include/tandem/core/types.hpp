@@ -95,6 +95,7 @@ enum Fault : std::uint32_t {
   kFaultFallback = 1u << 22,          ///< a fallback controller (not the primary) is driving the joint
 };
 inline constexpr int kFaultBitCount = 23;
+static_assert(kFaultBitCount < 32, "fault bits are a std::uint32_t");
 
 /// Human-readable name of a single fault bit (static storage), for logs and reports.
 const char* fault_name(std::uint32_t single_bit);
@@ -107,8 +108,20 @@ struct FaultCounters {
     ++steps;
     if (faults == 0) return;
     ++faulty_steps;
-    for (int b = 0; b < kFaultBitCount; ++b)
-      if (faults & (1u << b)) ++count[b];
+    // Visit only the raised bits (lowest first), not all kFaultBitCount: the same counts; most
+    // faulty steps raise one or two bits.
+    // (The firmware cross build is C++17: __builtin_ctz rather than C++20's std::countr_zero.)
+    std::uint32_t bits = faults & ((1u << kFaultBitCount) - 1u);
+    while (bits != 0) {
+#if defined(__GNUC__)
+      const int b = __builtin_ctz(bits);
+#else
+      int b = 0;
+      while (!(bits & (1u << b))) ++b;
+#endif
+      ++count[b];
+      bits &= bits - 1u;  // clear the lowest raised bit
+    }
   }
   void reset() { *this = FaultCounters{}; }
 };
