@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "tandem/io/errors.hpp"
+#include "tandem/io/params.hpp"
 
 namespace tandem::io::detail {
 
@@ -104,6 +105,15 @@ class Field {
 
 /// Parses a whole file as JSON; ParamError with line/column on a syntax error.
 json parse_json_file(const std::string& path);
+
+/// A controller parameter file opened for its loader: parsed once, its header (ParamInfo: schema
+/// version, method, name, hip_angle_def, hash) read and checked to name `method` (else a ParamError
+/// "field method: expected ..."). The preamble every load_<method>() shares (src/io/params.cpp).
+struct ParamFile {
+  json root;
+  ParamInfo info;
+};
+ParamFile open_param_file(const std::string& path, const char* method);
 
 /// Writes text to `path` atomically (temporary file in the same folder, then rename): a failed
 /// write never leaves a half-written file behind.

@@ -85,13 +85,21 @@ ParamInfo read_param_info(const std::string& path) {
   return info_from(Field(j, path, ""), path);
 }
 
+detail::ParamFile detail::open_param_file(const std::string& path, const char* method) {
+  ParamFile f;
+  f.root = parse_json_file(path);
+  const Field root(f.root, path, "");
+  f.info = info_from(root, path);
+  if (f.info.method != method) root["method"].fail(std::string("\"") + method + "\"");
+  return f;
+}
+
 template <typename S>
 LoadedClme<S> load_clme(const std::string& path) {
-  const json j = detail::parse_json_file(path);
-  const Field root(j, path, "");
+  const detail::ParamFile file = detail::open_param_file(path, "clme");
+  const Field root(file.root, path, "");
   LoadedClme<S> out;
-  out.info = info_from(root, path);
-  if (out.info.method != "clme") root["method"].fail("\"clme\"");
+  out.info = file.info;
 
   const Field units = root["units"];
   const double ang = angle_to_rad(parse_angle_unit(units["angle"].str(), path + ": field units.angle"));

@@ -35,11 +35,10 @@ constexpr const char* kPhaseKeys[kFsmPhaseCount] = {"early_stance", "late_stance
 
 template <typename S>
 LoadedFsm<S> load_fsm(const std::string& path) {
-  const json j = detail::parse_json_file(path);
-  const Field root(j, path, "");
+  const detail::ParamFile file = detail::open_param_file(path, "fsm");
+  const Field root(file.root, path, "");
   LoadedFsm<S> out;
-  out.info = read_param_info(path);
-  if (out.info.method != "fsm") root["method"].fail("\"fsm\"");
+  out.info = file.info;
   only_keys(root, {"tandem_params", "method", "name", "source", "activity", "hip_angle_def", "notes", "units", "phases",
                    "transitions", "load_cell", "limits", "controller"});
   if (root.has("notes")) (void)root["notes"].str();

@@ -43,11 +43,10 @@ std::pair<double, double> gain_pair(const Field& f, bool& two) {
 
 template <typename S>
 LoadedMlcm<S> load_mlcm(const std::string& path) {
-  const json j = detail::parse_json_file(path);
-  const Field root(j, path, "");
+  const detail::ParamFile file = detail::open_param_file(path, "mlcm");
+  const Field root(file.root, path, "");
   LoadedMlcm<S> out;
-  out.info = read_param_info(path);
-  if (out.info.method != "mlcm") root["method"].fail("\"mlcm\"");
+  out.info = file.info;
 
   const Field units = root["units"];
   const double ang = angle_to_rad(parse_angle_unit(units["angle"].str(), path + ": field units.angle"));
