@@ -215,6 +215,18 @@ io::RunRecord replay(Controller<S>& c, const ReplayInputs& in, const ReplayMeta&
   return r;
 }
 
+std::vector<GaitEvent> gait_events(const io::RunRecord& r) {
+  std::vector<GaitEvent> ev;
+  for (const auto& e : r.events) {
+    GaitEvent g;
+    g.t = e.t;
+    g.side = e.side;
+    g.kind = e.kind == "heel_strike" ? GaitEvent::kHeelStrike : GaitEvent::kToeOff;
+    ev.push_back(g);
+  }
+  return ev;
+}
+
 void add_run_metrics(io::RunRecord& r) {
   auto& m = r.metrics;
   const Eigen::VectorXd t = r.column("t_s");
@@ -224,14 +236,7 @@ void add_run_metrics(io::RunRecord& r) {
   }
   const bool has_meas = r.column_index("knee_measured_deg") >= 0;
   // Cycles of the prosthetic side.
-  std::vector<GaitEvent> ev;
-  for (const auto& e : r.events) {
-    GaitEvent g;
-    g.t = e.t;
-    g.side = e.side;
-    g.kind = e.kind == "heel_strike" ? GaitEvent::kHeelStrike : GaitEvent::kToeOff;
-    ev.push_back(g);
-  }
+  const std::vector<GaitEvent> ev = gait_events(r);
   char side = 'L';
   if (auto it = m.find("prosthetic_side_left"); it != m.end() && std::isfinite(it->second)) {
     side = it->second > 0.5 ? 'L' : 'R';

@@ -13,6 +13,7 @@
 
 #include "tandem/core/types.hpp"
 #include "tandem/eval/metrics.hpp"
+#include "tandem/eval/replay.hpp"
 #include "tandem/fit/mlcm_fit.hpp"
 #include "tandem/io/errors.hpp"
 
@@ -120,17 +121,6 @@ std::vector<Group> panel_groups(const io::RunRecord& r) {
   return out;
 }
 
-std::vector<GaitEvent> gait_events(const io::RunRecord& r) {
-  std::vector<GaitEvent> ev;
-  for (const auto& e : r.events) {
-    GaitEvent g;
-    g.t = e.t;
-    g.side = e.side;
-    g.kind = e.kind == "heel_strike" ? GaitEvent::kHeelStrike : GaitEvent::kToeOff;
-    ev.push_back(g);
-  }
-  return ev;
-}
 
 char cycle_side(const io::RunRecord& r) {
   if (auto it = r.metrics.find("prosthetic_side_left"); it != r.metrics.end() && std::isfinite(it->second))

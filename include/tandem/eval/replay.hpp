@@ -97,4 +97,7 @@ io::RunRecord replay(Controller<S>& c, const ReplayInputs& in, const ReplayMeta&
 /// Existing metrics of the same name are overwritten.
 void add_run_metrics(io::RunRecord& r);
 
+/// The run's events (kind "heel_strike", else a toe off) as the metrics' GaitEvent list.
+std::vector<GaitEvent> gait_events(const io::RunRecord& r);
+
 }  // namespace tandem::eval
