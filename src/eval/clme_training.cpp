@@ -69,6 +69,36 @@ KneeRows run_one(const ClmeParams<double>& p, const fit::ClmeTrialData& t) {
   return k;
 }
 
+// One trial's scores (raw regression and Kalman output against the measured knee).
+ClmeTrialScores trial_scores(const KneeRows& k, const std::string& name, const std::string& subject) {
+  ClmeTrialScores s;
+  s.name = name;
+  s.subject = subject;
+  s.raw = scores_of(k.raw, k.truth, 0);
+  s.kalman = scores_of(k.kalman, k.truth, k.faulty);
+  return s;
+}
+
+// Scores pooled over the samples of all trials' rows.
+void pooled_scores(const std::vector<KneeRows>& rows, ClmeScores& raw, ClmeScores& kalman) {
+  Eigen::Index n = 0;
+  std::size_t faulty = 0;
+  for (const KneeRows& k : rows) {
+    n += k.truth.rows();
+    faulty += k.faulty;
+  }
+  Eigen::MatrixXd R(n, 2), K(n, 2), T(n, 2);
+  n = 0;
+  for (const KneeRows& k : rows) {
+    R.middleRows(n, k.raw.rows()) = k.raw;
+    K.middleRows(n, k.raw.rows()) = k.kalman;
+    T.middleRows(n, k.raw.rows()) = k.truth;
+    n += k.raw.rows();
+  }
+  raw = scores_of(R, T, 0);
+  kalman = scores_of(K, T, faulty);
+}
+
 }  // namespace
 
 ProstheticSide parse_prosthetic_side(const std::string& s) {
@@ -105,44 +135,18 @@ ClmeParams<double> clme_params_from_fit(const ClmeParams<double>& base, const fi
 }
 
 ClmeTrialScores score_clme_trial(const ClmeParams<double>& p, const fit::ClmeTrialData& t) {
-  const KneeRows k = run_one(p, t);
-  ClmeTrialScores s;
-  s.name = t.name;
-  s.subject = t.subject;
-  s.raw = scores_of(k.raw, k.truth, 0);
-  s.kalman = scores_of(k.kalman, k.truth, k.faulty);
-  return s;
+  return trial_scores(run_one(p, t), t.name, t.subject);
 }
 
 void score_clme_trials(const ClmeParams<double>& p, const std::vector<fit::ClmeTrialData>& trials,
                        const std::vector<std::size_t>& which, ClmeScores& raw, ClmeScores& kalman,
                        std::vector<ClmeTrialScores>* per_trial) {
   std::vector<KneeRows> rows;
-  Eigen::Index n = 0;
-  std::size_t faulty = 0;
   for (std::size_t i : which) {
     rows.push_back(run_one(p, trials.at(i)));
-    n += rows.back().truth.rows();
-    faulty += rows.back().faulty;
-    if (per_trial) {
-      ClmeTrialScores s;
-      s.name = trials[i].name;
-      s.subject = trials[i].subject;
-      s.raw = scores_of(rows.back().raw, rows.back().truth, 0);
-      s.kalman = scores_of(rows.back().kalman, rows.back().truth, rows.back().faulty);
-      per_trial->push_back(s);
-    }
+    if (per_trial) per_trial->push_back(trial_scores(rows.back(), trials[i].name, trials[i].subject));
   }
-  Eigen::MatrixXd R(n, 2), K(n, 2), T(n, 2);
-  n = 0;
-  for (const KneeRows& k : rows) {
-    R.middleRows(n, k.raw.rows()) = k.raw;
-    K.middleRows(n, k.raw.rows()) = k.kalman;
-    T.middleRows(n, k.raw.rows()) = k.truth;
-    n += k.raw.rows();
-  }
-  raw = scores_of(R, T, 0);
-  kalman = scores_of(K, T, faulty);
+  pooled_scores(rows, raw, kalman);
 }
 
 ClmeTrainingResult train_clme(const std::vector<fit::ClmeTrialData>& trials, const ClmeParams<double>& base_in,
@@ -182,29 +186,11 @@ ClmeTrainingResult train_clme(const std::vector<fit::ClmeTrialData>& trials, con
       }
     }
     std::vector<KneeRows> rows;
-    Eigen::Index n = 0;
-    std::size_t faulty = 0;
     for (std::size_t i = 0; i < ordered.size(); ++i) {
       rows.push_back(run_one(fold_params[fold_of[i]], ordered[i]));
-      n += rows.back().truth.rows();
-      faulty += rows.back().faulty;
-      ClmeTrialScores s;
-      s.name = ordered[i].name;
-      s.subject = ordered[i].subject;
-      s.raw = scores_of(rows.back().raw, rows.back().truth, 0);
-      s.kalman = scores_of(rows.back().kalman, rows.back().truth, rows.back().faulty);
-      r.cv_trials.push_back(s);
+      r.cv_trials.push_back(trial_scores(rows.back(), ordered[i].name, ordered[i].subject));
     }
-    Eigen::MatrixXd R(n, 2), K(n, 2), T(n, 2);
-    n = 0;
-    for (const KneeRows& k : rows) {
-      R.middleRows(n, k.raw.rows()) = k.raw;
-      K.middleRows(n, k.raw.rows()) = k.kalman;
-      T.middleRows(n, k.raw.rows()) = k.truth;
-      n += k.raw.rows();
-    }
-    r.cv_raw = scores_of(R, T, 0);
-    r.cv_kalman = scores_of(K, T, faulty);
+    pooled_scores(rows, r.cv_raw, r.cv_kalman);
   }
   return r;
 }
