@@ -274,17 +274,7 @@ TEST(MlcmFitCli, CsvToParameterFileRecoversPaperValues) {
 // docs/training.md).
 TEST(MlcmFitSharedData, Moissenet15Speeds) {
   TANDEM_REQUIRE_SHARED(csv, "moissenet2019_speed_patterns/speed_patterns.csv");
-  io::MlcmGroupColumns c;
-  c.group = "froude_speed";
-  c.froude = "froude_speed";
-  c.leg_length = 0.88;
-  c.phase = "cycle_percent";
-  c.hip_deg = "hip_flexion_r_deg";
-  c.knee_deg = "knee_flexion_r_deg";
-  c.period_table = {1.544500103, 1.478656341, 1.41281258,  1.346968819, 1.281125057,
-                    1.215281296, 1.149437535, 1.083593773, 1.017750012, 0.9519062507,
-                    0.8860624893, 0.820218728, 0.7543749667, 0.6885312053, 0.622687444};
-  const auto gs = io::read_mlcm_groups(csv, c);
+  const auto gs = io::read_mlcm_groups(csv, test::moissenet_columns());
   ASSERT_EQ(gs.size(), 15u);
   EXPECT_EQ(gs[0].hip_rad.size(), 100);  // 101 samples, the 100 % one dropped
   const fit::MlcmFitResult r = fit::fit_mlcm(gs, fit::MlcmRanges{});

@@ -7,12 +7,30 @@
 
 #include "tandem/core/mlcm.hpp"
 #include "tandem/fit/mlcm_fit.hpp"
+#include "tandem/io/mlcm_groups.hpp"
 
 namespace tandem::test {
 
 inline constexpr double kPaperPi = 3.14159265358979323846;
 inline constexpr double kPaperPhi[6] = {-0.7104, 0.0124 * 3.6, -0.8533, 0.0595 * 3.6, 1.7419, -0.0622 * 3.6};
 inline constexpr double kPaperA0 = 0.2681, kPaperA1 = -0.0310 * 3.6, kPaperA2 = 0.1077;
+
+/// How ../shared/data/moissenet2019_speed_patterns/speed_patterns.csv is read (optional tests): groups by
+/// Froude speed (leg length 0.88 m), periods the JSON's last 15 "Duration" values (pairing assumed,
+/// docs/training.md).
+inline io::MlcmGroupColumns moissenet_columns() {
+  io::MlcmGroupColumns c;
+  c.group = "froude_speed";
+  c.froude = "froude_speed";
+  c.leg_length = 0.88;
+  c.phase = "cycle_percent";
+  c.hip_deg = "hip_flexion_r_deg";
+  c.knee_deg = "knee_flexion_r_deg";
+  c.period_table = {1.544500103, 1.478656341, 1.41281258,  1.346968819, 1.281125057,
+                    1.215281296, 1.149437535, 1.083593773, 1.017750012, 0.9519062507,
+                    0.8860624893, 0.820218728, 0.7543749667, 0.6885312053, 0.622687444};
+  return c;
+}
 
 inline MlcmMapping<double> paper_mapping() {
   MlcmMapping<double> m;
