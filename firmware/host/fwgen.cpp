@@ -90,13 +90,14 @@ struct EntryCode {
 // One field: `lhs` = "p.<path>" with the value of the loaded params' <path>.
 #define TANDEM_FW_F(e, path) (e).f("p." #path, L.params.path)
 #define TANDEM_FW_I(e, path) (e).i("p." #path, static_cast<long>(L.params.path))
-#define TANDEM_FW_JOINT(e, path)          \
-  do {                                    \
-    TANDEM_FW_F(e, path.kp);              \
-    TANDEM_FW_F(e, path.kd);              \
-    TANDEM_FW_F(e, path.torque_limit);    \
-    TANDEM_FW_F(e, path.transmission_ratio); \
-  } while (0)
+// A JointControllerParams at `lhs` (e.g. "p.joint"), field by field.
+void emit_joint(Emit& e, const std::string& lhs, const tandem::JointControllerParams<float>& j) {
+  e.f(lhs + ".kp", j.kp);
+  e.f(lhs + ".kd", j.kd);
+  e.f(lhs + ".torque_limit", j.torque_limit);
+  e.f(lhs + ".transmission_ratio", j.transmission_ratio);
+}
+#define TANDEM_FW_JOINT(e, path) emit_joint((e), "p." #path, L.params.path)
 
 EntryCode emit_clme(const std::string& path, Emit& e) {
   const tandem::io::LoadedClme<float> L = tandem::io::load_clme<float>(path);
@@ -240,11 +241,7 @@ EntryCode emit_fsm(const std::string& path, Emit& e) {
     for (const char* which : {"phase_joint", "damping_joint"}) {
       const tandem::JointControllerParams<float>& j =
           std::string(which) == "phase_joint" ? L.params.phase_joint[k] : L.params.damping_joint[k];
-      const std::string lhs = std::string("p.") + which + "[" + std::to_string(k) + "]";
-      e.f(lhs + ".kp", j.kp);
-      e.f(lhs + ".kd", j.kd);
-      e.f(lhs + ".torque_limit", j.torque_limit);
-      e.f(lhs + ".transmission_ratio", j.transmission_ratio);
+      emit_joint(e, std::string("p.") + which + "[" + std::to_string(k) + "]", j);
     }
   }
   e.derived_end();
