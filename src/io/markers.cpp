@@ -111,8 +111,9 @@ SagittalKinematics sagittal_from_markers(const C3dFile& f, const SagittalMarkerS
   for (long i = first; i <= last; ++i) {
     const long r = i - first;
     t.time(r) = f.frame_time(i);
-    out.progression_m(r) = (pelvis_centre(i) - origin).dot(out.forward) * to_m;
-    const Eigen::Vector3d asis_psis = mean_of(f, front, i) - mean_of(f, back, i);
+    const Eigen::Vector3d asis = mean_of(f, front, i), psis = mean_of(f, back, i);
+    out.progression_m(r) = (0.5 * (asis + psis) - origin).dot(out.forward) * to_m;
+    const Eigen::Vector3d asis_psis = asis - psis;
     tilt(r) = std::atan2(asis_psis.dot(out.up), asis_psis.dot(out.forward));
     for (int s = 0; s < 2; ++s) {
       const Eigen::Vector3d h = position(f, leg[s][0].index, i), k = position(f, leg[s][1].index, i),
