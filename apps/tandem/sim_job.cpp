@@ -45,6 +45,13 @@ struct Progress {
   }
 };
 
+// The run-record note on the controller stack, the same for both levels.
+std::string stack_note(const std::string& controller, double rate_hz, double transmission_ratio, std::uint64_t seed) {
+  return "controller " + controller + " behind its supervisor at " + std::to_string(rate_hz).substr(0, 6) +
+         " Hz; actuator transmission " + std::to_string(transmission_ratio).substr(0, 4) + ":1; seed " +
+         std::to_string(seed);
+}
+
 io::RunRecord make_record(const SimJob& job, const runtime::ControllerStack& st, const sim::Scenario& sc,
                           const sim::SimTrace& r, const SimJobResult& res, const std::string& params_path) {
   io::RunRecord rec;
@@ -56,9 +63,7 @@ io::RunRecord make_record(const SimJob& job, const runtime::ControllerStack& st,
   rec.input = sc.name;
   rec.command = invocation().empty() ? "tandem sim" : invocation();
   rec.notes.push_back("level 1: one prosthetic knee on a prescribed thigh (docs/simulation.md)");
-  rec.notes.push_back("controller " + std::string(st.primary->name()) + " behind its supervisor at " +
-                      std::to_string(res.rate_hz).substr(0, 6) + " Hz; actuator transmission " +
-                      std::to_string(res.transmission_ratio).substr(0, 4) + ":1; seed " + std::to_string(job.seed));
+  rec.notes.push_back(stack_note(st.primary->name(), res.rate_hz, res.transmission_ratio, job.seed));
   for (const std::string& n : sc.notes) rec.notes.push_back(n);
   for (std::size_t i = 0; i < res.outcomes.size(); ++i) rec.notes.push_back("fault " + std::to_string(i + 1) + ": " + res.outcomes[i].spec);
   rec.metrics = res.metrics.values;
@@ -260,14 +265,14 @@ SimJobResult run_walker_job(const SimJob& job, const std::string& params, double
   rec.params_hash = stack->info.hash;
   rec.input = trial_file;
   rec.command = invocation().empty() ? "tandem sim --level 2" : invocation();
-  rec.notes.push_back("level 2: MuJoCo planar walker following the recorded trial, prosthetic side right "
-                      "(docs/simulation.md, Level 2); ankles held neutral (the trial has no ankle angles)");
+  rec.notes.push_back(std::string("level 2: MuJoCo planar walker following the recorded trial, prosthetic side right "
+                                  "(docs/simulation.md, Level 2); ") +
+                      (trial.prosthetic_ankle.size() > 0 ? "ankles follow the recorded ankle angles"
+                                                         : "ankles held neutral (the trial has no ankle angles)"));
   rec.notes.push_back("pelvis support (PD on height and pitch) carries on average " +
                       std::to_string(100 * m.support_fz_body_weight).substr(0, 4) +
                       " % of body weight: the walker has no trunk balance");
-  rec.notes.push_back("controller " + res.controller + " behind its supervisor at " + std::to_string(rate).substr(0, 6) +
-                      " Hz; actuator transmission " + std::to_string(res.transmission_ratio).substr(0, 4) + ":1; seed " +
-                      std::to_string(job.seed));
+  rec.notes.push_back(stack_note(res.controller, rate, res.transmission_ratio, job.seed));
   rec.metrics = v;
   rec.metrics["prosthetic_side_left"] = 0;  // walker_trial_from_{angles_csv,c3d}(trial, "r")
   rec.metrics["rate_hz"] = rate;
