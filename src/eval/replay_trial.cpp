@@ -150,7 +150,7 @@ ReplayInputs load_replay_trial(const ReplayTrialOptions& o) {
     if (!o.map.empty()) {
       tr = io::c3d_to_trial(f, io::load_column_map(o.map));
     } else {
-      const std::string suffix = f.point_index("LHipAngles") >= 0 ? "" : "V";
+      const std::string suffix = io::plugin_gait_suffix(f);
       const bool pelvis = f.point_index("LPelvisAngles" + suffix) >= 0 || f.point_index("LPelvisAngles") >= 0;
       io::ColumnMap m = io::plugin_gait_map(suffix, false);
       if (pelvis) {

@@ -533,6 +533,8 @@ Trial c3d_to_trial(const C3dFile& f, const ColumnMap& map) {
 
 Trial read_c3d_trial(const std::string& path, const ColumnMap& map) { return c3d_to_trial(read_c3d(path), map); }
 
+std::string plugin_gait_suffix(const C3dFile& f) { return f.point_index("LHipAngles") >= 0 ? "" : "V"; }
+
 ColumnMap plugin_gait_map(const std::string& suffix, bool pelvis) {
   ColumnMap m;
   m.origin = "built-in Plug-in-Gait map (suffix \"" + suffix + "\")";

@@ -90,8 +90,7 @@ WalkerTrial walker_trial_from_angles_csv(const std::string& path, const std::str
 WalkerTrial walker_trial_from_c3d(const std::string& path, const std::string& prosthetic) {
   const std::string sound = other_side(prosthetic);
   const io::C3dFile f = io::read_c3d(path);
-  const std::string suffix = f.point_index("LHipAnglesV") >= 0 ? "V" : "";
-  const io::Trial t = io::c3d_to_trial(f, io::plugin_gait_map(suffix, false));
+  const io::Trial t = io::c3d_to_trial(f, io::plugin_gait_map(io::plugin_gait_suffix(f), false));
   auto side = [](const std::string& s) { return s == "l" ? io::Side::kLeft : io::Side::kRight; };
   WalkerTrial tr;
   tr.name = path.substr(path.find_last_of('/') + 1);

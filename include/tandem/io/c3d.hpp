@@ -84,4 +84,8 @@ Trial read_c3d_trial(const std::string& path, const ColumnMap& map);
 /// mapped as pelvis_tilt with sign -1 (PiG pelvic tilt is anterior positive, tandem's is posterior).
 ColumnMap plugin_gait_map(const std::string& suffix = "", bool pelvis = false);
 
+/// The label suffix of a Plug-in-Gait file's angle points: "" when it has LHipAngles, else "V"
+/// (e.g. LHipAnglesV in data/btk_plugingait/PiG_Motion3_FF.c3d).
+std::string plugin_gait_suffix(const C3dFile& f);
+
 }  // namespace tandem::io
