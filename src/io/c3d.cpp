@@ -2,6 +2,8 @@
 // and data sections; notes for programmers on floating-point data), not from another implementation.
 #include "tandem/io/c3d.hpp"
 
+#include "tandem/io/files.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -36,7 +38,7 @@ std::string rtrim(std::string s) {
 /// Byte-level decoding in one of the three processor formats, with bounds checks.
 class Bytes {
  public:
-  Bytes(const std::string& path, const std::vector<unsigned char>& b) : path_(path), b_(b) {}
+  Bytes(const std::string& path, const std::string& b) : path_(path), b_(b) {}
   std::size_t size() const { return b_.size(); }
   C3dProcessor proc = C3dProcessor::kIntel;
 
@@ -45,15 +47,15 @@ class Bytes {
       throw DataError(path_ + ": " + what + " (byte offset " + std::to_string(at) + ", " + std::to_string(n) +
                       " bytes) runs past the end of the file (" + std::to_string(b_.size()) + " bytes): truncated file");
   }
-  unsigned char u8(std::size_t at) const { return b_[at]; }
+  unsigned char u8(std::size_t at) const { return static_cast<unsigned char>(b_[at]); }
   int i8(std::size_t at) const { return static_cast<signed char>(b_[at]); }
   std::uint16_t u16(std::size_t at) const {
-    const unsigned lo = b_[at], hi = b_[at + 1];
+    const unsigned lo = u8(at), hi = u8(at + 1);
     return static_cast<std::uint16_t>(proc == C3dProcessor::kMips ? (lo << 8) | hi : (hi << 8) | lo);
   }
   int i16(std::size_t at) const { return static_cast<std::int16_t>(u16(at)); }
   float f32(std::size_t at) const {
-    const std::uint32_t b0 = b_[at], b1 = b_[at + 1], b2 = b_[at + 2], b3 = b_[at + 3];
+    const std::uint32_t b0 = u8(at), b1 = u8(at + 1), b2 = u8(at + 2), b3 = u8(at + 3);
     std::uint32_t u = 0;
     if (proc == C3dProcessor::kIntel) {
       u = b0 | (b1 << 8) | (b2 << 16) | (b3 << 24);
@@ -81,8 +83,16 @@ class Bytes {
 
  private:
   const std::string& path_;
-  const std::vector<unsigned char>& b_;
+  const std::string& b_;
 };
+
+/// A count or block number stored in a parameter (int16, byte or float): finite, a whole number, in
+/// [0, max]; else a DataError naming the parameter. Never a cast of an out-of-range float.
+long count_value(const std::string& path, const std::string& what, double v, double max) {
+  if (!std::isfinite(v) || v < 0 || v > max || v != std::floor(v))
+    throw DataError(path + ": " + what + " is " + num(v) + ", expected a whole number in [0, " + num(max) + "]");
+  return static_cast<long>(v);
+}
 
 }  // namespace
 
@@ -111,13 +121,7 @@ int C3dFile::point_index(const std::string& label) const {
 }
 
 C3dFile read_c3d(const std::string& path) {
-  std::vector<unsigned char> raw;
-  {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw DataError(path + ": cannot open file");
-    raw.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-    if (in.bad()) throw DataError(path + ": read error");
-  }
+  const std::string raw = read_file(path, kMaxBinaryBytes, "a C3D file");
   C3dFile f;
   f.path = path;
   Bytes b(path, raw);
@@ -136,10 +140,15 @@ C3dFile read_c3d(const std::string& path) {
                     std::to_string(proc) + ", expected 84 (Intel), 85 (DEC) or 86 (MIPS): bad parameter section pointer or not a C3D file");
   b.proc = static_cast<C3dProcessor>(proc - 83);
   f.processor = b.proc;
-  const std::size_t nblocks = b.u8(pstart + 2);
-  if (nblocks == 0) throw DataError(path + ": parameter section header: 0 parameter blocks");
-  const std::size_t pend = pstart + nblocks * kBlock;
-  b.need(pstart, nblocks * kBlock, "parameter section (" + std::to_string(nblocks) + " blocks)");
+  // The parameter section is read by its own structure (each entry points to the next; a zero name
+  // length or a zero offset ends it), as ezc3d and BTK do: its block count (byte 3) is only a hint,
+  // wrong in many writers' files (too small, or larger than the section and overlapping the data).
+  // Entries are bounded by the end of the file; where the section really ends (params_end) is then
+  // checked against the data pointer.
+  const std::size_t nblocks_hint = b.u8(pstart + 2);
+  const std::size_t pend = raw.size();
+  const std::string past_end = " runs past the end of the file (" + std::to_string(raw.size()) + " bytes): truncated file";
+  std::size_t params_end = pstart + 4;  // first byte after the last entry read
 
   // ---- parameters ----
   std::map<int, std::string> groups;
@@ -149,14 +158,26 @@ C3dFile read_c3d(const std::string& path) {
   };
   std::vector<Pending> params;
   std::size_t at = pstart + 4;
+  std::string from;  // " (reached from ...)" of the current entry
   for (int guard = 0;; ++guard) {
     if (guard > 100000) throw DataError(path + ": parameter section: too many entries (loop in the offsets?)");
-    if (at + 2 > pend) break;  // ran to the end of the section without a terminator: accept what we have
+    if (at + 2 > pend) {
+      // no terminator before the bound: the section fills its space exactly, or the file is cut
+      if (pstart + nblocks_hint * kBlock > raw.size())
+        throw DataError(path + ": parameter section (" + std::to_string(nblocks_hint) + " blocks from block " +
+                        std::to_string(pblock) + ") runs past the end of the file (" + std::to_string(raw.size()) +
+                        " bytes): truncated file");
+      break;
+    }
     const int nlen = std::abs(b.i8(at));
     const int id = b.i8(at + 1);
-    if (nlen == 0) break;
-    const std::string where = "parameter section entry at byte offset " + std::to_string(at);
-    if (at + 2 + static_cast<std::size_t>(nlen) + 2 > pend) throw DataError(path + ": " + where + ": name runs past the parameter section");
+    if (nlen == 0) {
+      params_end = std::max(params_end, at + 2);
+      break;
+    }
+    // the entry that pointed here, for messages (a corrupt offset shows up one entry later)
+    const std::string where = "parameter section entry at byte offset " + std::to_string(at) + from;
+    if (at + 2 + static_cast<std::size_t>(nlen) + 2 > pend) throw DataError(path + ": " + where + ": name" + past_end);
     std::string name(reinterpret_cast<const char*>(&raw[at + 2]), static_cast<std::size_t>(nlen));
     for (char c : name)
       if (static_cast<unsigned char>(c) < 32 || static_cast<unsigned char>(c) > 126)
@@ -167,7 +188,10 @@ C3dFile read_c3d(const std::string& path) {
     if (off != 0) {
       if (off < 0 || offpos + static_cast<std::size_t>(off) > pend)
         throw DataError(path + ": " + where + " (\"" + name + "\"): offset to the next entry " + std::to_string(off) +
-                        " points outside the parameter section: bad parameter block");
+                        " points outside the parameter section (" +
+                        (off < 0 ? std::string("backwards): bad parameter block")
+                                 : "past the end of the file, " + std::to_string(pend) +
+                                       " bytes): truncated file or bad parameter block"));
       next = offpos + static_cast<std::size_t>(off);
     }
     const std::size_t limit = off != 0 ? next : pend;
@@ -198,8 +222,9 @@ C3dFile read_c3d(const std::string& path) {
       const std::size_t esize = static_cast<std::size_t>(std::abs(p.type));
       if (q + count * esize > limit)
         throw DataError(path + ": " + where + " (\"" + name + "\"): " + std::to_string(count) + " values of " +
-                        std::to_string(esize) + " bytes run past the entry (next entry at byte " + std::to_string(limit) +
-                        "): bad parameter block");
+                        std::to_string(esize) + " bytes" +
+                        (off != 0 ? " run past the entry (next entry at byte " + std::to_string(limit) + "): bad parameter block"
+                                  : past_end));
       if (p.type == -1) {
         const std::size_t len = nd == 0 ? 1 : static_cast<std::size_t>(p.dims[0]);
         const std::size_t n = len == 0 ? 0 : count / len;
@@ -215,8 +240,18 @@ C3dFile read_c3d(const std::string& path) {
         }
       }
       params.push_back(std::move(pp));
+      q += count * esize;
     }
-    if (off == 0) break;
+    if (off == 0) {
+      // the last entry: it ends after its description (length byte + text)
+      std::size_t end = q;
+      if (q < pend) end = std::min(pend, q + 1 + b.u8(q));
+      params_end = std::max(params_end, end);
+      break;
+    }
+    params_end = std::max(params_end, next);
+    from = " (reached from the entry at byte offset " + std::to_string(at) + ", \"" + name + "\", offset " +
+           std::to_string(off) + ")";
     at = next;
   }
   for (auto& pp : params) {
@@ -262,7 +297,7 @@ C3dFile read_c3d(const std::string& path) {
 
   bool have = false;
   const double pused = scalar("POINT", "USED", true, static_cast<double>(hpoints), &have);
-  if (have && static_cast<long>(pused) != hpoints)
+  if (have && pused != static_cast<double>(hpoints))
     throw DataError(path + ": POINT:USED is " + num(pused) + " but the header says " + std::to_string(hpoints) + " points: inconsistent file");
   const long npoints = hpoints;
   f.point_scale = scalar("POINT", "SCALE", false, static_cast<double>(hscale));
@@ -282,9 +317,10 @@ C3dFile read_c3d(const std::string& path) {
   const C3dParameter* as = f.find("TRIAL", "ACTUAL_START_FIELD");
   const C3dParameter* ae = f.find("TRIAL", "ACTUAL_END_FIELD");
   if (as && ae && as->numbers.size() >= 2 && ae->numbers.size() >= 2) {
-    const auto u = [](const C3dParameter* p) {
+    const auto u = [&](const C3dParameter* p) {
       const auto v = p->unsigned16();
-      return static_cast<long>(v[0]) + 65536L * static_cast<long>(v[1]);
+      const std::string w = "TRIAL:" + upper(p->name);
+      return count_value(path, w + "[0]", v[0], 65535) + 65536L * count_value(path, w + "[1]", v[1], 65535);
     };
     first = u(as);
     last = u(ae);
@@ -300,7 +336,7 @@ C3dFile read_c3d(const std::string& path) {
   f.frames = last - first + 1;
   if (const C3dParameter* pf = f.find("POINT", "FRAMES"); pf && !pf->numbers.empty()) {
     const double v = pf->type == 2 ? pf->unsigned16()[0] : pf->numbers[0];
-    if (f.frames <= 65535 && static_cast<long>(v) != f.frames)
+    if (f.frames <= 65535 && v != static_cast<double>(f.frames))
       throw DataError(path + ": POINT:FRAMES is " + num(v) + " but the header's first/last frames " + std::to_string(first) +
                       ".." + std::to_string(last) + " make " + std::to_string(f.frames) + ": inconsistent sample counts");
   }
@@ -316,10 +352,12 @@ C3dFile read_c3d(const std::string& path) {
       throw DataError(path + ": header: analog samples per frame " + std::to_string(hanalog_total) + " is not a multiple of " +
                       std::to_string(hanalog_per_frame) + " samples per channel");
     nanalog = hanalog_total / hanalog_per_frame;
-    if (have && static_cast<long>(aused) != nanalog)
+    if (have && aused != static_cast<double>(nanalog))
       throw DataError(path + ": ANALOG:USED is " + num(aused) + " but the header makes " + std::to_string(nanalog) +
                       " channels (" + std::to_string(hanalog_total) + " / " + std::to_string(hanalog_per_frame) + "): inconsistent file");
     f.analog_rate = scalar("ANALOG", "RATE", false, f.point_rate * static_cast<double>(hanalog_per_frame));
+    if (!(std::isfinite(f.analog_rate) && f.analog_rate > 0))
+      throw DataError(path + ": ANALOG:RATE is " + num(f.analog_rate) + " Hz (must be finite and > 0)");
     if (std::fabs(f.analog_rate - f.point_rate * static_cast<double>(hanalog_per_frame)) > 1e-3 * f.analog_rate)
       throw DataError(path + ": ANALOG:RATE " + num(f.analog_rate) + " Hz is not " + std::to_string(hanalog_per_frame) +
                       " x the frame rate " + num(f.point_rate) + " Hz: inconsistent file");
@@ -330,15 +368,16 @@ C3dFile read_c3d(const std::string& path) {
   // data start
   std::size_t dblock = hdata;
   if (const C3dParameter* pd = f.find("POINT", "DATA_START"); pd && !pd->numbers.empty()) {
-    const auto v = static_cast<std::size_t>(pd->unsigned16()[0]);
+    const auto v = static_cast<std::size_t>(count_value(path, "POINT:DATA_START", pd->unsigned16()[0], 65535));
     if (v != hdata)
       throw DataError(path + ": POINT:DATA_START is block " + std::to_string(v) + " but the header says block " +
                       std::to_string(hdata) + ": inconsistent data pointer");
     dblock = v;
   }
-  if (dblock < pblock + nblocks)
-    throw DataError(path + ": data section pointer is block " + std::to_string(dblock) + ", inside the header or the parameter section (blocks 1.." +
-                    std::to_string(pblock + nblocks - 1) + "): bad data pointer");
+  if (dblock < 2 || (dblock - 1) * kBlock < params_end)
+    throw DataError(path + ": data section pointer is block " + std::to_string(dblock) +
+                    ", inside the header or the parameter section (which ends at byte offset " + std::to_string(params_end) +
+                    ", block " + std::to_string((params_end + kBlock - 1) / kBlock) + "): bad data pointer");
 
   // labels
   f.point_labels = concat("POINT", "LABELS", true).first;
@@ -352,6 +391,12 @@ C3dFile read_c3d(const std::string& path) {
   const std::size_t dstart = (dblock - 1) * kBlock;
   const std::size_t frame_bytes = per_frame * vsize;
   const std::size_t need = static_cast<std::size_t>(f.frames) * frame_bytes;
+  // frames without bytes (no points, no analog channels) are not bounded by the file size
+  constexpr long kMaxEmptyFrames = 1000000;
+  if (frame_bytes == 0 && f.frames > kMaxEmptyFrames)
+    throw DataError(path + ": header: " + std::to_string(f.frames) + " frames (" + std::to_string(first) + ".." +
+                    std::to_string(last) + ") of no data (0 points, 0 analog channels): more than " +
+                    std::to_string(kMaxEmptyFrames) + ", corrupt frame counts");
   if (dstart > raw.size() || need > raw.size() - dstart) {
     const std::size_t have_bytes = dstart > raw.size() ? 0 : raw.size() - dstart;
     throw DataError(path + ": data section (block " + std::to_string(dblock) + ", byte offset " + std::to_string(dstart) + ") needs " +
@@ -379,16 +424,27 @@ C3dFile read_c3d(const std::string& path) {
     }
     if (static_cast<long>(sc.size()) < nanalog)
       throw DataError(path + ": ANALOG:SCALE has " + std::to_string(sc.size()) + " values for " + std::to_string(nanalog) + " channels");
+    if (of.empty() && !f.find("ANALOG", "OFFSET")) {
+      // absent altogether (older Motion Analysis files write "OFFSETS"): zero offsets, as other
+      // readers take them, and said so
+      of.assign(static_cast<std::size_t>(nanalog), 0.0);
+      f.warnings.push_back("ANALOG:OFFSET missing: analog offsets taken as 0" +
+                           std::string(f.find("ANALOG", "OFFSETS") ? " (a non-standard ANALOG:OFFSETS is ignored)" : ""));
+    }
     if (static_cast<long>(of.size()) < nanalog)
       throw DataError(path + ": ANALOG:OFFSET has " + std::to_string(of.size()) + " values for " + std::to_string(nanalog) + " channels");
     if (const C3dParameter* fm = f.find("ANALOG", "FORMAT"); fm && !fm->strings.empty()) unsigned_analog = upper(fm->strings[0]) == "UNSIGNED";
     for (long c = 0; c < nanalog; ++c) {
       ascale[static_cast<std::size_t>(c)] = sc[static_cast<std::size_t>(c)];
       double o = of[static_cast<std::size_t>(c)];
+      if (!std::isfinite(ascale[static_cast<std::size_t>(c)]) || !std::isfinite(o))
+        throw DataError(path + ": ANALOG:SCALE / ANALOG:OFFSET of channel " + std::to_string(c + 1) + " is not finite (" +
+                        num(ascale[static_cast<std::size_t>(c)]) + ", " + num(o) + ")");
       if (unsigned_analog && o < 0) o += 65536.0;
       aoffset[static_cast<std::size_t>(c)] = o;
     }
     gen = scalar("ANALOG", "GEN_SCALE", false, 1.0);
+    if (!std::isfinite(gen)) throw DataError(path + ": ANALOG:GEN_SCALE is " + num(gen) + " (must be finite)");
     f.analog_labels = concat("ANALOG", "LABELS", true).first;
     for (long k = static_cast<long>(f.analog_labels.size()); k < nanalog; ++k) f.analog_labels.push_back("analog_" + std::to_string(k + 1));
     f.analog_labels.resize(static_cast<std::size_t>(nanalog));
@@ -428,7 +484,7 @@ C3dFile read_c3d(const std::string& path) {
   }
 
   // ---- events ----
-  const double eused = scalar("EVENT", "USED", true, 0.0);
+  const long eused = count_value(path, "EVENT:USED", scalar("EVENT", "USED", true, 0.0), 65535);
   if (eused > 0) {
     const auto n = static_cast<std::size_t>(eused);
     const C3dParameter& times = f.get("EVENT", "TIMES");
@@ -522,11 +578,18 @@ Trial c3d_to_trial(const C3dFile& f, const ColumnMap& map) {
   }
   auto mm = [&](const char* name, const char* key) {
     const C3dParameter* p = f.find("PROCESSING", name);
-    if (p && p->numbers.size() == 1 && p->numbers[0] > 0) t.metadata[key] = p->numbers[0] * 1e-3;
+    if (!p || p->numbers.size() != 1 || p->numbers[0] == 0) return;  // absent, or 0: not measured
+    if (!(p->numbers[0] > 0 && p->numbers[0] <= 3000))
+      throw DataError(f.path + ": PROCESSING:" + name + " is " + num(p->numbers[0]) + " mm, expected a leg length in (0, 3000] mm");
+    t.metadata[key] = p->numbers[0] * 1e-3;
   };
   mm("LLEGLENGTH", "leg_length_left_m");
   mm("RLEGLENGTH", "leg_length_right_m");
-  if (const C3dParameter* p = f.find("PROCESSING", "BODYMASS"); p && p->numbers.size() == 1) t.metadata["body_mass_kg"] = p->numbers[0];
+  if (const C3dParameter* p = f.find("PROCESSING", "BODYMASS"); p && p->numbers.size() == 1 && p->numbers[0] != 0) {
+    if (!(p->numbers[0] > 0 && p->numbers[0] <= 500))
+      throw DataError(f.path + ": PROCESSING:BODYMASS is " + num(p->numbers[0]) + " kg, expected a body mass in (0, 500] kg");
+    t.metadata["body_mass_kg"] = p->numbers[0];
+  }
   validate(t);
   return t;
 }

@@ -121,13 +121,9 @@ void ColumnMap::validate() const {
 }
 
 ColumnMap parse_column_map(const std::string& json_text, const std::string& origin) {
-  detail::json j;
-  try {
-    j = detail::json::parse(json_text);
-  } catch (const detail::json::parse_error& e) {
-    throw ParamError(origin + ": not valid JSON (" + std::string(e.what()) + ")");
-  }
+  const detail::json j = detail::parse_json_text(json_text, origin);
   const detail::Field root(j, origin, "");
+  if (!j.is_object()) root.fail("a JSON object at the top level");
   ColumnMap m;
   m.origin = origin;
   const detail::Field t = root["time"];
@@ -137,8 +133,8 @@ ColumnMap parse_column_map(const std::string& json_text, const std::string& orig
   else if (tu == "ms") m.time_unit = TimeUnit::kMillisecond;
   else if (tu == "frame") {
     m.time_unit = TimeUnit::kFrame;
-    m.frame_rate = t["rate"].positive();
-    m.first_frame = t.num_or("first_frame", 1.0);
+    m.frame_rate = t["rate"].num(Range::positive(1e6, "Hz"));
+    m.first_frame = t.num_or("first_frame", 1.0, Range::closed(-1e9, 1e9, "frames"));
   } else {
     t["unit"].fail("one of s, ms, frame");
   }
@@ -154,6 +150,7 @@ ColumnMap parse_column_map(const std::string& json_text, const std::string& orig
                                    : (s.joint == Joint::kGrf ? Quantity::kForce : Quantity::kAngle);
     s.unit = parse_unit(c["unit"]);
     s.sign = c["sign"].num();
+    if (s.sign != 1.0 && s.sign != -1.0) c["sign"].fail("+1 or -1");
     for (auto k = c.value().begin(); k != c.value().end(); ++k)
       if (k.key() != "joint" && k.key() != "side" && k.key() != "quantity" && k.key() != "unit" && k.key() != "sign")
         throw ParamError(origin + ": field columns." + s.column + "." + k.key() + ": unknown key");
@@ -164,11 +161,13 @@ ColumnMap parse_column_map(const std::string& json_text, const std::string& orig
 }
 
 ColumnMap load_column_map(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw ParamError(path + ": cannot open file");
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return parse_column_map(ss.str(), path);
+  std::string text;
+  try {
+    text = read_file(path, kMaxJsonBytes, "a JSON file");
+  } catch (const DataError& e) {
+    throw ParamError(e.what());
+  }
+  return parse_column_map(text, path);
 }
 
 Trial table_to_trial(const Table& table, const ColumnMap& map, Unit auto_angle_unit) {
@@ -192,6 +191,9 @@ Trial table_to_trial(const Table& table, const ColumnMap& map, Unit auto_angle_u
     tr.time(r) = map.time_unit == TimeUnit::kSecond        ? v
                  : map.time_unit == TimeUnit::kMillisecond ? v * 1e-3
                                                            : (v - map.first_frame) / map.frame_rate;
+    if (!(std::fabs(tr.time(r)) <= kMaxTrialTime))
+      throw DataError(f + ":" + std::to_string(line_of(r)) + ": time column \"" + map.time_column + "\": " + num(v) +
+                      " is outside [-" + num(kMaxTrialTime) + ", " + num(kMaxTrialTime) + "] s");
     if (r > 0 && !(tr.time(r) > tr.time(r - 1)))
       throw DataError(f + ":" + std::to_string(line_of(r)) + ": time " + num(v) +
                       (tr.time(r) == tr.time(r - 1) ? " duplicates the previous row" : " goes backwards from " + num(raw_t(r - 1))) +
@@ -210,6 +212,7 @@ Trial table_to_trial(const Table& table, const ColumnMap& map, Unit auto_angle_u
                                          : (auto_angle_unit == Unit::kDeg ? Unit::kDegPerS : Unit::kRadPerS);
     }
     const double k = to_si(u) * c.sign;
+    const double lim = channel_abs_max(c.quantity) / to_si(u);  // in the file's unit
     const Eigen::VectorXd raw = table.column(c.column);
     Channel ch;
     ch.joint = c.joint;
@@ -220,6 +223,10 @@ Trial table_to_trial(const Table& table, const ColumnMap& map, Unit auto_angle_u
     for (Eigen::Index r = 0; r < n; ++r) {
       if (!std::isfinite(raw(r)))
         throw DataError(f + ":" + std::to_string(line_of(r)) + ": column \"" + c.column + "\": non-finite value (NaN/Inf/empty cell)");
+      if (!(std::fabs(raw(r)) <= lim))
+        throw DataError(f + ":" + std::to_string(line_of(r)) + ": column \"" + c.column + "\": " + num(raw(r)) + " " +
+                        to_string(u) + " is outside the plausible " + to_string(c.quantity) + " range [-" + num(lim) +
+                        ", " + num(lim) + "] " + to_string(u));
       ch.values(r) = k * raw(r);
     }
     tr.channels.push_back(std::move(ch));
@@ -236,8 +243,7 @@ Trial read_csv(const std::string& path, const ColumnMap& map) {
 }
 
 std::vector<Event> read_events_csv(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw DataError(path + ": cannot open file");
+  std::istringstream in(read_file(path, kMaxTextTableBytes, "an events CSV (time_s,side,event)"));
   std::string line;
   std::size_t lineno = 0;
   auto trim = [](std::string s) {
@@ -269,6 +275,8 @@ std::vector<Event> read_events_csv(const std::string& path) {
     char* end = nullptr;
     e.time = std::strtod(c[0].c_str(), &end);
     if (c[0].empty() || *end != '\0' || !std::isfinite(e.time)) throw DataError(where + "time: not a finite number: \"" + c[0] + "\"");
+    if (!(std::fabs(e.time) <= kMaxTrialTime))
+      throw DataError(where + "time: " + c[0] + " s is outside [-" + num(kMaxTrialTime) + ", " + num(kMaxTrialTime) + "] s");
     if (c[1] == "Left") e.side = Side::kLeft;
     else if (c[1] == "Right") e.side = Side::kRight;
     else if (c[1] == "General") e.side = Side::kNone;

@@ -4,11 +4,13 @@
 
 #include <Eigen/Core>
 #include <cmath>
+#include <cstdint>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
 #include "tandem/io/errors.hpp"
+#include "tandem/io/files.hpp"
 #include "tandem/io/params.hpp"
 
 namespace tandem::io::detail {
@@ -25,9 +27,7 @@ class Field {
   const std::string& file() const { return file_; }
 
   [[noreturn]] void fail(const std::string& expected) const {
-    std::string got = j_->is_null() ? std::string("null") : j_->dump();
-    if (got.size() > 80) got = got.substr(0, 77) + "...";
-    throw ParamError(file_ + ": field " + path_ + ": expected " + expected + ", got " + got);
+    throw ParamError(file_ + ": field " + path_ + ": expected " + expected + ", got " + describe(*j_));
   }
   [[noreturn]] void fail_msg(const std::string& msg) const { throw ParamError(file_ + ": field " + path_ + ": " + msg); }
 
@@ -71,9 +71,26 @@ class Field {
     if (!(v >= 0)) fail("a number >= 0");
     return v;
   }
+  /// A finite number inside a physical range (in the file's unit): "field X: expected a number in
+  /// (0, 500] N m, got 1e+300". Every numeric field is read through this, its range next to the read.
+  double num(const Range& r) const {
+    const double v = num();
+    if (!r.contains(v)) fail("a number in " + r.text());
+    return v;
+  }
+  double num_or(const std::string& key, double def, const Range& r) const { return has(key) ? (*this)[key].num(r) : def; }
+  /// An integer in [lo, hi].
+  int integer(int lo, int hi) const {
+    if (!j_->is_number_integer()) fail("an integer");
+    const auto v = j_->get<std::int64_t>();
+    if (v < lo || v > hi) fail("an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    return static_cast<int>(v);
+  }
   int integer() const {
     if (!j_->is_number_integer()) fail("an integer");
-    return j_->get<int>();
+    const auto v = j_->get<std::int64_t>();
+    if (v < INT32_MIN || v > INT32_MAX) fail("an integer that fits 32 bits");
+    return static_cast<int>(v);
   }
   int int_or(const std::string& key, int def) const { return has(key) ? (*this)[key].integer() : def; }
 
@@ -83,27 +100,58 @@ class Field {
     for (std::size_t i = 0; i < n; ++i) v[i] = at(i).num();
     return v;
   }
-  Eigen::MatrixXd mat(Eigen::Index rows, Eigen::Index cols) const {
+  /// n numbers, each inside `r`.
+  std::vector<double> vec(std::size_t n, const Range& r) const {
+    if (!j_->is_array() || j_->size() != n) fail("an array of " + std::to_string(n) + " numbers");
+    std::vector<double> v(n);
+    for (std::size_t i = 0; i < n; ++i) v[i] = at(i).num(r);
+    return v;
+  }
+  /// A rows x cols matrix (array of rows); with `r`, every entry inside it.
+  Eigen::MatrixXd mat(Eigen::Index rows, Eigen::Index cols, const Range* entry_range = nullptr) const {
     const std::string shape = std::to_string(rows) + " x " + std::to_string(cols);
     if (!j_->is_array() || static_cast<Eigen::Index>(j_->size()) != rows) fail("a " + shape + " matrix (array of rows)");
     Eigen::MatrixXd m(rows, cols);
+    const Range* range = entry_range;
     for (Eigen::Index r = 0; r < rows; ++r) {
       Field row = at(static_cast<std::size_t>(r));
       if (!row.value().is_array() || static_cast<Eigen::Index>(row.value().size()) != cols)
         row.fail("a row of " + std::to_string(cols) + " numbers (matrix " + shape + ")");
-      for (Eigen::Index c = 0; c < cols; ++c) m(r, c) = row.at(static_cast<std::size_t>(c)).num();
+      for (Eigen::Index c = 0; c < cols; ++c) {
+        const Field e = row.at(static_cast<std::size_t>(c));
+        m(r, c) = range ? e.num(*range) : e.num();
+      }
     }
     return m;
   }
 
  private:
   std::string join(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
+  /// A value for a message: scalars as written (strings cut at 80 characters), containers by their
+  /// size only (never serialised: a message stays one short line whatever the input).
+  static std::string describe(const json& v) {
+    if (v.is_null()) return "null";
+    if (v.is_object()) return "an object of " + std::to_string(v.size()) + " fields";
+    if (v.is_array()) return "an array of " + std::to_string(v.size()) + " elements";
+    std::string got = v.dump();
+    if (got.size() > 80) got = got.substr(0, 77) + "...";
+    return got;
+  }
   const json* j_;
   std::string file_;
   std::string path_;
 };
 
-/// Parses a whole file as JSON; ParamError with line/column on a syntax error.
+/// Limits of every JSON document tandem reads (parameter files, column maps, manifests, run.json).
+inline constexpr int kMaxJsonDepth = 32;
+
+/// Parses JSON text with the rules of every tandem JSON file: ParamError "<name>: ..." on a syntax
+/// error (line and column), a number out of double range, a key given twice in one object ("field
+/// supervisor.torque_limit_nm: duplicated key"), nesting deeper than kMaxJsonDepth, or more than
+/// kMaxJsonBytes of text. Uses nlohmann-json's parser callback; the library does the parsing.
+json parse_json_text(const std::string& text, const std::string& name);
+
+/// Reads a whole file (regular file, at most kMaxJsonBytes) and parses it with parse_json_text().
 json parse_json_file(const std::string& path);
 
 /// A controller parameter file opened for its loader: parsed once, its header (ParamInfo: schema
@@ -115,8 +163,9 @@ struct ParamFile {
 };
 ParamFile open_param_file(const std::string& path, const char* method);
 
-/// Writes text to `path` atomically (temporary file in the same folder, then rename): a failed
-/// write never leaves a half-written file behind.
+/// Writes text to `path` atomically (uniquely named temporary file in the same folder, then rename):
+/// a failed write never leaves a half-written file behind. Replaces an existing file (the command
+/// line checks --force before the work: io::check_output_free); ParamError on failure.
 void write_file_atomic(const std::string& path, const std::string& text);
 
 }  // namespace tandem::io::detail

@@ -1,5 +1,7 @@
 #include "tandem/io/opensim.hpp"
 
+#include "tandem/io/files.hpp"
+
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -25,12 +27,7 @@ std::string rstrip_tabs(const std::string& s) {
 }  // namespace
 
 StorageFile read_storage(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw DataError(path + ": cannot open file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) throw DataError(path + ": read error");
-  const std::string text = ss.str();
+  const std::string text = read_file(path, kMaxTextTableBytes, "an OpenSim storage file (.mot/.sto)");
 
   StorageFile f;
   f.path = path;

@@ -102,7 +102,11 @@ LoadedClme<S> load_clme(const std::string& path) {
   out.info = file.info;
 
   const Field units = root["units"];
-  const double ang = angle_to_rad(parse_angle_unit(units["angle"].str(), path + ": field units.angle"));
+  const std::string ang_unit = units["angle"].str();
+  const double ang = angle_to_rad(parse_angle_unit(ang_unit, path + ": field units.angle"));
+  // a physical range given in deg (deg/s, ...) for a field in the file's angle unit
+  const double deg = kPi<double> / 180.0;
+  auto deg_range = [&](Range r, const std::string& per = "") { return r.in_unit(ang / deg, ang_unit + per); };
   const std::string time_unit = units["time"].str();
   if (time_unit != "s") throw ParamError(path + ": field units.time: unknown unit \"" + time_unit + "\" (expected \"s\")");
 
@@ -123,15 +127,18 @@ LoadedClme<S> load_clme(const std::string& path) {
   // otherwise; every angular quantity scales by the same factor, so K is unit-free w.r.t. deg/rad.
   // k carries the output's angle unit.
   const Field mapping = root["mapping"];
-  m.K = mapping["K"].mat(m.outputs(), m.inputs()).template cast<S>();
-  m.k = (Eigen::Map<const Eigen::VectorXd>(mapping["k"].vec(static_cast<std::size_t>(m.outputs())).data(),
-                                           m.outputs()) *
+  const Range k_range = Range::closed(-1e4, 1e4, "");  // coefficients: unit-free or s^(+-1)
+  m.K = mapping["K"].mat(m.outputs(), m.inputs(), &k_range).template cast<S>();
+  m.k = (Eigen::Map<const Eigen::VectorXd>(
+             mapping["k"].vec(static_cast<std::size_t>(m.outputs()), deg_range(Range::closed(-1e5, 1e5, "deg"), " (/s^d)")).data(),
+             m.outputs()) *
          ang)
             .template cast<S>();
   if (mapping.has("mean_h")) {
     const Field st = mapping;
     auto v = [&](const char* key, int n) -> Eigen::VectorXd {
-      const std::vector<double> x = st[key].vec(static_cast<std::size_t>(n));
+      const std::vector<double> x =
+          st[key].vec(static_cast<std::size_t>(n), deg_range(Range::closed(-1e5, 1e5, "deg"), " (/s^d)"));
       // evaluated here: an expression over the Map would outlive x (heap-use-after-free under ASan)
       return Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(x.data(), n) * ang);
     };
@@ -155,10 +162,10 @@ LoadedClme<S> load_clme(const std::string& path) {
   if (rn.size() != static_cast<std::size_t>(m.n_prosthetic))
     rn.fail("one " + std::to_string(m.output_order) + " x " + std::to_string(m.output_order) +
             " covariance per prosthetic joint");
-  const double nominal_dt = kal["nominal_dt"].positive();
-  const double gate = kal.has("gate_chi2") ? kal["gate_chi2"].positive() : default_gate_chi2<double>(m.output_order);
-  const int max_gated = kal.int_or("max_consecutive_gated", 50);
-  if (max_gated < 1) kal["max_consecutive_gated"].fail("an integer >= 1");
+  const double nominal_dt = kal["nominal_dt"].num(Range::closed(5e-5, 0.1, "s"));
+  const double gate =
+      kal.has("gate_chi2") ? kal["gate_chi2"].num(Range::positive(1e6, "")) : default_gate_chi2<double>(m.output_order);
+  const int max_gated = kal.has("max_consecutive_gated") ? kal["max_consecutive_gated"].integer(1, 1000000) : 50;
   for (int jj = 0; jj < m.n_prosthetic; ++jj) {
     KalmanParams<S>& kp = p.kalman[jj];
     kp.order = m.output_order;
@@ -167,9 +174,11 @@ LoadedClme<S> load_clme(const std::string& path) {
     kp.gate_chi2 = S(gate);
     kp.max_consecutive_gated = max_gated;
     const Field qj = q.value().is_array() ? q.at(static_cast<std::size_t>(jj)) : q;
-    kp.process_noise = S(qj.positive() * ang * ang);
+    kp.process_noise = S(qj.num(deg_range(Range::positive(1e12, "deg"), "^2/s^3").in_unit(ang / deg, ang_unit + "^2/s^3")) * ang * ang);
     const Field rj = rn.at(static_cast<std::size_t>(jj));
-    const Eigen::MatrixXd R = rj.mat(m.output_order, m.output_order);
+    // covariances of angle (deg^2), velocity ((deg/s)^2), acceleration: one generous bound
+    const Range r_range = deg_range(Range::closed(-1e12, 1e12, "deg"), "^2 (/s^d)").in_unit(ang / deg, ang_unit + "^2 (/s^d)");
+    const Eigen::MatrixXd R = rj.mat(m.output_order, m.output_order, &r_range);
     for (int d = 0; d < m.output_order; ++d)
       if (!(R(d, d) > 0)) rj.fail_msg("negative or zero variance on the diagonal (entry " + std::to_string(d) + ")");
     if ((R - R.transpose()).cwiseAbs().maxCoeff() > 1e-9 * (1.0 + R.cwiseAbs().maxCoeff()))
@@ -182,8 +191,9 @@ LoadedClme<S> load_clme(const std::string& path) {
   if (root.has("limits")) {
     const Field lim = root["limits"];
     if (lim.has("angle_min") || lim.has("angle_max")) {
-      const std::vector<double> lo = lim["angle_min"].vec(static_cast<std::size_t>(m.n_human));
-      const std::vector<double> hi = lim["angle_max"].vec(static_cast<std::size_t>(m.n_human));
+      const Range a_range = deg_range(Range::closed(-360, 360, "deg"));
+      const std::vector<double> lo = lim["angle_min"].vec(static_cast<std::size_t>(m.n_human), a_range);
+      const std::vector<double> hi = lim["angle_max"].vec(static_cast<std::size_t>(m.n_human), a_range);
       for (int i = 0; i < m.n_human; ++i) {
         p.angle_min[i] = S(lo[static_cast<std::size_t>(i)] * ang);
         p.angle_max[i] = S(hi[static_cast<std::size_t>(i)] * ang);
@@ -191,26 +201,30 @@ LoadedClme<S> load_clme(const std::string& path) {
           lim["angle_max"].fail("angle_max > angle_min for every input joint");
       }
     }
-    if (lim.has("velocity_abs_max")) p.velocity_abs_max = S(lim["velocity_abs_max"].positive() * ang);
-    if (lim.has("accel_abs_max")) p.accel_abs_max = S(lim["accel_abs_max"].positive() * ang);
-    if (lim.has("max_dt")) p.max_dt = S(lim["max_dt"].positive());
+    if (lim.has("velocity_abs_max"))
+      p.velocity_abs_max = S(lim["velocity_abs_max"].num(deg_range(Range::positive(1e4, "deg"), "/s")) * ang);
+    if (lim.has("accel_abs_max"))
+      p.accel_abs_max = S(lim["accel_abs_max"].num(deg_range(Range::positive(1e7, "deg"), "/s^2")) * ang);
+    if (lim.has("max_dt")) p.max_dt = S(lim["max_dt"].num(Range::positive(1, "s")));
   }
   if (root.has("safe")) {
     const Field sf = root["safe"];
     if (sf.has("angle")) {
-      const std::vector<double> a = sf["angle"].vec(static_cast<std::size_t>(m.n_prosthetic));
+      const std::vector<double> a =
+          sf["angle"].vec(static_cast<std::size_t>(m.n_prosthetic), deg_range(Range::closed(-180, 180, "deg")));
       for (int jj = 0; jj < m.n_prosthetic; ++jj) p.safe_angle[jj] = S(a[static_cast<std::size_t>(jj)] * ang);
     }
-    if (sf.has("hold_time")) p.hold_time = S(sf["hold_time"].non_negative());
-    if (sf.has("tau")) p.safe_tau = S(sf["tau"].positive());
-    if (sf.has("velocity_hold_tau")) p.velocity_hold_tau = S(sf["velocity_hold_tau"].positive());
+    if (sf.has("hold_time")) p.hold_time = S(sf["hold_time"].num(Range::non_negative(60, "s")));
+    if (sf.has("tau")) p.safe_tau = S(sf["tau"].num(Range::positive(60, "s")));
+    if (sf.has("velocity_hold_tau")) p.velocity_hold_tau = S(sf["velocity_hold_tau"].num(Range::positive(60, "s")));
   }
 
   const Field ctl = root["controller"];
-  p.joint.kp = S(ctl["kp"].non_negative() / ang);  // N m per angle unit -> N m/rad
-  p.joint.kd = S(ctl["kd"].non_negative() / ang);  // N m s per angle unit -> N m s/rad
-  p.joint.torque_limit = S(ctl["torque_limit"].positive());
-  p.joint.transmission_ratio = S(ctl["transmission_ratio"].num());
+  // gains per angle unit: a range in N m/deg is multiplied (not divided) by the unit factor
+  p.joint.kp = S(ctl["kp"].num(Range::non_negative(100, "N m/deg").in_unit(deg / ang, "N m/" + ang_unit)) / ang);
+  p.joint.kd = S(ctl["kd"].num(Range::non_negative(10, "N m s/deg").in_unit(deg / ang, "N m s/" + ang_unit)) / ang);
+  p.joint.torque_limit = S(ctl["torque_limit"].num(Range::positive(500, "N m")));
+  p.joint.transmission_ratio = S(ctl["transmission_ratio"].num(Range::closed(-1000, 1000, "")));
   if (p.joint.transmission_ratio == S(0)) ctl["transmission_ratio"].fail("a non-zero number");
 
   const Status st = p.configure();

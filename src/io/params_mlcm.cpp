@@ -9,33 +9,29 @@ using detail::json;
 
 namespace {
 
-struct Range {
+struct Interval {
   double lo, hi;
 };
 
-// [min, max] with min < max, in the file's unit.
-Range range(const Field& f) {
-  const std::vector<double> v = f.vec(2);
+// [min, max] with min < max, in the file's unit, both inside the physical range `r`.
+Interval range(const Field& f, const Range& r) {
+  const std::vector<double> v = f.vec(2, r);
   if (!(v[0] < v[1])) f.fail("[min, max] with min < max");
   return {v[0], v[1]};
 }
 
-double num_field(const Field& obj, const char* key, double def) { return obj.has(key) ? obj[key].num() : def; }
-double pos_field(const Field& obj, const char* key, double def) { return obj.has(key) ? obj[key].positive() : def; }
-double nonneg_field(const Field& obj, const char* key, double def) {
-  return obj.has(key) ? obj[key].non_negative() : def;
+double num_field(const Field& obj, const char* key, double def, const Range& r) {
+  return obj.has(key) ? obj[key].num(r) : def;
 }
 
-// A gain: one number (both phases) or [stance, swing].
-std::pair<double, double> gain_pair(const Field& f, bool& two) {
+// A gain: one number (both phases) or [stance, swing], each inside `r`.
+std::pair<double, double> gain_pair(const Field& f, bool& two, const Range& r) {
   if (f.value().is_array()) {
-    const std::vector<double> v = f.vec(2);
-    for (std::size_t i = 0; i < 2; ++i)
-      if (!(v[i] >= 0)) f.at(i).fail("a number >= 0");
+    const std::vector<double> v = f.vec(2, r);
     two = true;
     return {v[0], v[1]};
   }
-  const double x = f.non_negative();
+  const double x = f.num(r);
   return {x, x};
 }
 
@@ -49,8 +45,16 @@ LoadedMlcm<S> load_mlcm(const std::string& path) {
   out.info = file.info;
 
   const Field units = root["units"];
-  const double ang = angle_to_rad(parse_angle_unit(units["angle"].str(), path + ": field units.angle"));
-  const double spd = speed_to_ms(parse_speed_unit(units["speed"].str(), path + ": field units.speed"));
+  const std::string ang_unit = units["angle"].str(), spd_unit = units["speed"].str();
+  const double ang = angle_to_rad(parse_angle_unit(ang_unit, path + ": field units.angle"));
+  const double spd = speed_to_ms(parse_speed_unit(spd_unit, path + ": field units.speed"));
+  // physical ranges in deg and m/s, converted to the file's units
+  const double deg = kPi<double> / 180.0;
+  auto angles = [&](Range r, const std::string& per = "") { return r.in_unit(ang / deg, ang_unit + per); };
+  auto per_angle = [&](Range r, const std::string& num) { return r.in_unit(deg / ang, num + "/" + ang_unit); };
+  auto speeds = [&](Range r, const std::string& per = "") { return r.in_unit(spd, spd_unit + per); };
+  const Range angle_r = angles(Range::closed(-360, 360, "deg"));
+  const Range force_r = Range::closed(-1e5, 1e5, "N");
   auto expect_unit = [&](const char* key, const char* want) {
     const std::string u = units[key].str();
     if (u != want)
@@ -62,19 +66,19 @@ LoadedMlcm<S> load_mlcm(const std::string& path) {
   expect_unit("torque", "N m");
 
   MlcmParams<S>& p = out.params;
-  p.control_rate = S(root["control_rate"].positive());
+  p.control_rate = S(root["control_rate"].num(Range::closed(10, 20000, "Hz")));
 
   // ---- Eq. 1-3 ----------------------------------------------------------------------------
   const Field mapping = root["mapping"];
   const Field phi_f = mapping["phi"];
-  const std::vector<double> phi = phi_f.vec(6);  // (B00 B10 B01 B11 B02 B12), Eq. 6
+  const std::vector<double> phi = phi_f.vec(6, Range::closed(-1e4, 1e4, ""));  // (B00 B10 B01 B11 B02 B12), Eq. 6
   for (int m = 0; m < 3; ++m) {
     p.mapping.b0[m] = S(phi[static_cast<std::size_t>(2 * m)]);
     // C_m = B0m + B1m v_file = B0m + (B1m / spd) v_ms
     p.mapping.b1[m] = S(phi[static_cast<std::size_t>(2 * m + 1)] / spd);
   }
-  const Range hip = range(mapping["hip_range"]);
-  const Range knee = range(mapping["knee_range"]);
+  const Interval hip = range(mapping["hip_range"], angle_r);
+  const Interval knee = range(mapping["knee_range"], angle_r);
   p.mapping.hip_min = S(hip.lo * ang);
   p.mapping.hip_max = S(hip.hi * ang);
   p.mapping.knee_min = S(knee.lo * ang);
@@ -82,11 +86,11 @@ LoadedMlcm<S> load_mlcm(const std::string& path) {
 
   // ---- Eq. 9 ------------------------------------------------------------------------------
   const Field lag = root["lag"];
-  p.lag.a0 = S(lag["A0"].positive());
-  p.lag.a1 = S(lag["A1"].num() / spd);  // s per (speed unit x s) -> s/m
-  p.lag.a2 = S(lag["A2"].num());
+  p.lag.a0 = S(lag["A0"].num(Range::positive(10, "s")));
+  p.lag.a1 = S(lag["A1"].num(Range::closed(-10, 10, "s/m").in_unit(1 / spd, "per " + spd_unit)) / spd);  // s per (speed unit x s) -> s/m
+  p.lag.a2 = S(lag["A2"].num(Range::closed(-10, 10, "")));
   if (lag.has("rate_max")) {
-    const double r = lag["rate_max"].positive();
+    const double r = lag["rate_max"].num(Range::positive(1, "s/s"));
     if (!(r < 1)) lag["rate_max"].fail("a number in (0, 1) s/s");
     p.lag.rate_max = S(r);
   }
@@ -94,41 +98,41 @@ LoadedMlcm<S> load_mlcm(const std::string& path) {
   // ---- gait estimators (Sec. III-A.2, A.3) --------------------------------------------------
   const Field gait = root["gait"];
   GaitEstimatorParams<S>& g = p.gait;
-  g.leg_length = S(gait["leg_length"].positive());
+  g.leg_length = S(gait["leg_length"].num(Range::closed(0.2, 2, "m")));
   if (gait.has("period_range")) {
-    const Range r = range(gait["period_range"]);
+    const Interval r = range(gait["period_range"], Range::closed(0, 10, "s"));
     if (!(r.lo > 0)) gait["period_range"].fail("[min, max] with 0 < min < max");
     g.period_min = S(r.lo);
     g.period_max = S(r.hi);
   }
-  g.period_fallback = gait.has("period_fallback") ? S(gait["period_fallback"].positive()) : g.period_min;
+  g.period_fallback = gait.has("period_fallback") ? S(gait["period_fallback"].num(Range::positive(10, "s"))) : g.period_min;
   if (gait.has("hip_max_range")) {
-    const Range r = range(gait["hip_max_range"]);
+    const Interval r = range(gait["hip_max_range"], angle_r);
     g.hip_max_lo = S(r.lo * ang);
     g.hip_max_hi = S(r.hi * ang);
   }
   if (gait.has("hip_min_range")) {
-    const Range r = range(gait["hip_min_range"]);
+    const Interval r = range(gait["hip_min_range"], angle_r);
     g.hip_min_lo = S(r.lo * ang);
     g.hip_min_hi = S(r.hi * ang);
   }
   if (gait.has("speed_range")) {
-    const Range r = range(gait["speed_range"]);
+    const Interval r = range(gait["speed_range"], speeds(Range::closed(0, 5, "m/s")));
     if (!(r.lo > 0)) gait["speed_range"].fail("[min, max] with 0 < min < max");
     g.speed_min = S(r.lo * spd);
     g.speed_max = S(r.hi * spd);
   }
-  if (gait.has("moving_range")) g.moving_range = S(gait["moving_range"].positive() * ang);
+  if (gait.has("moving_range")) g.moving_range = S(gait["moving_range"].num(angles(Range::positive(180, "deg"))) * ang);
 
   // ---- heel strikes ------------------------------------------------------------------------
   if (root.has("heel_strike")) {
     const Field hs = root["heel_strike"];
     HeelStrikeParams<S>& h = p.heel;
-    h.on_delta = S(pos_field(hs, "on_delta", double(h.on_delta)));
-    h.off_delta = S(num_field(hs, "off_delta", double(h.off_delta)));
+    h.on_delta = S(num_field(hs, "on_delta", double(h.on_delta), Range::positive(1e4, "N")));
+    h.off_delta = S(num_field(hs, "off_delta", double(h.off_delta), Range::closed(-1e4, 1e4, "N")));
     if (!(double(h.off_delta) < double(h.on_delta))) hs["off_delta"].fail("a number < on_delta (hysteresis)");
-    h.release_time = S(nonneg_field(hs, "release_time", double(h.release_time)));
-    h.min_interval = S(pos_field(hs, "min_interval", double(h.min_interval)));
+    h.release_time = S(num_field(hs, "release_time", double(h.release_time), Range::non_negative(10, "s")));
+    h.min_interval = S(num_field(hs, "min_interval", double(h.min_interval), Range::positive(10, "s")));
     if (hs.has("fz0_mode")) {
       const std::string m = hs["fz0_mode"].str();
       if (m == "fixed")
@@ -138,53 +142,56 @@ LoadedMlcm<S> load_mlcm(const std::string& path) {
       else
         hs["fz0_mode"].fail("\"fixed\" or \"startup\"");
     }
-    h.fz0 = S(num_field(hs, "fz0", double(h.fz0)));
-    h.calibration_time = S(pos_field(hs, "calibration_time", double(h.calibration_time)));
-    h.calibration_max_spread = S(pos_field(hs, "calibration_max_spread", double(h.calibration_max_spread)));
-    h.calibration_max_abs = S(pos_field(hs, "calibration_max_abs", double(h.calibration_max_abs)));
+    h.fz0 = S(num_field(hs, "fz0", double(h.fz0), force_r));
+    h.calibration_time = S(num_field(hs, "calibration_time", double(h.calibration_time), Range::positive(60, "s")));
+    h.calibration_max_spread =
+        S(num_field(hs, "calibration_max_spread", double(h.calibration_max_spread), Range::positive(1e4, "N")));
+    h.calibration_max_abs = S(num_field(hs, "calibration_max_abs", double(h.calibration_max_abs), Range::positive(1e5, "N")));
     if (hs.has("fz_range")) {
-      const Range r = range(hs["fz_range"]);
+      const Interval r = range(hs["fz_range"], force_r);
       h.fz_min = S(r.lo);
       h.fz_max = S(r.hi);
     }
-    h.stuck_time = S(pos_field(hs, "stuck_time", double(h.stuck_time)));
+    h.stuck_time = S(num_field(hs, "stuck_time", double(h.stuck_time), Range::positive(60, "s")));
   }
 
   // ---- filters, rate limits, plausibility, safe state --------------------------------------
-  if (root.has("hip_filter")) p.hip_filter_window = S(root["hip_filter"]["window"].non_negative());
-  if (root.has("speed_rate_max")) p.speed_rate_max = S(root["speed_rate_max"].positive() * spd);
-  if (root.has("delay")) p.rate_headroom = S(pos_field(root["delay"], "rate_headroom", double(p.rate_headroom)));
+  if (root.has("hip_filter")) p.hip_filter_window = S(root["hip_filter"]["window"].num(Range::non_negative(10, "s")));
+  if (root.has("speed_rate_max"))
+    p.speed_rate_max = S(root["speed_rate_max"].num(speeds(Range::positive(10, "m/s"), "/s")) * spd);
+  if (root.has("delay"))
+    p.rate_headroom = S(num_field(root["delay"], "rate_headroom", double(p.rate_headroom), Range::positive(100, "")));
   if (root.has("limits")) {
     const Field lim = root["limits"];
     if (lim.has("hip")) {
-      const Range r = range(lim["hip"]);
+      const Interval r = range(lim["hip"], angle_r);
       p.hip_abs_min = S(r.lo * ang);
       p.hip_abs_max = S(r.hi * ang);
     }
-    if (lim.has("hip_rate_max")) p.hip_rate_max = S(lim["hip_rate_max"].positive() * ang);
-    if (lim.has("max_dt")) p.max_dt = S(lim["max_dt"].positive());
+    if (lim.has("hip_rate_max")) p.hip_rate_max = S(lim["hip_rate_max"].num(angles(Range::positive(1e4, "deg"), "/s")) * ang);
+    if (lim.has("max_dt")) p.max_dt = S(lim["max_dt"].num(Range::positive(1, "s")));
     if (lim.has("knee_reference")) {
-      const Range r = range(lim["knee_reference"]);
+      const Interval r = range(lim["knee_reference"], angle_r);
       p.ref_min = S(r.lo * ang);
       p.ref_max = S(r.hi * ang);
     }
   }
   if (root.has("safe")) {
     const Field sf = root["safe"];
-    if (sf.has("angle")) p.safe_angle = S(sf["angle"].num() * ang);
-    p.hold_time = S(nonneg_field(sf, "hold_time", double(p.hold_time)));
-    p.safe_tau = S(pos_field(sf, "tau", double(p.safe_tau)));
+    if (sf.has("angle")) p.safe_angle = S(sf["angle"].num(angles(Range::closed(-180, 180, "deg"))) * ang);
+    p.hold_time = S(num_field(sf, "hold_time", double(p.hold_time), Range::non_negative(60, "s")));
+    p.safe_tau = S(num_field(sf, "tau", double(p.safe_tau), Range::positive(60, "s")));
   }
 
   // ---- Eq. 13 --------------------------------------------------------------------------------
   const Field ctl = root["controller"];
   bool two_kp = false, two_kd = false;
-  const auto kp = gain_pair(ctl["kp"], two_kp);
-  const auto kd = gain_pair(ctl["kd"], two_kd);
+  const auto kp = gain_pair(ctl["kp"], two_kp, per_angle(Range::non_negative(100, "deg"), "N m"));
+  const auto kd = gain_pair(ctl["kd"], two_kd, per_angle(Range::non_negative(10, "deg"), "N m s"));
   if (two_kp != two_kd) ctl["kd"].fail(two_kp ? "[stance, swing] like kp" : "one number like kp");
   out.stance_swing_gains = two_kp;
-  const double torque_limit = ctl["torque_limit"].positive();
-  const double ratio = ctl["transmission_ratio"].num();
+  const double torque_limit = ctl["torque_limit"].num(Range::positive(500, "N m"));
+  const double ratio = ctl["transmission_ratio"].num(Range::closed(-1000, 1000, ""));
   if (ratio == 0) ctl["transmission_ratio"].fail("a non-zero number");
   p.stance.kp = S(kp.first / ang);   // N m per angle unit -> N m/rad
   p.swing.kp = S(kp.second / ang);
@@ -192,7 +199,7 @@ LoadedMlcm<S> load_mlcm(const std::string& path) {
   p.swing.kd = S(kd.second / ang);
   p.stance.torque_limit = p.swing.torque_limit = S(torque_limit);
   p.stance.transmission_ratio = p.swing.transmission_ratio = S(ratio);
-  p.gain_blend_time = S(nonneg_field(ctl, "gain_blend_time", double(p.gain_blend_time)));
+  p.gain_blend_time = S(num_field(ctl, "gain_blend_time", double(p.gain_blend_time), Range::non_negative(10, "s")));
 
   const Status st = p.configure();
   if (!st.ok()) throw ParamError(path + ": " + st.error);

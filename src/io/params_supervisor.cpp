@@ -14,18 +14,19 @@ namespace {
 
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
-// A number field with its conversion to SI and its sign rule.
-enum class Sign { kAny, kNonNegative, kPositive };
+// A number field with its conversion to SI and its physical range (in the file's unit, which the
+// key names): a value outside it is an error naming the field, the value and the range.
 struct NumField {
   const char* key;
   double factor;  // file unit -> SI
-  Sign sign;
+  Range range;
 };
 
 template <typename S>
 LoadedSupervisor<S> from_json(const json& j, const std::string& name) {
   const Field root(j, name, "");
   if (!j.is_object()) root.fail("a JSON object at the top level");
+  if (root.has("tandem_params") && root["tandem_params"].integer() != 1) root["tandem_params"].fail("schema version 1");
   const Field sv = root["supervisor"];
   if (!sv.value().is_object()) sv.fail("an object");
   LoadedSupervisor<S> out;
@@ -35,51 +36,45 @@ LoadedSupervisor<S> from_json(const json& j, const std::string& name) {
     NumField f;
     S* target;
   };
+  using R = Range;
   const Binding nums[] = {
-      {{"gear_ratio", 1.0, Sign::kAny}, &p.gear_ratio},
-      {{"torque_constant_nm_per_a", 1.0, Sign::kPositive}, &p.torque_constant},
-      {{"current_continuous_a", 1.0, Sign::kPositive}, &p.current_continuous},
-      {{"current_peak_a", 1.0, Sign::kPositive}, &p.current_peak},
-      {{"thermal_tau_s", 1.0, Sign::kPositive}, &p.thermal_tau},
-      {{"thermal_release", 1.0, Sign::kPositive}, &p.thermal_release},
-      {{"angle_min_deg", kDeg, Sign::kAny}, &p.angle_min},
-      {{"angle_max_deg", kDeg, Sign::kAny}, &p.angle_max},
-      {{"soft_zone_deg", kDeg, Sign::kPositive}, &p.soft_zone},
-      {{"soft_stiffness_nm_per_deg", 1.0 / kDeg, Sign::kNonNegative}, &p.soft_stiffness},
-      {{"soft_damping_nm_s_per_deg", 1.0 / kDeg, Sign::kNonNegative}, &p.soft_damping},
-      {{"velocity_limit_deg_s", kDeg, Sign::kPositive}, &p.velocity_limit},
-      {{"velocity_damping_nm_s_per_deg", 1.0 / kDeg, Sign::kNonNegative}, &p.velocity_damping},
-      {{"torque_limit_nm", 1.0, Sign::kPositive}, &p.torque_limit},
-      {{"torque_rate_limit_nm_s", 1.0, Sign::kPositive}, &p.torque_rate_limit},
-      {{"angle_margin_deg", kDeg, Sign::kNonNegative}, &p.angle_margin},
-      {{"velocity_plausible_deg_s", kDeg, Sign::kPositive}, &p.velocity_plausible},
-      {{"accel_plausible_deg_s2", kDeg, Sign::kPositive}, &p.accel_plausible},
-      {{"angle_jump_tolerance_deg", kDeg, Sign::kNonNegative}, &p.angle_jump_tolerance},
-      {{"velocity_jump_tolerance_deg_s", kDeg, Sign::kNonNegative}, &p.velocity_jump_tolerance},
-      {{"frozen_time_s", 1.0, Sign::kPositive}, &p.frozen_time},
-      {{"frozen_velocity_deg_s", kDeg, Sign::kPositive}, &p.frozen_velocity},
-      {{"nominal_dt_s", 1.0, Sign::kPositive}, &p.nominal_dt},
-      {{"max_dt_s", 1.0, Sign::kPositive}, &p.max_dt},
-      {{"fault_latch_time_s", 1.0, Sign::kNonNegative}, &p.fault_latch_time},
-      {{"safe_damping_nm_s_per_deg", 1.0 / kDeg, Sign::kNonNegative}, &p.safe_damping},
-      {{"hold_stiffness_nm_per_deg", 1.0 / kDeg, Sign::kNonNegative}, &p.hold_stiffness},
-      {{"hold_damping_nm_s_per_deg", 1.0 / kDeg, Sign::kNonNegative}, &p.hold_damping},
-      {{"safe_torque_limit_nm", 1.0, Sign::kNonNegative}, &p.safe_torque_limit},
-      {{"soft_start_time_s", 1.0, Sign::kNonNegative}, &p.soft_start_time},
-      {{"fade_out_time_s", 1.0, Sign::kNonNegative}, &p.fade_out_time},
+      {{"gear_ratio", 1.0, R::closed(-1000, 1000, "")}, &p.gear_ratio},
+      {{"torque_constant_nm_per_a", 1.0, R::positive(10, "N m/A")}, &p.torque_constant},
+      {{"current_continuous_a", 1.0, R::positive(500, "A")}, &p.current_continuous},
+      {{"current_peak_a", 1.0, R::positive(1000, "A")}, &p.current_peak},
+      {{"thermal_tau_s", 1.0, R::positive(3600, "s")}, &p.thermal_tau},
+      {{"thermal_release", 1.0, R::positive(1, "")}, &p.thermal_release},
+      {{"angle_min_deg", kDeg, R::closed(-180, 180, "deg")}, &p.angle_min},
+      {{"angle_max_deg", kDeg, R::closed(-180, 180, "deg")}, &p.angle_max},
+      {{"soft_zone_deg", kDeg, R::positive(90, "deg")}, &p.soft_zone},
+      {{"soft_stiffness_nm_per_deg", 1.0 / kDeg, R::non_negative(100, "N m/deg")}, &p.soft_stiffness},
+      {{"soft_damping_nm_s_per_deg", 1.0 / kDeg, R::non_negative(10, "N m s/deg")}, &p.soft_damping},
+      {{"velocity_limit_deg_s", kDeg, R::positive(5000, "deg/s")}, &p.velocity_limit},
+      {{"velocity_damping_nm_s_per_deg", 1.0 / kDeg, R::non_negative(10, "N m s/deg")}, &p.velocity_damping},
+      {{"torque_limit_nm", 1.0, R::positive(500, "N m")}, &p.torque_limit},
+      {{"torque_rate_limit_nm_s", 1.0, R::positive(1e6, "N m/s")}, &p.torque_rate_limit},
+      {{"angle_margin_deg", kDeg, R::non_negative(90, "deg")}, &p.angle_margin},
+      {{"velocity_plausible_deg_s", kDeg, R::positive(1e4, "deg/s")}, &p.velocity_plausible},
+      {{"accel_plausible_deg_s2", kDeg, R::positive(1e7, "deg/s^2")}, &p.accel_plausible},
+      {{"angle_jump_tolerance_deg", kDeg, R::non_negative(360, "deg")}, &p.angle_jump_tolerance},
+      {{"velocity_jump_tolerance_deg_s", kDeg, R::non_negative(1e4, "deg/s")}, &p.velocity_jump_tolerance},
+      {{"frozen_time_s", 1.0, R::positive(60, "s")}, &p.frozen_time},
+      {{"frozen_velocity_deg_s", kDeg, R::positive(1e4, "deg/s")}, &p.frozen_velocity},
+      {{"nominal_dt_s", 1.0, R::closed(5e-5, 0.1, "s")}, &p.nominal_dt},
+      {{"max_dt_s", 1.0, R::closed(5e-5, 1, "s")}, &p.max_dt},
+      {{"fault_latch_time_s", 1.0, R::non_negative(10, "s")}, &p.fault_latch_time},
+      {{"safe_damping_nm_s_per_deg", 1.0 / kDeg, R::non_negative(10, "N m s/deg")}, &p.safe_damping},
+      {{"hold_stiffness_nm_per_deg", 1.0 / kDeg, R::non_negative(100, "N m/deg")}, &p.hold_stiffness},
+      {{"hold_damping_nm_s_per_deg", 1.0 / kDeg, R::non_negative(10, "N m s/deg")}, &p.hold_damping},
+      {{"safe_torque_limit_nm", 1.0, R::non_negative(500, "N m")}, &p.safe_torque_limit},
+      {{"soft_start_time_s", 1.0, R::non_negative(60, "s")}, &p.soft_start_time},
+      {{"fade_out_time_s", 1.0, R::non_negative(60, "s")}, &p.fade_out_time},
   };
   std::set<std::string> known = {"safe_state", "estop_action", "fallback", "comment"};
   for (const Binding& b : nums) {
     known.insert(b.f.key);
     if (!sv.has(b.f.key)) continue;
-    const Field f = sv[b.f.key];
-    double v = 0;
-    switch (b.f.sign) {
-      case Sign::kAny: v = f.num(); break;
-      case Sign::kNonNegative: v = f.non_negative(); break;
-      case Sign::kPositive: v = f.positive(); break;
-    }
-    *b.target = S(v * b.f.factor);
+    *b.target = S(sv[b.f.key].num(b.f.range) * b.f.factor);
   }
   for (auto it = sv.value().begin(); it != sv.value().end(); ++it)
     if (!known.count(it.key())) sv[it.key()].fail_msg("unknown field (check the spelling and the unit suffix)");
@@ -112,8 +107,9 @@ LoadedSupervisor<S> from_json(const json& j, const std::string& name) {
     const std::set<std::string> fknown = {"fallback_time_s", "transition_rate_nm_s", "hot_standby", "input_faults"};
     for (auto it = fb.value().begin(); it != fb.value().end(); ++it)
       if (!fknown.count(it.key())) fb[it.key()].fail_msg("unknown field (check the spelling and the unit suffix)");
-    if (fb.has("fallback_time_s")) fp.fallback_time = S(fb["fallback_time_s"].non_negative());
-    if (fb.has("transition_rate_nm_s")) fp.transition_rate = S(fb["transition_rate_nm_s"].positive());
+    if (fb.has("fallback_time_s")) fp.fallback_time = S(fb["fallback_time_s"].num(Range::non_negative(10, "s")));
+    if (fb.has("transition_rate_nm_s"))
+      fp.transition_rate = S(fb["transition_rate_nm_s"].num(Range::positive(1e6, "N m/s")));
     if (fb.has("hot_standby")) {
       const Field h = fb["hot_standby"];
       if (!h.value().is_boolean()) h.fail("true or false");
@@ -152,13 +148,7 @@ LoadedSupervisor<S> load_supervisor(const std::string& path) {
 
 template <typename S>
 LoadedSupervisor<S> parse_supervisor(const std::string& json_text, const std::string& name) {
-  json j;
-  try {
-    j = json::parse(json_text);
-  } catch (const json::exception& e) {  // parse_error, and out_of_range for numbers like 1e999
-    throw ParamError(name + ": not valid JSON (" + std::string(e.what()) + ")");
-  }
-  return from_json<S>(j, name);
+  return from_json<S>(detail::parse_json_text(json_text, name), name);
 }
 
 template LoadedSupervisor<float> load_supervisor<float>(const std::string&);

@@ -8,6 +8,7 @@
 #include "json_fields.hpp"
 #include "tandem/io/errors.hpp"
 #include "tandem/io/table.hpp"
+#include "tandem/io/trial.hpp"
 
 namespace tandem::io {
 
@@ -51,14 +52,10 @@ void check(const RunRecord& r) {
 
 }  // namespace
 
-void write_run(const std::string& dir, const RunRecord& r) {
+void write_run(const std::string& dir, const RunRecord& r, Overwrite ow) {
   check(r);
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec) throw DataError(dir + ": cannot create directory: " + ec.message());
-  const std::filesystem::path d(dir);
-  // An old run.json must not vouch for a new, possibly failing, time series.
-  std::filesystem::remove(d / "run.json", ec);
+  StagedDirectory staged(dir, ow, "run.json");
+  const std::filesystem::path d(staged.path());
 
   std::string csv;
   csv.reserve(static_cast<std::size_t>(r.series.rows() * r.series.cols()) * 12 + 256);
@@ -71,11 +68,7 @@ void write_run(const std::string& dir, const RunRecord& r) {
     }
     csv += '\n';
   }
-  try {
-    detail::write_file_atomic((d / "timeseries.csv").string(), csv);
-  } catch (const ParamError& e) {
-    throw DataError(e.what());
-  }
+  write_file_atomic((d / "timeseries.csv").string(), csv, Overwrite::kRefuse);
 
   detail::json j;
   j["format"] = "tandem-run";
@@ -84,6 +77,9 @@ void write_run(const std::string& dir, const RunRecord& r) {
   j["controller"] = r.controller;
   j["params"] = {{"path", r.params_path}, {"name", r.params_name}, {"hash", r.params_hash}};
   j["input"] = r.input;
+  detail::json files = detail::json::array();
+  for (const UsedFile& u : r.files) files.push_back({{"role", u.role}, {"path", u.path}, {"hash", u.hash}});
+  j["files"] = files;
   j["command"] = r.command;
   j["notes"] = r.notes;
   detail::json m = detail::json::object();
@@ -94,11 +90,8 @@ void write_run(const std::string& dir, const RunRecord& r) {
   j["events"] = ev;
   j["columns"] = r.columns;
   j["rows"] = r.series.rows();
-  try {
-    detail::write_file_atomic((d / "run.json").string(), j.dump(2) + "\n");
-  } catch (const ParamError& e) {
-    throw DataError(e.what());
-  }
+  write_file_atomic((d / "run.json").string(), j.dump(2) + "\n", Overwrite::kRefuse);
+  staged.commit();
 }
 
 RunRecord read_run(const std::string& dir) {
@@ -115,19 +108,25 @@ RunRecord read_run(const std::string& dir) {
   r.params_name = f["params"]["name"].str();
   r.params_hash = f["params"]["hash"].str();
   r.input = f["input"].str();
+  if (f.has("files"))
+    for (std::size_t i = 0; i < f["files"].size(); ++i) {
+      const detail::Field u = f["files"].at(i);
+      r.files.push_back({u["role"].str(), u["path"].str(), u["hash"].str()});
+    }
   r.command = f["command"].str();
   for (std::size_t i = 0; i < f["notes"].size(); ++i) r.notes.push_back(f["notes"].at(i).str());
   const detail::Field m = f["metrics"];
   if (!m.value().is_object()) m.fail("an object");
-  for (const auto& [k, v] : m.value().items()) r.metrics[k] = v.is_null() ? std::nan("") : m[k].num();
+  for (const auto& [k, v] : m.value().items())
+    r.metrics[k] = v.is_null() ? std::nan("") : m[k].num();
   const detail::Field ev = f["events"];
   for (std::size_t i = 0; i < ev.size(); ++i) {
     const std::string side = ev.at(i)["side"].str();
     if (side != "L" && side != "R") ev.at(i)["side"].fail("\"L\" or \"R\"");
-    r.events.push_back({ev.at(i)["t"].num(), side[0], ev.at(i)["kind"].str()});
+    r.events.push_back({ev.at(i)["t"].num(Range::closed(-kMaxTrialTime, kMaxTrialTime, "s")), side[0], ev.at(i)["kind"].str()});
   }
   for (std::size_t i = 0; i < f["columns"].size(); ++i) r.columns.push_back(f["columns"].at(i).str());
-  const int rows = f["rows"].integer();
+  const int rows = f["rows"].integer(0, 100000000);
 
   TableOptions opt;
   opt.delimiter = ',';

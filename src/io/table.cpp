@@ -1,5 +1,7 @@
 #include "tandem/io/table.hpp"
 
+#include "tandem/io/files.hpp"
+
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -114,12 +116,7 @@ Table parse_table(const std::string& text, const std::string& path, const TableO
 }
 
 Table read_table(const std::string& path, const TableOptions& opt) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw DataError(path + ": cannot open file");
-  std::stringstream ss;
-  ss << f.rdbuf();
-  if (f.bad()) throw DataError(path + ": read error");
-  return parse_table(ss.str(), path, opt);
+  return parse_table(read_file(path, kMaxTextTableBytes, "a text table (CSV, TSV)"), path, opt);
 }
 
 }  // namespace tandem::io

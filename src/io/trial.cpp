@@ -20,6 +20,9 @@ void validate(const Trial& trial) {
   if (n < 2) throw DataError(f + ": trial has " + std::to_string(n) + " samples (need at least 2)");
   for (Eigen::Index i = 0; i < n; ++i) {
     if (!std::isfinite(trial.time(i))) throw DataError(f + ": sample " + std::to_string(i) + ": time is not finite");
+    if (!(std::fabs(trial.time(i)) <= kMaxTrialTime))
+      throw DataError(f + ": sample " + std::to_string(i) + ": time " + num(trial.time(i)) + " s is outside [-" +
+                      num(kMaxTrialTime) + ", " + num(kMaxTrialTime) + "] s");
     if (i > 0 && !(trial.time(i) > trial.time(i - 1)))
       throw DataError(f + ": sample " + std::to_string(i) + ": time " + num(trial.time(i)) +
                       (trial.time(i) == trial.time(i - 1) ? " duplicates the previous sample"
@@ -31,10 +34,17 @@ void validate(const Trial& trial) {
     if (c.values.size() != n)
       throw DataError(f + ": channel " + what + " has " + std::to_string(c.values.size()) + " samples, time has " +
                       std::to_string(n));
-    for (Eigen::Index i = 0; i < n; ++i)
+    const double lim = channel_abs_max(c.quantity);
+    const char* si = c.quantity == Quantity::kAngle ? "rad" : c.quantity == Quantity::kVelocity ? "rad/s" : "N";
+    for (Eigen::Index i = 0; i < n; ++i) {
       if (!std::isfinite(c.values(i)))
         throw DataError(f + ": channel " + what + ": non-finite value at sample " + std::to_string(i) + " (t = " +
                         num(trial.time(i)) + " s)");
+      if (!(std::fabs(c.values(i)) <= lim))
+        throw DataError(f + ": channel " + what + ": " + num(c.values(i)) + " " + si + " at sample " + std::to_string(i) +
+                        " (t = " + num(trial.time(i)) + " s) is outside the plausible range [-" + num(lim) + ", " +
+                        num(lim) + "] " + si);
+    }
   }
   const Eigen::Index na = trial.analog_time.size();
   for (Eigen::Index i = 1; i < na; ++i)

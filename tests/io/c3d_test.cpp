@@ -253,13 +253,14 @@ TEST(C3dReader, CorruptedCopiesOfTheVendoredFileGiveTheProblemAndPlace) {
   // processor byte
   expect_error<DataError>([&] { read_c3d(mutate("proc.c3d", [&](std::string& s) { s[pstart + 3] = 87; })); },
                           {"proc.c3d", "processor byte 87"});
-  // bad parameter block: first entry's offset to the next points far outside the section
+  // bad parameter block: the first entry's offset to the next points into the data section
   expect_error<DataError>([&] { read_c3d(mutate("poff.c3d", [&](std::string& s) {
                             const std::size_t nlen = static_cast<std::size_t>(std::abs(static_cast<signed char>(s[pstart + 4])));
                             s[pstart + 4 + 2 + nlen] = static_cast<char>(0xFF);
                             s[pstart + 4 + 2 + nlen + 1] = 0x7F;
                           })); },
-                          {"poff.c3d", "byte offset " + std::to_string(pstart + 4), "points outside the parameter section", "bad parameter block"});
+                          {"poff.c3d", "reached from the entry at byte offset " + std::to_string(pstart + 4), "offset 32767",
+                           "bad parameter block"});
   // a parameter's data type byte corrupted (TRIAL:ACTUAL_START_FIELD is the second entry of this file)
   expect_error<DataError>([&] { read_c3d(mutate("ptype.c3d", [&](std::string& s) {
                             const std::size_t g = pstart + 4;

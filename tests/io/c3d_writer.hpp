@@ -3,9 +3,11 @@
 // here, independently of the files in data/.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -38,6 +40,12 @@ struct SynthC3d {
   double leg_length_mm = 905;
   bool unsigned_analog = false;        ///< ANALOG:FORMAT "UNSIGNED" (int16 storage: raw 0..65535)
   int event_used = -1;                 ///< EVENT:USED written (-1: the number of events)
+  /// Counts written as floats (type 4) with these values instead of int16, e.g. {"EVENT:USED", 1e30}:
+  /// keys POINT:USED, POINT:FRAMES, POINT:DATA_START, ANALOG:USED, EVENT:USED.
+  std::map<std::string, double> float_params;
+  /// TRIAL:ACTUAL_START_FIELD / ACTUAL_END_FIELD (32-bit frame numbers) written when >= 0; the header's
+  /// 16-bit frame words then saturate at 65535 and no frames are written (for count checks).
+  long actual_first = -1, actual_last = -1;
 };
 
 class C3dBytes {
@@ -169,16 +177,22 @@ inline std::string write_c3d(const SynthC3d& s) {
   const int na = static_cast<int>(s.analog_labels.size());
   const double signed_scale = s.floats ? -s.scale : s.scale;
   C3dParams prm(s.proc);
+  // a count as int16, or as a float when the test asks (SynthC3d::float_params)
+  auto count = [&](int gid, const std::string& key, const std::string& name, int v) {
+    const auto it = s.float_params.find(key);
+    if (it == s.float_params.end()) prm.i16(gid, name, {v}, true);
+    else prm.f32(gid, name, {it->second});
+  };
   prm.group(1, "POINT");
-  prm.i16(1, "USED", {np}, true);
+  count(1, "POINT:USED", "USED", np);
   prm.f32(1, "SCALE", {signed_scale});
   prm.f32(1, "RATE", {s.rate});
-  prm.i16(1, "FRAMES", {s.frames}, true);
+  count(1, "POINT:FRAMES", "FRAMES", s.actual_first >= 0 ? 65535 : s.frames);
   prm.chars(1, "LABELS", s.labels);
   prm.chars(1, "ANGLES", s.angle_labels);
   prm.chars(1, "ANGLE_UNITS", {"deg"});
   prm.group(2, "ANALOG");
-  prm.i16(2, "USED", {na}, true);
+  count(2, "ANALOG:USED", "USED", na);
   prm.f32(2, "RATE", {s.rate * s.analog_per_frame});
   prm.f32(2, "SCALE", s.analog_scale);
   std::vector<int> off;
@@ -189,7 +203,7 @@ inline std::string write_c3d(const SynthC3d& s) {
   prm.chars(2, "UNITS", std::vector<std::string>(static_cast<std::size_t>(na), "N"));
   if (s.unsigned_analog) prm.chars(2, "FORMAT", {"UNSIGNED"});
   prm.group(3, "EVENT");
-  prm.i16(3, "USED", {s.event_used >= 0 ? s.event_used : static_cast<int>(s.events.size())}, true);
+  count(3, "EVENT:USED", "USED", s.event_used >= 0 ? s.event_used : static_cast<int>(s.events.size()));
   std::vector<double> times;
   std::vector<std::string> ctx, lab;
   for (const auto& e : s.events) {
@@ -204,11 +218,17 @@ inline std::string write_c3d(const SynthC3d& s) {
   prm.chars(3, "LABELS", lab);
   prm.group(4, "PROCESSING");
   prm.f32(4, "LLegLength", {s.leg_length_mm});
+  if (s.actual_first >= 0) {
+    const auto words = [](long v) { return std::vector<int>{static_cast<int>(static_cast<std::int16_t>(v & 0xFFFF)), static_cast<int>(static_cast<std::int16_t>((v >> 16) & 0xFFFF))}; };
+    prm.group(5, "TRIAL");
+    prm.i16(5, "ACTUAL_START_FIELD", words(s.actual_first));
+    prm.i16(5, "ACTUAL_END_FIELD", words(s.actual_last));
+  }
   // POINT:DATA_START last, once the parameter size is known (2 blocks max here)
   const std::string probe = prm.build(83 + static_cast<int>(s.proc));
   const int pblocks = static_cast<int>(probe.size() / 512);
   const int data_start = 2 + pblocks + 1;  // +1: room for DATA_START itself
-  prm.i16(1, "DATA_START", {data_start}, true);
+  count(1, "POINT:DATA_START", "DATA_START", data_start);
   std::string params = prm.build(83 + static_cast<int>(s.proc));
   params.resize(static_cast<std::size_t>(data_start - 2) * 512, '\0');
 
@@ -217,8 +237,8 @@ inline std::string write_c3d(const SynthC3d& s) {
   h.u8(0x50);
   h.i16(np);
   h.i16(na * s.analog_per_frame);
-  h.i16(s.first_frame);
-  h.i16(s.first_frame + s.frames - 1);
+  h.i16(s.actual_first >= 0 ? static_cast<int>(std::min(s.actual_first, 65535L)) : s.first_frame);
+  h.i16(s.actual_first >= 0 ? 65535 : s.first_frame + s.frames - 1);
   h.i16(10);
   h.f32(signed_scale);
   h.i16(data_start);
@@ -227,7 +247,7 @@ inline std::string write_c3d(const SynthC3d& s) {
   h.pad_to_block();
 
   C3dBytes d(s.proc);
-  for (int f = 0; f < s.frames; ++f) {
+  for (int f = 0; f < (s.actual_first >= 0 ? 0 : s.frames); ++f) {
     for (int p = 0; p < np; ++p) {
       const auto& x = s.points[static_cast<std::size_t>(f)][static_cast<std::size_t>(p)];
       const bool bad = !s.invalid.empty() && s.invalid[static_cast<std::size_t>(f)][static_cast<std::size_t>(p)];

@@ -83,12 +83,12 @@ TEST(ClmeParamFile, EveryMalformedFieldIsNamed) {
                   }),
                   "field kalman.measurement_noise[0]: covariance matrix is not positive definite");
   expect_contains(load_error([](json& j) { j["kalman"]["process_noise"][0] = -3; }),
-                  "field kalman.process_noise[0]: expected a number > 0, got -3");
+                  "field kalman.process_noise[0]: expected a number in (0, 1e+12] deg^2/s^3, got -3");
   expect_contains(load_error([](json& j) { j["method"] = "magic"; }), "field method: unknown method \"magic\"");
   expect_contains(load_error([](json& j) { j["units"]["angle"] = "grad"; }), "field units.angle: unknown unit \"grad\"");
   expect_contains(load_error([](json& j) { j["hip_angle_def"] = "thigh"; }), "unknown hip angle definition \"thigh\"");
   expect_contains(load_error([](json& j) { j["controller"]["torque_limit"] = 0; }),
-                  "field controller.torque_limit: expected a number > 0, got 0");
+                  "field controller.torque_limit: expected a number in (0, 500] N m, got 0");
   expect_contains(load_error([](json& j) { j["kalman"]["mode"] = "fast"; }),
                   "field kalman.mode: expected \"time_varying\" or \"steady_state\"");
   expect_contains(load_error([](json& j) { j.erase("tandem_params"); }), "field tandem_params: missing");

@@ -3,11 +3,17 @@
 // with POINT:SCALE and the ANALOG offsets and scales applied; EVENT group (labels, contexts, times);
 // numeric PROCESSING values (leg length etc.).
 //
+// The parameter section is read by its own structure (entry after entry until a terminator, bounded
+// by the data section or the end of the file); its block count is only a hint, wrong in several
+// writers' files. Every count and pointer is checked against the file size before anything is
+// allocated, and counts stored as floats are range-checked before they are converted.
+//
 // Every structural problem is a DataError "<file>: <place> (byte offset): <problem>": a file shorter
 // than its header or its data section, a wrong header key byte, a parameter-section pointer outside
 // the file, an unknown processor byte, a parameter entry that runs out of its section, counts that
 // disagree between the header and the parameters (frames, points, analog samples), a frame rate
-// that is not positive. Never a crash, never a silently shorter trial.
+// that is not positive, a data pointer inside the parameters, a count that is not a whole number in
+// range. Never a crash, never a silently shorter trial.
 #pragma once
 
 #include <Eigen/Core>
@@ -56,6 +62,9 @@ struct C3dFile {
   std::vector<std::string> analog_labels, analog_units;
   Eigen::MatrixXd analog;              ///< (frames * analog_per_frame) x channels, scaled
   std::vector<Event> events;           ///< from the EVENT group, sorted by time
+  /// Where the file deviates from the format and the reader chose a documented default (e.g. a
+  /// missing ANALOG:OFFSET read as 0): empty for a conforming file.
+  std::vector<std::string> warnings;
 
   const C3dParameter* find(const std::string& group, const std::string& name) const;
   /// The parameter, or a DataError naming the file and GROUP:NAME.

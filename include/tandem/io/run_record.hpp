@@ -2,8 +2,9 @@
 // directory `tandem report` reads. One format for both, so a report can put replays and simulations
 // side by side. Layout of a run directory:
 //   run.json        identity and summary: kind, controller, parameter file (path, name, FNV-1a hash),
-//                   input (trial file or scenario), the command line, notes on the data, the scalar
-//                   metrics, the gait events, and the list of time-series columns with their units
+//                   input (trial file or scenario), every file the run read (role, absolute path,
+//                   FNV-1a hash), the command line, notes on the data, the scalar metrics, the gait
+//                   events, and the list of time-series columns with their units
 //   timeseries.csv  one header line, one row per control step; column 0 is "t_s"
 // Column names carry their unit as a suffix (_deg, _degps, _nm, _s, _kmh, _ms, _n; none for counts
 // and fault bit masks). Recommended names (a run writes the ones it has):
@@ -12,14 +13,18 @@
 //   ref_angle_deg, ref_velocity_degps   the controller's knee reference
 //   raw_angle_deg, raw_velocity_degps   CLME: Eq. (1) output before the Kalman filter
 //   torque_nm, faults, speed_kmh, period_s, lag_s, phase
-// Writing is atomic per file and the run.json is written last, so a directory with a run.json is
-// complete; a failed write leaves no run.json behind.
+// The directory is written under a temporary name beside its target and renamed into place when
+// complete (io::StagedDirectory): a run directory that exists is complete, a failed write leaves
+// nothing behind, and an existing directory is replaced only when asked (Overwrite::kReplace, the
+// command line's --force) and only when it is a run directory (holds run.json).
 #pragma once
 
 #include <Eigen/Core>
 #include <map>
 #include <string>
 #include <vector>
+
+#include "tandem/io/files.hpp"
 
 namespace tandem::io {
 
@@ -34,6 +39,7 @@ struct RunRecord {
   std::string controller;    ///< "clme", "mlcm", "fsm"
   std::string params_path, params_name, params_hash;
   std::string input;         ///< trial file or scenario name
+  std::vector<UsedFile> files;  ///< every file the run read: role, absolute path, hash
   std::string command;       ///< the command line that produced the run
   std::vector<std::string> notes;              ///< where the data differ from the papers' setting, etc.
   std::map<std::string, double> metrics;       ///< scalar metrics, units in the names
@@ -47,10 +53,11 @@ struct RunRecord {
   Eigen::VectorXd column(const std::string& name) const;
 };
 
-/// Creates `dir` if needed and writes run.json and timeseries.csv. Throws DataError on an
-/// inconsistent record (no columns, columns[0] != "t_s", width mismatch, non-increasing time) or a
-/// failed write. Non-finite cells are written as "nan" (a fault run may legitimately contain them).
-void write_run(const std::string& dir, const RunRecord& r);
+/// Writes the run directory `dir` (run.json and timeseries.csv), see the layout above. Throws
+/// DataError on an inconsistent record (no columns, columns[0] != "t_s", width mismatch,
+/// non-increasing time), when `dir` exists and `ow` is kRefuse (or it is not a run directory), or on
+/// a failed write. Non-finite cells are written as "nan" (a fault run may legitimately contain them).
+void write_run(const std::string& dir, const RunRecord& r, Overwrite ow = Overwrite::kRefuse);
 
 /// Reads a run directory written by write_run; DataError/ParamError naming the file and the problem.
 RunRecord read_run(const std::string& dir);

@@ -43,6 +43,15 @@ inline const char* to_string(Quantity q) {
   return q == Quantity::kAngle ? "angle" : q == Quantity::kVelocity ? "velocity" : "force";
 }
 
+/// Plausibility bounds every reader checks (a value outside is an error naming the file and the
+/// place, not a number that overflows later in a derivative): |time| <= kMaxTrialTime s, and
+/// |value| <= channel_abs_max() in SI.
+inline constexpr double kMaxTrialTime = 1e7;
+/// 2 pi rad (360 deg) for angles, 200 rad/s (about 11 500 deg/s) for velocities, 1e5 N for forces.
+inline constexpr double channel_abs_max(Quantity q) {
+  return q == Quantity::kAngle ? 6.283185307179586 : q == Quantity::kVelocity ? 200.0 : 1e5;
+}
+
 /// One mapped channel on the trial's time vector, SI units, tandem's sign convention.
 struct Channel {
   Joint joint = Joint::kHip;
