@@ -8,6 +8,7 @@ option(TANDEM_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(TANDEM_WERROR "Treat warnings as errors" OFF)
 option(TANDEM_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(TANDEM_CORE_ONLY "Build only the real-time core (cross builds)" OFF)
+option(TANDEM_FUZZ "Build the libFuzzer targets of fuzz/ (clang only; implies ASan + UBSan)" OFF)
 set(TANDEM_SCALAR "double" CACHE STRING "Default scalar of tandem::Scalar (float or double); the core is always built for both")
 set_property(CACHE TANDEM_SCALAR PROPERTY STRINGS float double)
 if(NOT TANDEM_SCALAR MATCHES "^(float|double)$")
@@ -39,6 +40,15 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
 endif()
 if(TANDEM_WERROR)
   target_compile_options(tandem_warnings INTERFACE -Werror)
+endif()
+if(TANDEM_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "TANDEM_FUZZ needs clang (libFuzzer): configure with CC=clang CXX=clang++ (Debian: clang)")
+  endif()
+  # every library is instrumented for the fuzzer's coverage; only the fuzz targets link its main
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize=vptr -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined -fno-sanitize=vptr)
 endif()
 if(TANDEM_SANITIZE)
   # -fno-sanitize=vptr: UBSan's dynamic-type check needs RTTI, which the real-time core is built without.
@@ -128,7 +138,11 @@ if(NOT TANDEM_CORE_ONLY)
     set_target_properties(tandem_cli PROPERTIES OUTPUT_NAME tandem RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
     target_link_libraries(tandem_cli PRIVATE ${TANDEM_EXPORTED_TARGETS} CLI11::CLI11 nlohmann_json::nlohmann_json
                                              tandem_warnings)
-    target_compile_definitions(tandem_cli PRIVATE TANDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    # where preset: and data: names resolve (apps/tandem/resources.cpp): the source tree when the
+    # program runs from this build folder, else the install's share/tandem
+    target_compile_definitions(tandem_cli PRIVATE TANDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                  TANDEM_BINARY_DIR="${PROJECT_BINARY_DIR}"
+                                                  TANDEM_INSTALL_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/tandem")
     if(TARGET tandem_sim_mujoco)
       # `tandem sim --level 2`: the MuJoCo walker (the installed program then needs libmujoco at run time)
       target_link_libraries(tandem_cli PRIVATE tandem_sim_mujoco)
@@ -158,6 +172,7 @@ if(NOT TANDEM_CORE_ONLY)
   endif()
 
   install(DIRECTORY params/ DESTINATION ${CMAKE_INSTALL_DATADIR}/tandem/params)
+  install(DIRECTORY data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/tandem/data)
 endif()
 
 # ---- package export: find_package(tandem) -------------------------------------------------
@@ -173,6 +188,10 @@ install(FILES ${PROJECT_BINARY_DIR}/tandemConfig.cmake ${PROJECT_BINARY_DIR}/tan
 if(NOT TANDEM_CORE_ONLY AND TANDEM_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(TANDEM_FUZZ AND NOT TANDEM_CORE_ONLY)
+  enable_testing()
+  add_subdirectory(fuzz)
 endif()
 if(NOT TANDEM_CORE_ONLY AND TANDEM_BUILD_BENCH)
   add_subdirectory(bench)

@@ -32,9 +32,9 @@ namespace tandem::app {
 namespace {
 
 struct DemoOptions {
-  std::string params = "params/clme/vallery2009_level.json";
-  std::vector<std::string> trials = {"data/btk_plugingait/PiG_Motion3_FF_angles.csv",
-                                     "data/btk_plugingait/PiG_Motion-FlatFoot-Full_angles.csv"};
+  std::string params = "preset:clme/vallery2009_level";
+  std::vector<std::string> trials = {"data:btk_plugingait/PiG_Motion3_FF_angles.csv",
+                                     "data:btk_plugingait/PiG_Motion-FlatFoot-Full_angles.csv"};
   std::string out = "demo_out";
   std::string scenario = "steady";
   std::string fault = "missed_heel_strike@8.5-9.6";
@@ -42,6 +42,7 @@ struct DemoOptions {
   bool json = false;
   bool offline = true;
   bool walker = true;
+  bool force = false;
 };
 
 // ---- 2. offline CLME (the demo before the simulation existed) ----------------------------------
@@ -116,16 +117,19 @@ void run_offline(const DemoOptions& o, const io::LoadedClme<double>& loaded,
 
 /// The demo's report: `tandem report` over every run directory of the demo (gnuplot figures, metrics
 /// side by side, parameter hashes, commands). Returns the path of index.html.
-std::string write_demo_report(const std::vector<std::string>& run_dirs, const std::string& out_dir, bool quiet) {
+std::string write_demo_report(const std::vector<std::string>& run_dirs, const std::string& out_dir, bool quiet,
+                              io::Overwrite ow) {
   std::vector<std::pair<std::string, io::RunRecord>> runs;
   for (const std::string& d : run_dirs) runs.emplace_back(std::filesystem::path(d).filename().string(), io::read_run(d));
+  io::StagedDirectory staged(out_dir, ow, "index.html");
   eval::ReportOptions ro;
-  ro.out_dir = out_dir;
+  ro.out_dir = staged.path();
   ro.command = invocation().empty() ? "tandem demo" : invocation();
   const eval::ReportResult rr = eval::write_report(runs, ro);
+  staged.commit();
   if (!quiet)
     for (const std::string& w : rr.warnings) std::fprintf(stderr, "tandem demo: report: %s\n", w.c_str());
-  return rr.html;
+  return (std::filesystem::path(staged.target()) / "index.html").string();
 }
 
 // ---- 1. the simulation comparison ---------------------------------------------------------------
@@ -156,11 +160,17 @@ constexpr Row kRows[] = {
 int run_demo(const DemoOptions& o) {
   const auto t_start = std::chrono::steady_clock::now();
   namespace fs = std::filesystem;
-  const io::LoadedClme<double> loaded = io::load_clme<double>(resource_path(o.params));
+  // The demo's folder: refused when it exists, unless --force (then each run directory, the report and
+  // the fitted file inside are replaced, each only if tandem wrote it; nothing else is removed).
+  const io::Overwrite ow = o.force ? io::Overwrite::kReplace : io::Overwrite::kRefuse;
+  io::check_output_free(o.out, ow);
+  const std::string params = resolve_input(o.params);
+  const io::LoadedClme<double> loaded = io::load_clme<double>(params);
   std::vector<std::vector<eval::SagittalTrial>> per_file;
-  for (const std::string& rel : o.trials)
-    per_file.push_back({eval::sagittal_trial_from_csv(resource_path(rel), "l"),
-                        eval::sagittal_trial_from_csv(resource_path(rel), "r")});
+  for (const std::string& spec : o.trials) {
+    const std::string path = resolve_input(spec);
+    per_file.push_back({eval::sagittal_trial_from_csv(path, "l"), eval::sagittal_trial_from_csv(path, "r")});
+  }
 
   // CLME for the simulation: fitted on every bundled trial except the first (the scenario's).
   std::vector<eval::SagittalTrial> train;
@@ -172,7 +182,7 @@ int run_demo(const DemoOptions& o) {
   io::ClmeFileMeta meta;
   meta.name = "clme_fitted_btk";
   meta.source = "tandem demo: fitted (BLUE, Eq. 2-6) on the bundled trial(s) other than the scenario's; "
-                "filter, limits and controller from " + o.params;
+                "filter, limits and controller from " + io::absolute_path(params) + " (hash " + loaded.info.hash + ")";
   meta.inputs = loaded.inputs;
   meta.outputs = loaded.outputs;
   io::save_clme(clme_path, fitted, meta);
@@ -181,8 +191,8 @@ int run_demo(const DemoOptions& o) {
     std::string name, params;
   };
   const std::vector<Entry> controllers = {{"clme", clme_path},
-                                          {"mlcm", resource_path(default_params("mlcm"))},
-                                          {"fsm", resource_path(default_params("fsm"))}};
+                                          {"mlcm", resolve_input(default_params("mlcm"))},
+                                          {"fsm", resolve_input(default_params("fsm"))}};
   std::vector<SimJobResult> results, fault_results;
   std::vector<std::string> dirs;
   // The fault run of each controller: level 1 only (the walker has no fault injector), and only when the
@@ -195,7 +205,7 @@ int run_demo(const DemoOptions& o) {
   } else if (with_fault) {
     const sim::FaultSpec f = sim::parse_fault(o.fault);
     const sim::Scenario sc = sim::make_scenario(o.scenario, sim::ScenarioOptions{},
-                                                [](const std::string& p) { return resource_path(p); });
+                                                [](const std::string& p) { return bundled(p); });
     if (f.t0 > sc.t(sc.t.size() - 1)) {
       with_fault = false;
       fault_skipped = "fault runs skipped: '" + o.fault + "' starts after scenario '" + o.scenario + "' ends";
@@ -207,6 +217,7 @@ int run_demo(const DemoOptions& o) {
     job.scenario = o.scenario;
     job.level = o.level;
     job.out = (fs::path(o.out) / ("sim_" + e.name)).string();
+    job.force = o.force;
     results.push_back(run_sim_job(job));
     dirs.push_back(job.out);
     if (with_fault) {
@@ -225,11 +236,12 @@ int run_demo(const DemoOptions& o) {
       job.scenario = "recorded";
       job.level = 2;
       job.out = (fs::path(o.out) / ("walker_" + e.name)).string();
+      job.force = o.force;
       walker_results.push_back(run_sim_job(job));
       dirs.push_back(job.out);
     }
   }
-  const std::string report = write_demo_report(dirs, (fs::path(o.out) / "report").string(), o.json);
+  const std::string report = write_demo_report(dirs, (fs::path(o.out) / "report").string(), o.json, ow);
 
   nlohmann::json out;
   if (!o.json) {
@@ -343,15 +355,18 @@ int run_demo(const DemoOptions& o) {
 const RegisterCommand reg("demo", [](CLI::App& app) -> std::function<int()> {
   auto opts = std::make_shared<DemoOptions>();
   CLI::App* sub = app.add_subcommand("demo", "Run the main job on bundled data (no hardware needed)");
-  sub->add_option("--out", opts->out, "Output folder (run directories, fitted CLME, report.html)")->capture_default_str();
+  sub->add_option("--out", opts->out, "Output folder (run directories, fitted CLME, report.html); refused if it exists, unless --force")
+      ->capture_default_str();
+  sub->add_flag("--force", opts->force, "Replace the outputs of an earlier demo in --out (only what the demo writes)");
   sub->add_option("--scenario", opts->scenario, "Scenario of the comparison (see tandem sim --help)")->capture_default_str();
   sub->add_option("--fault", opts->fault, "Fault of the second run of each controller (empty: none)")->capture_default_str();
   sub->add_option("--level", opts->level, "Simulation level of the comparison (1: knee plant; 2: MuJoCo walker)")
       ->capture_default_str();
   sub->add_flag("!--no-walker", opts->walker, "At level 1, skip the extra level-2 (MuJoCo walker) runs");
-  sub->add_option("--params", opts->params, "CLME preset (filter, limits, controller) for the fit and section 2")
+  sub->add_option("--params", opts->params, "CLME preset (filter, limits, controller) for the fit and section 2 (a file or preset:<name>)")
       ->capture_default_str();
-  sub->add_option("--trial", opts->trials, "Angle CSV trial(s): time_s, hip/knee_flexion_{l,r}_deg (section 2)");
+  sub->add_option("--trial", opts->trials,
+                  "Angle CSV trial(s): time_s, hip/knee_flexion_{l,r}_deg (section 2; files or data:<path>)");
   sub->add_flag("!--no-offline", opts->offline, "Skip section 2 (offline CLME)");
   sub->add_flag("--json", opts->json, "Machine-readable output");
   return [opts] { return run_demo(*opts); };

@@ -15,6 +15,7 @@
 #include <unistd.h>
 
 #include "command.hpp"
+#include "tandem/io/files.hpp"
 #include "tandem/eval/clme_training.hpp"
 #include "tandem/fit/cross_validation.hpp"
 #include "tandem/fit/mlcm_fit.hpp"
@@ -69,8 +70,9 @@ struct MlcmOptions {
   double period = 0;
   bool negate_hip = false, negate_knee = false;
   std::vector<double> hip_range, knee_range;  // deg
-  std::string tmpl = "params/mlcm/lv2024_subject1.json";
+  std::string tmpl = "preset:mlcm/lv2024_subject1";
   std::string output;
+  bool force = false;
   std::string name = "mlcm_fit";
   std::string hip_angle_def;
   int lag_subdivisions = 1;
@@ -89,7 +91,7 @@ std::vector<fit::MlcmGroup> read_groups_from_table(const MlcmOptions& o) {
   else if (o.speed_unit == "km/h")
     c.speed_factor = 1 / 3.6;
   else
-    throw std::invalid_argument("--speed-unit: expected m/s or km/h, got " + o.speed_unit);
+    throw UsageError("--speed-unit: expected m/s or km/h, got " + o.speed_unit);
   c.leg_length = o.leg_length;
   c.period = o.period_col;
   c.period_table = o.period_table;
@@ -99,7 +101,21 @@ std::vector<fit::MlcmGroup> read_groups_from_table(const MlcmOptions& o) {
   c.knee_deg = o.knee_col;
   c.hip_sign = o.negate_hip ? -1 : 1;
   c.knee_sign = o.negate_knee ? -1 : 1;
-  return io::read_mlcm_groups(o.input, c);
+  return io::read_mlcm_groups(resolve_input(o.input), c);
+}
+
+// The output of a fit: never one of its inputs, never an existing file unless --force. Checked before
+// the fit, so that a refused output costs nothing.
+void check_fit_output(const std::string& output, bool force, const std::vector<std::pair<std::string, std::string>>& inputs) {
+  if (output.empty()) return;
+  refuse_output_is_input("--output", output, inputs);
+  io::check_output_free(output, force ? io::Overwrite::kReplace : io::Overwrite::kRefuse);
+}
+
+// "<role> <absolute path> (hash <h>)" for the source field of a fitted file.
+std::string provenance(const std::string& role, const std::string& path) {
+  const io::UsedFile u = io::used_file(role, path);
+  return u.role + " " + u.path + " (hash " + u.hash + ")";
 }
 
 int run_fit_mlcm(const MlcmOptions& o) {
@@ -108,6 +124,17 @@ int run_fit_mlcm(const MlcmOptions& o) {
   std::vector<std::string> fold_keys;  // --cv-by: the fold of each group
   std::vector<std::string> notes;  // strides refused, marker frames trimmed: printed, never dropped silently
   std::string input_desc = o.input;
+  const std::string tmpl = resolve_input(o.tmpl);
+  std::vector<std::string> c3d;
+  for (const std::string& f : o.c3d) c3d.push_back(resolve_input(f));
+  {
+    std::vector<std::pair<std::string, std::string>> inputs{{"--template", tmpl}, {"--input", resolve_input(o.input)}};
+    for (const std::string& f : c3d) inputs.emplace_back("--c3d", f);
+    check_fit_output(o.output, o.force, inputs);
+  }
+  std::string provenance_text = provenance("template", tmpl);
+  if (!o.input.empty()) provenance_text += "; " + provenance("input", resolve_input(o.input));
+  for (const std::string& f : c3d) provenance_text += "; " + provenance("c3d", f);
   if (!o.c3d.empty()) {
     // Whole strides from marker trajectories (io/markers.hpp): one group per stride and side.
     io::MlcmStrideOptions so;
@@ -127,7 +154,7 @@ int run_fit_mlcm(const MlcmOptions& o) {
       ms.pelvis_anterior = {o.pelvis_markers.at(0), o.pelvis_markers.at(1)};
       ms.pelvis_posterior = {o.pelvis_markers.at(2), o.pelvis_markers.at(3)};
     }
-    for (const std::string& file : o.c3d) {
+    for (const std::string& file : c3d) {
       const io::SagittalKinematics k = io::sagittal_from_markers(io::read_c3d(file), ms);
       const double a = k.trial.metadata.at("marker_frames_trimmed_start"), b = k.trial.metadata.at("marker_frames_trimmed_end");
       if (a > 0 || b > 0)
@@ -146,7 +173,6 @@ int run_fit_mlcm(const MlcmOptions& o) {
     groups = read_groups_from_table(o);
   }
 
-  const std::string tmpl = resource_path(o.tmpl);
   const io::LoadedMlcm<double> base = io::load_mlcm<double>(tmpl);
   fit::MlcmRanges ranges{base.params.mapping.hip_min, base.params.mapping.hip_max, base.params.mapping.knee_min,
                          base.params.mapping.knee_max};
@@ -175,7 +201,8 @@ int run_fit_mlcm(const MlcmOptions& o) {
 
   std::string source = "tandem fit mlcm on " + input_desc + " (" + std::to_string(groups.size()) +
                        " groups; lag search at dt/" + std::to_string(o.lag_subdivisions) + "; Eq. 9 " +
-                       (r.lag_fitted ? "fitted" : "from the template") + "); untrained fields from " + o.tmpl;
+                       (r.lag_fitted ? "fitted" : "from the template") + "); untrained fields from the template; files: " +
+                       provenance_text;
   if (!o.output.empty()) io::save_mlcm(o.output, r.mapping, r.lag, tmpl, o.name, source, o.hip_angle_def);
 
   const double r2d = 180.0 / kPi<double>;
@@ -260,11 +287,10 @@ FitAction setup_mlcm(CLI::App& fit) {
   CLI::App* s = fit.add_subcommand(
       "mlcm", "Fit MLCM (Lv et al. 2024, Eq. 1-9): per-group motion lag, Phi, and A0..A2 of Eq. 9, from a long-format "
               "CSV with one gait cycle per group, or from C3D marker trials, one group per stride (docs/training.md)");
-  auto* in = s->add_option("--input", o->input, "Long-format CSV: one row per sample")->check(CLI::ExistingFile);
+  auto* in = s->add_option("--input", o->input, "Long-format CSV: one row per sample (a path or data:<path>)");
   auto* c3 = s->add_option("--c3d", o->c3d,
                            "C3D trial with markers and Foot Strike events, repeatable: one group per whole stride and "
-                           "side, angles from the lateral leg and pelvis markers (docs/training.md)")
-                 ->check(CLI::ExistingFile);
+                           "side, angles from the lateral leg and pelvis markers (docs/training.md)");
   in->excludes(c3);
   s->add_option("--leg-markers", o->leg_markers,
                 "With --c3d: hip (greater trochanter), knee (lateral epicondyle), ankle (lateral malleolus) marker "
@@ -289,12 +315,13 @@ FitAction setup_mlcm(CLI::App& fit) {
   s->add_option("--speed-unit", o->speed_unit, "Unit of --speed-column: m/s or km/h")
       ->check(CLI::IsMember({"m/s", "km/h"}))
       ->capture_default_str();
-  s->add_option("--leg-length", o->leg_length, "Leg length for --froude-column, m")->check(CLI::PositiveNumber);
+  s->add_option("--leg-length", o->leg_length, "Leg length for --froude-column, m")->check(finite_range(0.2, 2, "m"));
   auto* pc = s->add_option("--period-column", o->period_col, "Gait-period column, s");
   auto* pt = s->add_option("--period-table", o->period_table,
                            "Gait periods, s, one per group in ascending order of the group value (comma separated)")
-                 ->delimiter(',');
-  auto* pf = s->add_option("--period", o->period, "One gait period for every group, s")->check(CLI::PositiveNumber);
+                 ->delimiter(',')
+                 ->check(finite_range(0, 10, "s", true));
+  auto* pf = s->add_option("--period", o->period, "One gait period for every group, s")->check(finite_range(0, 10, "s", true));
   pc->excludes(pt)->excludes(pf);
   pt->excludes(pf);
   s->add_option("--phase-column", o->phase_col, "Cycle-phase column, percent 0..100 (uniform; 100 % repeats 0 %)");
@@ -304,13 +331,19 @@ FitAction setup_mlcm(CLI::App& fit) {
   s->add_flag("--negate-knee", o->negate_knee, "Negate the knee column (e.g. OpenSim knee_angle)");
   s->add_option("--hip-range", o->hip_range, "Eq. 2 normalisation range MIN,MAX deg (default: the template's)")
       ->expected(2)
-      ->delimiter(',');
+      ->delimiter(',')
+      ->check(finite_range(-360, 360, "deg"));
   s->add_option("--knee-range", o->knee_range, "Eq. 3 normalisation range MIN,MAX deg (default: the template's)")
       ->expected(2)
-      ->delimiter(',');
-  s->add_option("--template", o->tmpl, "MLCM parameter file giving every untrained field (gains, limits, units)")
+      ->delimiter(',')
+      ->check(finite_range(-360, 360, "deg"));
+  s->add_option("--template", o->tmpl,
+                "MLCM parameter file giving every untrained field (gains, limits, units): a file or preset:<name>")
       ->capture_default_str();
-  s->add_option("--output", o->output, "Parameter file to write (atomically; nothing is written on error)");
+  s->add_option("--output", o->output,
+                "Parameter file to write (atomically; nothing is written on error; refused if it exists, unless "
+                "--force, and if it is one of the inputs)");
+  s->add_flag("--force", o->force, kForceHelp);
   s->add_option("--hip-angle-def", o->hip_angle_def,
                 "What the hip column is: hip_joint (motion capture) or thigh_inclination (thigh IMU, the paper); "
                 "written to the file (required with --output)")
@@ -331,31 +364,31 @@ FitAction setup_mlcm(CLI::App& fit) {
   s->add_flag("--json", o->json, "Machine-readable output");
   return [o, s]() -> int {
     if (!s->parsed()) return -1;
-    if (o->cv_by != "group" && o->c3d.empty()) throw std::invalid_argument("fit mlcm: --cv-by file|subject needs --c3d");
+    if (o->cv_by != "group" && o->c3d.empty()) throw UsageError("fit mlcm: --cv-by file|subject needs --c3d");
     if (o->c3d.empty() && (!o->leg_markers.empty() || !o->side_prefixes.empty() || !o->pelvis_markers.empty()))
-      throw std::invalid_argument("fit mlcm: --leg-markers, --side-prefixes and --pelvis-markers belong to --c3d");
-    if (o->input.empty() == o->c3d.empty()) throw std::invalid_argument("fit mlcm: give --input (a CSV) or --c3d (trials)");
+      throw UsageError("fit mlcm: --leg-markers, --side-prefixes and --pelvis-markers belong to --c3d");
+    if (o->input.empty() == o->c3d.empty()) throw UsageError("fit mlcm: give --input (a CSV) or --c3d (trials)");
     if (!o->c3d.empty()) {
       if (o->hip_angle_def.empty())
-        throw std::invalid_argument("fit mlcm: --c3d needs --hip-angle-def: thigh_inclination or hip_joint (which "
+        throw UsageError("fit mlcm: --c3d needs --hip-angle-def: thigh_inclination or hip_joint (which "
                                     "marker angle is the MLCM hip input)");
       if (!o->group_col.empty() || !o->speed_col.empty() || !o->froude_col.empty() || !o->period_col.empty() ||
           !o->period_table.empty() || o->period > 0 || !o->phase_col.empty() || !o->hip_col.empty() ||
           !o->knee_col.empty() || o->negate_hip || o->negate_knee)
-        throw std::invalid_argument("fit mlcm: the column, period and sign options belong to --input, not --c3d "
+        throw UsageError("fit mlcm: the column, period and sign options belong to --input, not --c3d "
                                     "(speed and period come from the markers and events)");
       return run_fit_mlcm(*o);
     }
     if (o->group_col.empty() || o->phase_col.empty() || o->hip_col.empty() || o->knee_col.empty())
-      throw std::invalid_argument("fit mlcm: --input needs --group-column, --phase-column, --hip-column and --knee-column");
+      throw UsageError("fit mlcm: --input needs --group-column, --phase-column, --hip-column and --knee-column");
     if (o->speed_col.empty() == o->froude_col.empty())
-      throw std::invalid_argument("fit mlcm: give --speed-column or --froude-column");
+      throw UsageError("fit mlcm: give --speed-column or --froude-column");
     if (!o->froude_col.empty() && !(o->leg_length > 0))
-      throw std::invalid_argument("fit mlcm: --froude-column needs --leg-length");
+      throw UsageError("fit mlcm: --froude-column needs --leg-length");
     if (o->period_col.empty() && o->period_table.empty() && !(o->period > 0))
-      throw std::invalid_argument("fit mlcm: give --period-column, --period-table or --period");
+      throw UsageError("fit mlcm: give --period-column, --period-table or --period");
     if (!o->output.empty() && o->hip_angle_def.empty())
-      throw std::invalid_argument("fit mlcm: --output needs --hip-angle-def (hip_joint or thigh_inclination)");
+      throw UsageError("fit mlcm: --output needs --hip-angle-def (hip_joint or thigh_inclination)");
     return run_fit_mlcm(*o);
   };
 }
@@ -366,10 +399,11 @@ struct ClmeOptions {
   std::string manifest;
   std::vector<std::string> trials, subjects, maps;
   std::string side, activity;
-  std::string tmpl = "params/clme/vallery2009_level.json";
+  std::string tmpl = "preset:clme/vallery2009_level";
   double process_noise_deg = 0;  // deg^2/s^3, 0: the template's
   double velocity_cutoff_hz = 0;
   std::string output;
+  bool force = false;
   std::string name = "clme_fit";
   bool no_cv = false;
   bool json = false;
@@ -395,36 +429,45 @@ int run_fit_clme(const ClmeOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   // Which trials: a manifest, or repeated --trial with --subject (one each, or one for all) and --map.
   io::TrialManifest man;
+  const std::string manifest = resolve_input(o.manifest);
   if (!o.manifest.empty()) {
-    man = io::read_trial_manifest(o.manifest);
+    man = io::read_trial_manifest(manifest);
   } else {
     if (o.subjects.size() != 1 && o.subjects.size() != o.trials.size())
-      throw std::invalid_argument("fit clme: give one --subject per --trial (" + std::to_string(o.trials.size()) +
+      throw UsageError("fit clme: give one --subject per --trial (" + std::to_string(o.trials.size()) +
                                   " trials, " + std::to_string(o.subjects.size()) + " subjects), or one for all");
     if (o.maps.size() != 1 && o.maps.size() != o.trials.size())
-      throw std::invalid_argument("fit clme: give one --map for all trials or one per --trial");
+      throw UsageError("fit clme: give one --map for all trials or one per --trial");
     for (std::size_t i = 0; i < o.trials.size(); ++i) {
       io::TrialSpec s;
-      s.file = o.trials[i];
+      s.file = resolve_input(o.trials[i]);
       s.subject = o.subjects[o.subjects.size() == 1 ? 0 : i];
-      if (s.subject.empty()) throw std::invalid_argument("fit clme: --subject: expected a non-empty id");
-      s.map = o.maps[o.maps.size() == 1 ? 0 : i];
+      if (s.subject.empty()) throw UsageError("fit clme: --subject: expected a non-empty id");
+      s.map = resolve_input(o.maps[o.maps.size() == 1 ? 0 : i]);
       s.name = s.file.substr(s.file.find_last_of('/') + 1);
       man.trials.push_back(s);
     }
   }
   const std::string side_name = !o.side.empty() ? o.side : man.prosthetic_side;
   if (side_name.empty())
-    throw std::invalid_argument("fit clme: give --prosthetic-side left|right|both (or \"prosthetic_side\" in the manifest)");
+    throw UsageError("fit clme: give --prosthetic-side left|right|both (or \"prosthetic_side\" in the manifest)");
   const eval::ProstheticSide side = eval::parse_prosthetic_side(side_name);
   const std::string activity = !o.activity.empty() ? o.activity : !man.activity.empty() ? man.activity : "level";
   if (!valid_label(activity))
-    throw std::invalid_argument("fit clme: activity: expected a label such as level, stair_ascent, stair_descent "
+    throw UsageError("fit clme: activity: expected a label such as level, stair_ascent, stair_descent "
                                 "(lower case, digits, _), got \"" + activity + "\"");
-  if (!(o.velocity_cutoff_hz >= 0)) throw std::invalid_argument("fit clme: --velocity-cutoff: expected >= 0 Hz");
-  if (!(o.process_noise_deg >= 0)) throw std::invalid_argument("fit clme: --process-noise: expected a number > 0 (deg^2/s^3)");
+  if (!(o.velocity_cutoff_hz >= 0)) throw UsageError("fit clme: --velocity-cutoff: expected >= 0 Hz");
+  if (!(o.process_noise_deg >= 0)) throw UsageError("fit clme: --process-noise: expected a number > 0 (deg^2/s^3)");
 
-  const std::string tmpl = resource_path(o.tmpl);
+  const std::string tmpl = resolve_input(o.tmpl);
+  {
+    std::vector<std::pair<std::string, std::string>> inputs{{"--template", tmpl}, {"--manifest", manifest}};
+    for (const io::TrialSpec& s : man.trials) {
+      inputs.emplace_back("trial", s.file);
+      inputs.emplace_back("map", s.map);
+    }
+    check_fit_output(o.output, o.force, inputs);
+  }
   const io::LoadedClme<double> base = io::load_clme<double>(tmpl);
 
   std::vector<fit::ClmeTrialData> data;
@@ -451,7 +494,16 @@ int run_fit_clme(const ClmeOptions& o) {
                              ") of subjects " + subjects + "; prosthetic side " + side_name +
                              "; velocities by central differences" +
                              (o.velocity_cutoff_hz > 0 ? " after a " + std::to_string(o.velocity_cutoff_hz) + " Hz low-pass" : "") +
-                             "; untrained fields (q, limits, safe state, controller) from " + o.tmpl;
+                             "; untrained fields (q, limits, safe state, controller) from the template; files: " +
+                             [&] {
+                               std::string p = provenance("template", tmpl);
+                               if (!manifest.empty()) p += "; " + provenance("manifest", manifest);
+                               for (const io::TrialSpec& s : man.trials) {
+                                 p += "; " + provenance("trial", s.file);
+                                 if (s.map.rfind("builtin:", 0) != 0) p += "; " + provenance("map", s.map);
+                               }
+                               return p;
+                             }();
   if (!o.output.empty()) {
     io::ClmeFileMeta meta;
     meta.name = o.name;
@@ -563,24 +615,29 @@ FitAction setup_clme(CLI::App& fit) {
                 "Activity label written to the file: level, stair_ascent, stair_descent, ... (default: the "
                 "manifest's, else level)");
   s->add_option("--template", o->tmpl,
-                "CLME parameter file giving the untrained fields (process noise q, limits, safe state, controller)")
+                "CLME parameter file giving the untrained fields (process noise q, limits, safe state, controller): a "
+                "file or preset:<name>")
       ->capture_default_str();
   s->add_option("--process-noise", o->process_noise_deg,
-                "Kalman process noise q, deg^2/s^3 (default: the template's)");
+                "Kalman process noise q, deg^2/s^3 (default: the template's)")
+      ->check(finite_range(0, 1e12, "deg^2/s^3"));
   s->add_option("--velocity-cutoff", o->velocity_cutoff_hz,
                 "Low-pass (zero-phase Butterworth) before differentiating the angles, Hz (0: plain central "
                 "difference); files' own velocity columns are used as they are")
+      ->check(finite_range(0, 1000, "Hz"))
       ->capture_default_str();
   s->add_option("--output", o->output,
-                "Parameter file to write (validated, re-read by load_clme, then renamed into place; nothing on error)");
+                "Parameter file to write (validated, re-read by load_clme, then renamed into place; nothing on error; "
+                "refused if it exists, unless --force, and if it is one of the inputs)");
+  s->add_flag("--force", o->force, kForceHelp);
   s->add_option("--name", o->name, "\"name\" of the written parameter file")->capture_default_str();
   s->add_flag("--no-cv", o->no_cv, "Skip leave-one-subject-out (done by default with >= 2 subjects)");
   s->add_flag("--json", o->json, "Machine-readable output");
   return [o, s]() -> int {
     if (!s->parsed()) return -1;
-    if (o->manifest.empty() && o->trials.empty()) throw std::invalid_argument("fit clme: give --manifest or --trial");
+    if (o->manifest.empty() && o->trials.empty()) throw UsageError("fit clme: give --manifest or --trial");
     if (!o->manifest.empty() && (!o->subjects.empty() || !o->maps.empty()))
-      throw std::invalid_argument("fit clme: --subject and --map go with --trial; a manifest names them per trial");
+      throw UsageError("fit clme: --subject and --map go with --trial; a manifest names them per trial");
     return run_fit_clme(*o);
   };
 }

@@ -19,18 +19,24 @@ struct ReplayOptions {
   std::string scalar = "double";
   double velocity_cutoff = 0, synth_load = 700, reference_speed = std::nan("");
   bool json = false;
+  bool force = false;
 };
 
 template <typename S>
 io::RunRecord run(const ReplayOptions& o) {
-  const std::string params = resource_path(o.params);
-  eval::ReplayController<S> rc = eval::load_replay_controller<S>(params, o.controller);
+  const std::string params = resolve_input(o.params);
   eval::ReplayTrialOptions to;
-  to.trial = resource_path(o.trial);
-  to.map = o.map;
-  to.events = o.events;
-  to.grf = o.grf;
-  to.grf_map = o.grf_map;
+  to.trial = resolve_input(o.trial);
+  to.map = resolve_input(o.map);
+  to.events = resolve_input(o.events);
+  to.grf = resolve_input(o.grf);
+  to.grf_map = resolve_input(o.grf_map);
+  refuse_output_is_input("--out", o.out,
+                         {{"--params", params}, {"--trial", to.trial}, {"--map", to.map}, {"--events", to.events},
+                          {"--grf", to.grf}, {"--grf-map", to.grf_map}});
+  const io::Overwrite ow = o.force ? io::Overwrite::kReplace : io::Overwrite::kRefuse;
+  io::check_output_free(o.out, ow);  // before the work
+  eval::ReplayController<S> rc = eval::load_replay_controller<S>(params, o.controller);
   to.sound_side = (o.sound_side == "l" || o.sound_side == "L") ? 'L' : 'R';
   to.hip_angle_def = rc.info.hip_angle_def;
   to.velocity_cutoff_hz = o.velocity_cutoff;
@@ -38,7 +44,7 @@ io::RunRecord run(const ReplayOptions& o) {
   to.reference_speed = o.reference_speed;
   const eval::ReplayInputs in = eval::load_replay_trial(to);
   eval::ReplayMeta meta;
-  meta.params_path = o.params;
+  meta.params_path = io::absolute_path(params);
   meta.params_name = rc.info.name;
   meta.params_hash = rc.info.hash;
   meta.command = invocation();
@@ -46,7 +52,9 @@ io::RunRecord run(const ReplayOptions& o) {
   if (rc.info.method == "clme" && rc.info.hip_angle_def != io::HipAngleDef::kHipJoint)
     meta.notes.push_back("CLME parameters expect a thigh inclination; the replay feeds the sound-side hip joint angle");
   io::RunRecord r = eval::replay(*rc.controller, in, meta);
-  io::write_run(o.out, r);
+  r.files.push_back(io::used_file("params", params));
+  for (const auto& [role, path] : in.files) r.files.push_back(io::used_file(role, path));
+  io::write_run(o.out, r, ow);
   return r;
 }
 
@@ -58,6 +66,7 @@ int replay_cmd(const ReplayOptions& o) {
     j["controller"] = r.controller;
     j["params"] = {{"path", r.params_path}, {"name", r.params_name}, {"hash", r.params_hash}};
     j["input"] = r.input;
+    for (const auto& u : r.files) j["files"].push_back({{"role", u.role}, {"path", u.path}, {"hash", u.hash}});
     j["rows"] = r.series.rows();
     nlohmann::json m = nlohmann::json::object();
     for (const auto& [k, v] : r.metrics) m[k] = std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
@@ -79,8 +88,10 @@ const RegisterCommand reg("replay", [](CLI::App& app) -> std::function<int()> {
   CLI::App* s = app.add_subcommand("replay", "Replay a controller over a recorded trial (open loop) and write a run directory");
   s->add_option("--controller", o->controller, "clme, mlcm or fsm (default: the params file's \"method\")")
       ->check(CLI::IsMember({"clme", "mlcm", "fsm"}));
-  s->add_option("--params", o->params, "Controller parameter file")->required();
-  s->add_option("--trial", o->trial, "Recorded trial: angle CSV, OpenSim IK .mot/.sto, or Plug-in-Gait C3D")->required();
+  s->add_option("--params", o->params, "Controller parameter file, or preset:<method>/<name> (bundled)")->required();
+  s->add_option("--trial", o->trial,
+                "Recorded trial: angle CSV, OpenSim IK .mot/.sto, or Plug-in-Gait C3D (data:<path> for bundled data)")
+      ->required();
   s->add_option("--map", o->map, "Column map (JSON) of the trial (default: per format, docs/replay.md)");
   s->add_option("--events", o->events, "Gait events: CSV (time_s,side,event) or C3D (default: found beside the trial)");
   s->add_option("--grf", o->grf, "Vertical GRF (.mot); default <id>_grf.mot beside <id>_ik.mot");
@@ -92,11 +103,15 @@ const RegisterCommand reg("replay", [](CLI::App& app) -> std::function<int()> {
       ->check(CLI::IsMember({"double", "float"}))
       ->capture_default_str();
   s->add_option("--velocity-cutoff", o->velocity_cutoff, "Low-pass (Hz) before differentiating angles (0: none)")
+      ->check(finite_range(0, 1000, "Hz"))
       ->capture_default_str();
   s->add_option("--synth-load", o->synth_load, "Stance load (N) of a load signal synthesised from events")
+      ->check(finite_range(0, 1e4, "N", true))
       ->capture_default_str();
-  s->add_option("--reference-speed", o->reference_speed, "Walking speed of the trial (m/s), e.g. a treadmill's");
-  s->add_option("--out", o->out, "Run directory to write")->required();
+  s->add_option("--reference-speed", o->reference_speed, "Walking speed of the trial (m/s), e.g. a treadmill's")
+      ->check(finite_range(0, 5, "m/s", true));
+  s->add_option("--out", o->out, "Run directory to write (refused if it exists, unless --force)")->required();
+  s->add_flag("--force", o->force, kForceHelp);
   s->add_flag("--json", o->json, "Machine-readable summary on stdout");
   return [o] { return replay_cmd(*o); };
 });

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
+#include "tandem/io/files.hpp"
 #include "tandem/core/supervisor.hpp"
 #include "tandem/runtime/runner.hpp"
 
@@ -19,7 +20,7 @@ extern "C" void on_signal(int) { g_stop.store(true, std::memory_order_relaxed); 
 
 struct RunOptions {
   runtime::RunConfig cfg;
-  std::string trial = "data/btk_plugingait/PiG_Motion3_FF_angles.csv";
+  std::string trial = "data:btk_plugingait/PiG_Motion3_FF_angles.csv";
   bool json = false;
   bool no_rt = false;
   bool rate_given = false, duration_given = false;
@@ -42,9 +43,22 @@ nlohmann::json timing_json(const runtime::TimingStats& s) {
 
 int run_cmd(RunOptions& o) {
   runtime::RunConfig cfg = o.cfg;
-  cfg.params = resource_path(cfg.params);
-  cfg.trial_csv = resource_path(o.trial);
+  cfg.params = resolve_input(cfg.params);
+  cfg.supervisor = resolve_input(cfg.supervisor);
+  cfg.input_log = resolve_input(cfg.input_log);
+  cfg.trial_csv = resolve_input(o.trial);
   cfg.realtime = !o.no_rt;
+  if (!cfg.log_path.empty()) {
+    refuse_output_is_input("--log", cfg.log_path,
+                           {{"--input", cfg.input_log}, {"--params", cfg.params}, {"--supervisor", cfg.supervisor},
+                            {"--trial", cfg.trial_csv}});
+    io::check_output_free(cfg.log_path, cfg.replace_log ? io::Overwrite::kReplace : io::Overwrite::kRefuse);
+  }
+  // every file the run reads, with its hash (the log header holds the parameter file's only)
+  std::vector<io::UsedFile> files{io::used_file("params", cfg.params)};
+  if (!cfg.supervisor.empty()) files.push_back(io::used_file("supervisor", cfg.supervisor));
+  if (cfg.backend == "replay" && !cfg.input_log.empty()) files.push_back(io::used_file("input", cfg.input_log));
+  if (cfg.backend == "sim") files.push_back(io::used_file("trial", cfg.trial_csv));
   if (cfg.backend == "replay") {
     if (!o.rate_given) cfg.rate_hz = 0;         // the log's rate
     if (!o.duration_given) cfg.duration_s = -1;  // the whole log
@@ -62,7 +76,8 @@ int run_cmd(RunOptions& o) {
     nlohmann::json j;
     j["controller"] = s.controller;
     j["backend"] = s.backend;
-    j["params"] = {{"path", o.cfg.params}, {"hash", s.params_hash}};
+    j["params"] = {{"path", io::absolute_path(cfg.params)}, {"hash", s.params_hash}};
+    for (const auto& u : files) j["files"].push_back({{"role", u.role}, {"path", u.path}, {"hash", u.hash}});
     j["rate_hz"] = s.rate_hz;
     j["virtual_clock"] = cfg.virtual_clock;
     j["steps"] = s.ticks;
@@ -91,6 +106,7 @@ int run_cmd(RunOptions& o) {
       for (const std::string& x : s.loop.applied) a += (a.empty() ? "" : ", ") + x;
       std::printf("real-time set-up: %s\n", a.empty() ? "none (normal scheduler)" : a.c_str());
     }
+    for (const auto& u : files) std::printf("file: %s %s (hash %s)\n", u.role.c_str(), u.path.c_str(), u.hash.c_str());
     std::printf("%s", runtime::format_timing(s.loop.timing).c_str());
     std::printf("faults: %llu of %llu steps faulty", static_cast<unsigned long long>(s.counters.faulty_steps),
                 static_cast<unsigned long long>(s.counters.steps));
@@ -105,35 +121,42 @@ int run_cmd(RunOptions& o) {
       std::printf("replay: %zu logged samples, %llu torques differ from the log (first at %lld)\n", s.replay_samples,
                   static_cast<unsigned long long>(s.replay_mismatches), static_cast<long long>(s.replay_first_mismatch));
   }
-  if (s.log_dropped > 0) {
-    std::fprintf(stderr, "tandem run: error: %llu log records were dropped (queue full)\n",
-                 static_cast<unsigned long long>(s.log_dropped));
-    return 3;
-  }
-  if (cfg.backend == "replay" && s.replay_mismatches > 0) return 4;
+  if (s.log_dropped > 0)
+    throw std::runtime_error(cfg.log_path + ": " + std::to_string(s.log_dropped) +
+                             " log records were dropped (the writer's queue was full): the log is incomplete");
+  if (cfg.backend == "replay" && s.replay_mismatches > 0)
+    throw std::runtime_error(cfg.input_log + ": the replay differs from the log in " + std::to_string(s.replay_mismatches) +
+                             " torques (first at sample " + std::to_string(s.replay_first_mismatch) +
+                             "): another controller, parameter file or build");
   return 0;
 }
 
 const RegisterCommand reg("run", [](CLI::App& app) -> std::function<int()> {
   auto o = std::make_shared<RunOptions>();
   CLI::App* sub = app.add_subcommand("run", "Run a controller (behind the supervisor) on a backend at a fixed rate");
-  sub->add_option("--params", o->cfg.params, "Controller parameter file")->required();
-  sub->add_option("--supervisor", o->cfg.supervisor, "Supervisor file (default: the params file's block, else defaults)");
+  sub->add_option("--params", o->cfg.params, "Controller parameter file, or preset:<method>/<name> (bundled)")->required();
+  sub->add_option("--supervisor", o->cfg.supervisor,
+                  "Supervisor file or preset:supervisor/<name> (default: the params file's block, else defaults)");
   sub->add_option("--backend", o->cfg.backend, "sim (level-1 knee plant) or replay")
       ->check(CLI::IsMember({"sim", "replay"}))
       ->capture_default_str();
   sub->add_option("--input", o->cfg.input_log, "Replay backend: the log to feed");
-  sub->add_option("--trial", o->trial, "Sim backend: recorded trial (angle CSV)")->capture_default_str();
+  sub->add_option("--trial", o->trial, "Sim backend: recorded trial (angle CSV; data:<path> for bundled data)")
+      ->capture_default_str();
   sub->add_option_function<double>("--rate", [o](double v) { o->cfg.rate_hz = v; o->rate_given = true; },
                                    "Control rate, Hz (default 1000; replay: the log's)");
   sub->add_option_function<double>("--duration", [o](double v) { o->cfg.duration_s = v; o->duration_given = true; },
-                                   "Run time, s (default 10; replay: the whole log)");
-  sub->add_option("--slow-rate", o->cfg.slow_rate_hz, "Rate of the slow task (fault-log drain), Hz")->capture_default_str();
+                                   "Run time, s (default 10; replay: the whole log)")
+      ->check(finite_range(0, 1e6, "s", true));
+  sub->add_option("--slow-rate", o->cfg.slow_rate_hz, "Rate of the slow task (fault-log drain), Hz")
+      ->check(finite_range(0.1, 1e4, "Hz"))
+      ->capture_default_str();
   sub->add_flag("--virtual-clock", o->cfg.virtual_clock, "As fast as possible, deterministic (no sleeping)");
   sub->add_flag("--no-rt", o->no_rt, "Do not try SCHED_FIFO / mlockall");
   sub->add_option("--priority", o->cfg.rt.priority, "SCHED_FIFO priority")->capture_default_str();
   sub->add_option("--cpu", o->cfg.rt.cpu, "Pin the loop to this CPU (-1: no)")->capture_default_str();
-  sub->add_option("--log", o->cfg.log_path, "Write the binary log here");
+  sub->add_option("--log", o->cfg.log_path, "Write the binary log here (refused if it exists, unless --force)");
+  sub->add_flag("--force", o->cfg.replace_log, kForceHelp);
   sub->add_flag("--json", o->json, "Machine-readable output");
   return [o] { return run_cmd(*o); };
 });

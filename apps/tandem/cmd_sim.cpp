@@ -40,10 +40,10 @@ const RegisterCommand reg("sim", [](CLI::App& app) -> std::function<int()> {
   CLI::App* sub = app.add_subcommand("sim", "Closed-loop simulation of one controller on a scenario (level 1: knee plant)");
   sub->add_option("--controller", o->job.controller, "clme | mlcm | fsm (default: the --params file's method)")
       ->check(CLI::IsMember({"clme", "mlcm", "fsm"}));
-  sub->add_option("--params", o->job.params, "Controller parameter file (default: the controller's preset)")
-      ->check(CLI::ExistingFile);
-  sub->add_option("--supervisor", o->job.supervisor, "Supervisor parameter file (default: the params file's block or defaults)")
-      ->check(CLI::ExistingFile);
+  sub->add_option("--params", o->job.params,
+                  "Controller parameter file, or preset:<method>/<name> (default: the controller's preset)");
+  sub->add_option("--supervisor", o->job.supervisor,
+                  "Supervisor parameter file, or preset:supervisor/<name> (default: the params file's block or defaults)");
   sub->add_option("--scenario", o->job.scenario, scen_help)->capture_default_str();
   sub->add_option("--fault", o->job.faults,
                   "Fault KIND[:CHANNEL]@T0-T1[=VALUE], repeatable; kinds dropout, missing, nan, stuck, bias, delay, "
@@ -51,9 +51,14 @@ const RegisterCommand reg("sim", [](CLI::App& app) -> std::function<int()> {
   sub->add_option("--level", o->job.level, "1: knee on a prescribed thigh; 2: MuJoCo planar walker")
       ->capture_default_str();
   sub->add_option("--seed", o->job.seed, "Seed of the sensor noise")->capture_default_str();
-  sub->add_option("--rate", o->job.rate_hz, "Control rate, Hz (default: the controller's own)");
-  sub->add_option("--body-mass", o->job.body_mass, "Body mass for the synthesised loads, kg")->capture_default_str();
-  sub->add_option("--out", o->job.out, "Run directory to write (run.json + timeseries.csv)")->required();
+  sub->add_option("--rate", o->job.rate_hz, "Control rate, Hz (default: the controller's own)")
+      ->check(finite_range(10, 20000, "Hz"));
+  sub->add_option("--body-mass", o->job.body_mass, "Body mass for the synthesised loads, kg")
+      ->check(finite_range(20, 300, "kg"))
+      ->capture_default_str();
+  sub->add_option("--out", o->job.out, "Run directory to write (run.json + timeseries.csv); refused if it exists, unless --force")
+      ->required();
+  sub->add_flag("--force", o->job.force, kForceHelp);
   sub->add_flag("--json", o->json, "Print the metrics as JSON");
   sub->add_flag("--no-progress", o->no_progress, "No progress bar on stderr");
   return [o] {
@@ -63,7 +68,10 @@ const RegisterCommand reg("sim", [](CLI::App& app) -> std::function<int()> {
       std::printf("%s\n", r.to_json().dump(2).c_str());
     else
       print_text(r);
-    return r.metrics.finite ? 0 : 2;
+    if (!r.metrics.finite)
+      throw std::runtime_error("the simulation became non-finite (see " + r.dir + "/timeseries.csv): the controller "
+                               "or the plant diverged on this input");
+    return 0;
   };
 });
 

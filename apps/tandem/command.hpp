@@ -3,6 +3,7 @@
 
 #include <CLI/CLI.hpp>
 #include <functional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -22,9 +23,43 @@ struct RegisterCommand {
   RegisterCommand(const std::string& name, CommandSetup setup) { CommandRegistry::entries().emplace_back(name, std::move(setup)); }
 };
 
-/// The repository's data and params folders: the source tree when run from a build, else the
-/// install's share/tandem.
-std::string resource_path(const std::string& relative);
+/// A usage error: the command line itself is wrong (an unknown or missing option, a value outside
+/// its range, options that exclude each other, an output that is also an input). Exit code 2; every
+/// other failure (a file that cannot be read or is malformed, an output that exists, a failed run)
+/// exits with 1. Both print one line on stderr.
+class UsageError : public std::invalid_argument {
+ public:
+  explicit UsageError(const std::string& msg) : std::invalid_argument(msg) {}
+};
+
+// ---- files named on the command line (docs/parameter_files.md, "Naming files") ----------------
+
+/// The folder that holds the bundled presets (params/) and data (data/): --data-dir when given,
+/// else the build's source tree when this program runs from its build folder, else the install's
+/// share/tandem. The one place that knows where bundled files live.
+std::string data_root();
+/// Sets the --data-dir override ("" clears it).
+void set_data_dir(const std::string& dir);
+
+/// A file argument as the user wrote it, resolved: "preset:<method>/<name>" is the bundled
+/// parameter file <root>/params/<method>/<name>.json, "data:<path>" the bundled data file
+/// <root>/data/<path>; anything else is a path as given (a relative path is relative to the current
+/// directory, always). An unknown preset is a UsageError listing the presets. "" stays "".
+std::string resolve_input(const std::string& spec);
+
+/// The bundled file `relative` ("params/...", "data/...") under data_root(), for built-in defaults.
+std::string bundled(const std::string& relative);
+
+/// Option validators that accept only finite numbers inside a range (CLI::Range lets NaN through).
+CLI::Validator finite_range(double lo, double hi, const std::string& unit, bool lo_open = false);
+
+/// The shared --force flag text.
+inline constexpr const char* kForceHelp = "Replace existing outputs (only ones tandem wrote: run directories, reports, files)";
+
+/// Refuses (UsageError) an output path that names the same file as one of the inputs, with their
+/// roles for the message ("--log and --input are the same file ...").
+void refuse_output_is_input(const std::string& out_option, const std::string& out,
+                            const std::vector<std::pair<std::string, std::string>>& option_and_input);
 
 /// The command line this process was started with, shell-quoted (for run records and reports).
 const std::string& invocation();

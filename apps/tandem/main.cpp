@@ -1,4 +1,9 @@
 // The tandem command-line program: `tandem <subcommand> --help`.
+//
+// Exit codes: 0 success, 1 runtime error (a file missing, unreadable or malformed, an output that
+// exists, a failed run), 2 usage error (the command line itself is wrong). Every failure prints
+// exactly one line on stderr, "tandem: error: ..." or "tandem: usage error: ...", naming the file
+// or option and the problem.
 #include <algorithm>
 #include <cstdio>
 #include <exception>
@@ -12,16 +17,17 @@ namespace tandem::app {
 
 namespace {
 std::string g_invocation;
+
+/// A message on one line (a file's bytes or a library's text may hold line breaks).
+std::string one_line(std::string s) {
+  for (char& c : s)
+    if (c == '\n' || c == '\r') c = ' ';
+  while (!s.empty() && s.back() == ' ') s.pop_back();
+  return s;
 }
+}  // namespace
 
 const std::string& invocation() { return g_invocation; }
-
-std::string resource_path(const std::string& relative) {
-  namespace fs = std::filesystem;
-  const fs::path src = fs::path(TANDEM_SOURCE_DIR) / relative;
-  if (fs::exists(src)) return src.string();
-  return relative;
-}
 
 }  // namespace tandem::app
 
@@ -30,7 +36,12 @@ int main(int argc, char** argv) {
   g_invocation = tandem::io::command_line(argc, argv);
   CLI::App app{"tandem: coordination-based control of powered knee prostheses (CLME, MLCM, FSM)"};
   app.require_subcommand(1);
+  app.fallthrough();  // --data-dir also after the subcommand
   app.set_version_flag("--version", "tandem 0.1.0");
+  std::string data_dir;
+  app.add_option("--data-dir", data_dir,
+                 "Folder holding the bundled presets (params/) and data (data/) that preset: and data: names refer "
+                 "to (default: the source tree of this build, or the install's share/tandem)");
   auto& entries = CommandRegistry::entries();
   std::sort(entries.begin(), entries.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
   std::map<std::string, std::function<int()>> actions;
@@ -42,13 +53,25 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
+    std::string sub;
+    for (auto& [name, s] : subs)
+      if (s->parsed()) sub = " " + name;
+    std::fprintf(stderr, "tandem: usage error: %s (see tandem%s --help)\n", one_line(e.what()).c_str(), sub.c_str());
+    return 2;
   }
   try {
+    set_data_dir(data_dir);
     for (auto& [name, sub] : subs)
-      if (sub->parsed()) return actions[name]();
+      if (sub->parsed()) {
+        const int rc = actions[name]();
+        return rc == 0 ? 0 : 1;
+      }
+  } catch (const UsageError& e) {
+    std::fprintf(stderr, "tandem: usage error: %s\n", one_line(e.what()).c_str());
+    return 2;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "tandem: error: %s\n", e.what());
+    std::fprintf(stderr, "tandem: error: %s\n", one_line(e.what()).c_str());
     return 1;
   }
   return 0;

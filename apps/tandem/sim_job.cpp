@@ -52,12 +52,23 @@ std::string stack_note(const std::string& controller, double rate_hz, double tra
          std::to_string(seed);
 }
 
+// Every file a simulation read, with its hash, for the run record.
+std::vector<io::UsedFile> used_files(const std::string& params, const std::string& supervisor,
+                                     const std::vector<std::string>& inputs) {
+  std::vector<io::UsedFile> u{io::used_file("params", params)};
+  if (!supervisor.empty()) u.push_back(io::used_file("supervisor", supervisor));
+  for (const std::string& f : inputs) u.push_back(io::used_file("scenario", f));
+  return u;
+}
+
 io::RunRecord make_record(const SimJob& job, const runtime::ControllerStack& st, const sim::Scenario& sc,
-                          const sim::SimTrace& r, const SimJobResult& res, const std::string& params_path) {
+                          const sim::SimTrace& r, const SimJobResult& res, const std::string& params_path,
+                          const std::string& supervisor) {
   io::RunRecord rec;
   rec.kind = "sim";
   rec.controller = st.primary->name();
-  rec.params_path = params_path;
+  rec.params_path = io::absolute_path(params_path);
+  rec.files = used_files(params_path, supervisor, sc.files);
   rec.params_name = st.info.name;
   rec.params_hash = st.info.hash;
   rec.input = sc.name;
@@ -115,10 +126,10 @@ io::RunRecord make_record(const SimJob& job, const runtime::ControllerStack& st,
 }  // namespace
 
 std::string default_params(const std::string& controller) {
-  if (controller == "clme") return "params/clme/vallery2009_level.json";
-  if (controller == "mlcm") return "params/mlcm/lv2024_subject1.json";
-  if (controller == "fsm") return "params/fsm/default_knee.json";
-  throw std::invalid_argument("unknown controller '" + controller + "' (expected clme, mlcm or fsm)");
+  if (controller == "clme") return "preset:clme/vallery2009_level";
+  if (controller == "mlcm") return "preset:mlcm/lv2024_subject1";
+  if (controller == "fsm") return "preset:fsm/default_knee";
+  throw UsageError("unknown controller '" + controller + "' (expected clme, mlcm or fsm)");
 }
 
 nlohmann::json SimJobResult::to_json() const {
@@ -177,30 +188,30 @@ class PoweredOnStack final : public Controller<double> {
 
 // Level 2: the MuJoCo planar walker follows a recorded trial (both legs); the prosthetic knee is the
 // controller stack's. Faults are injected by the level-1 runner only.
-SimJobResult run_walker_job(const SimJob& job, const std::string& params, double rate) {
+SimJobResult run_walker_job(const SimJob& job, const std::string& params, const std::string& supervisor, double rate) {
   if (!job.faults.empty())
-    throw std::invalid_argument("--fault is supported at --level 1 only (the walker has no fault injector yet)");
+    throw UsageError("--fault is supported at --level 1 only (the walker has no fault injector yet)");
   // The bundled trial is read from its C3D (the angle CSV beside it is the same trial without the
   // ankles): the feet then follow the recorded ankle motion (toe clearance, push-off).
   std::string trial_file;
   if (job.scenario == "recorded" || job.scenario == "steady")
-    trial_file = resource_path("data/btk_plugingait/PiG_Motion3_FF.c3d");
+    trial_file = bundled("data/btk_plugingait/PiG_Motion3_FF.c3d");
   else if (std::filesystem::path(job.scenario).extension() == ".csv" ||
            std::filesystem::path(job.scenario).extension() == ".c3d")
-    trial_file = job.scenario;
+    trial_file = resolve_input(job.scenario);
   else
-    throw std::invalid_argument("--level 2 follows a recorded trial of both legs: --scenario recorded (or steady, "
+    throw UsageError("--level 2 follows a recorded trial of both legs: --scenario recorded (or steady, "
                                 "the same), an angle CSV (ankles held neutral) or a Plug-in-Gait C3D, got '" +
                                 job.scenario + "'");
   const double phys_dt = 0.001;
   const double every = 1.0 / (rate * phys_dt);
   if (std::abs(every - std::round(every)) > 1e-9 || every < 1)
-    throw std::invalid_argument("--level 2: the control period must be a multiple of the 1 ms physics step, rate " +
+    throw UsageError("--level 2: the control period must be a multiple of the 1 ms physics step, rate " +
                                 std::to_string(rate) + " Hz");
   const sim::WalkerTrial trial = std::filesystem::path(trial_file).extension() == ".c3d"
                                      ? sim::walker_trial_from_c3d(trial_file, "r")
                                      : sim::walker_trial_from_angles_csv(trial_file, "r");
-  auto stack = runtime::make_controller_stack(params, rate, job.supervisor);
+  auto stack = runtime::make_controller_stack(params, rate, supervisor);
   sim::WalkerConfig cfg;
   cfg.actuator = sim::actuator_preset(stack->transmission_ratio);
   cfg.sensors.seed = job.seed;
@@ -260,10 +271,11 @@ SimJobResult run_walker_job(const SimJob& job, const std::string& params, double
   io::RunRecord rec;
   rec.kind = "sim";
   rec.controller = res.controller;
-  rec.params_path = params;
+  rec.params_path = io::absolute_path(params);
   rec.params_name = stack->info.name;
   rec.params_hash = stack->info.hash;
   rec.input = trial_file;
+  rec.files = used_files(params, supervisor, {trial_file});
   rec.command = invocation().empty() ? "tandem sim --level 2" : invocation();
   rec.notes.push_back(std::string("level 2: MuJoCo planar walker following the recorded trial, prosthetic side right "
                                   "(docs/simulation.md, Level 2); ") +
@@ -292,47 +304,67 @@ SimJobResult run_walker_job(const SimJob& job, const std::string& params, double
                           r.toe_height[0](k), r.pelvis_z(k), r.support_fz(k), r.support_my(k)};
     for (Eigen::Index c = 0; c < rec.series.cols(); ++c) rec.series(k, c) = row[c];
   }
-  io::write_run(job.out, rec);
+  io::write_run(job.out, rec, job.force ? io::Overwrite::kReplace : io::Overwrite::kRefuse);
   return res;
 }
 }  // namespace
 #endif
 
 SimJobResult run_sim_job(const SimJob& job) {
-  if (job.level != 1 && job.level != 2) throw std::invalid_argument("--level must be 1 or 2, got " + std::to_string(job.level));
+  if (job.level != 1 && job.level != 2) throw UsageError("--level must be 1 or 2, got " + std::to_string(job.level));
   if (job.level == 2 && !level2_available())
-    throw std::invalid_argument("--level 2 (MuJoCo planar walker) is not built into this tandem: MuJoCo was not found "
-                                "at configure time (Debian: libmujoco-dev libqhull-dev libgl-dev)");
-  if (job.out.empty()) throw std::invalid_argument("no output directory (--out DIR)");
-  if (!(std::isfinite(job.body_mass) && job.body_mass > 0)) throw std::invalid_argument("--body-mass must be > 0 kg");
+    throw UsageError("--level 2 (MuJoCo planar walker) is not built into this tandem: MuJoCo was not found "
+                     "at configure time (Debian: libmujoco-dev libqhull-dev libgl-dev)");
+  if (job.out.empty()) throw UsageError("no output directory (--out DIR)");
+  if (!(std::isfinite(job.body_mass) && job.body_mass >= 20 && job.body_mass <= 300))
+    throw UsageError("--body-mass: expected a number in [20, 300] kg, got " + std::to_string(job.body_mass));
+  if (job.rate_hz != 0 && !(std::isfinite(job.rate_hz) && job.rate_hz >= 10 && job.rate_hz <= 20000))
+    throw UsageError("--rate: expected a number in [10, 20000] Hz, got " + std::to_string(job.rate_hz));
 
-  std::string params = job.params;
+  std::string params = resolve_input(job.params);
   if (params.empty()) {
-    if (job.controller.empty()) throw std::invalid_argument("give --controller or --params");
-    params = resource_path(default_params(job.controller));
+    if (job.controller.empty()) throw UsageError("give --controller or --params");
+    params = resolve_input(default_params(job.controller));
   }
+  const std::string supervisor = resolve_input(job.supervisor);
+  const io::Overwrite ow = job.force ? io::Overwrite::kReplace : io::Overwrite::kRefuse;
+  refuse_output_is_input("--out", job.out, {{"--params", params}, {"--supervisor", supervisor}});
+  io::check_output_free(job.out, ow);  // before the work
   const io::ParamInfo info = io::read_param_info(params);
   if (!job.controller.empty() && job.controller != info.method)
-    throw std::invalid_argument("--controller " + job.controller + " but " + params + " is a '" + info.method +
-                                "' parameter file");
+    throw UsageError("--controller " + job.controller + " but " + params + " is a '" + info.method +
+                     "' parameter file");
   std::vector<sim::FaultSpec> faults;
-  for (const std::string& f : job.faults) faults.push_back(sim::parse_fault(f));
-  const double rate = job.rate_hz > 0 ? job.rate_hz : default_rate(info.method, params);
+  for (const std::string& f : job.faults) {
+    try {
+      faults.push_back(sim::parse_fault(f));
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(std::string("--fault: ") + e.what());
+    }
+  }
+  const double rate = job.rate_hz != 0 ? job.rate_hz : default_rate(info.method, params);
   if (!(std::isfinite(rate) && rate >= 10 && rate <= 20000))
-    throw std::invalid_argument("control rate must be in 10..20000 Hz, got " + std::to_string(rate));
+    throw std::invalid_argument(params + ": control rate must be in 10..20000 Hz, got " + std::to_string(rate));
 #ifdef TANDEM_HAVE_MUJOCO
-  if (job.level == 2) return run_walker_job(job, params, rate);
+  if (job.level == 2) return run_walker_job(job, params, supervisor, rate);
 #endif
 
   sim::ScenarioOptions so;
   so.body_mass = job.body_mass;
-  const sim::Scenario sc = sim::make_scenario(job.scenario, so, [](const std::string& p) { return resource_path(p); });
+  bool known_scenario = std::filesystem::path(job.scenario).extension() == ".csv";
+  for (const auto& [k, d] : sim::scenario_names()) known_scenario = known_scenario || k == job.scenario;
+  if (!known_scenario) {
+    std::string known;
+    for (const auto& [k, d] : sim::scenario_names()) known += (known.empty() ? "" : ", ") + k;
+    throw UsageError("--scenario: unknown scenario '" + job.scenario + "' (expected one of: " + known + ")");
+  }
+  const sim::Scenario sc = sim::make_scenario(resolve_input(job.scenario), so, [](const std::string& p) { return bundled(p); });
   for (const sim::FaultSpec& f : faults)
     if (f.t0 > sc.t(sc.t.size() - 1))
-      throw std::invalid_argument("fault '" + f.text + "' starts after the scenario ends (" +
+      throw UsageError("--fault '" + f.text + "' starts after the scenario ends (" +
                                   std::to_string(sc.t(sc.t.size() - 1)).substr(0, 6) + " s)");
 
-  auto stack = runtime::make_controller_stack(params, rate, job.supervisor);
+  auto stack = runtime::make_controller_stack(params, rate, supervisor);
   sim::SimConfig cfg;
   cfg.actuator = sim::actuator_preset(stack->transmission_ratio);
   cfg.sensors.seed = job.seed;
@@ -372,7 +404,7 @@ SimJobResult run_sim_job(const SimJob& job) {
   lim.angle_max = stack->supervisor_params.angle_max;
   res.metrics = sim::sim_metrics(r, sc, lim);
   if (!faults.empty()) res.outcomes = sim::fault_outcomes(r, baseline, faults);
-  io::write_run(job.out, make_record(job, *stack, sc, r, res, params));
+  io::write_run(job.out, make_record(job, *stack, sc, r, res, params, supervisor), ow);
   return res;
 }
 

@@ -15,15 +15,16 @@ namespace tandem::app {
 
 struct SimJob {
   std::string controller;          ///< "clme" | "mlcm" | "fsm"; empty: the parameter file's method
-  std::string params;              ///< parameter file; empty: the controller's default preset
+  std::string params;              ///< parameter file or preset:<name> (resolve_input); empty: the controller's default preset
   std::string supervisor;          ///< optional supervisor file (runtime::make_controller_stack)
-  std::string scenario = "steady"; ///< name (sim::scenario_names) or angle CSV
+  std::string scenario = "steady"; ///< name (sim::scenario_names) or angle CSV (a path or data:<path>)
   std::vector<std::string> faults; ///< specs (sim::parse_fault)
   int level = 1;                   ///< 1: knee plant; 2: MuJoCo walker (recorded trials only, no faults)
   std::uint64_t seed = 1;
-  double rate_hz = 0;              ///< <= 0: the controller's own rate (MLCM control_rate, CLME 1/nominal_dt, FSM 100 Hz)
+  double rate_hz = 0;              ///< 0: the controller's own rate (MLCM control_rate, CLME 1/nominal_dt, FSM 100 Hz); else 10..20000 Hz
   double body_mass = 75;           ///< kg, synthesised loads
   std::string out;                 ///< run directory
+  bool force = false;              ///< replace an existing run directory (only a run directory)
   bool progress = false;           ///< progress bar on stderr
 };
 
@@ -38,7 +39,7 @@ struct SimJobResult {
 /// Whether this build has the level-2 MuJoCo walker (tandem::sim_mujoco).
 bool level2_available();
 
-/// The default preset of a controller (repository-relative).
+/// The default preset of a controller ("preset:<method>/<name>", for resolve_input()).
 std::string default_params(const std::string& controller);
 
 /// Runs the job and writes its run directory. Throws (std::invalid_argument, io::ParamError,

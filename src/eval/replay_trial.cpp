@@ -124,6 +124,13 @@ ReplayInputs build_inputs(const io::Trial& tr, const ReplayTrialOptions& o, std:
                           std::string ev_source, const std::string& grf, const std::string& gmap,
                           const Eigen::VectorXd& progression, const std::string& progression_note) {
   if (o.sound_side != 'L' && o.sound_side != 'R') throw std::invalid_argument("sound side: expected L or R");
+  // the options' physical ranges (the command line checks them too, as usage errors)
+  if (!(o.synth_load_n > 0 && o.synth_load_n <= 1e4))
+    throw std::invalid_argument("synthesised stance load: expected a number in (0, 10000] N, got " + std::to_string(o.synth_load_n));
+  if (!std::isnan(o.reference_speed) && !(o.reference_speed > 0 && o.reference_speed <= 5))
+    throw std::invalid_argument("reference speed: expected a number in (0, 5] m/s, got " + std::to_string(o.reference_speed));
+  if (!(o.velocity_cutoff_hz >= 0 && o.velocity_cutoff_hz <= 1000))
+    throw std::invalid_argument("velocity cutoff: expected a number in [0, 1000] Hz, got " + std::to_string(o.velocity_cutoff_hz));
   const char pros = o.sound_side == 'L' ? 'R' : 'L';
   const io::Side ss = to_side(o.sound_side), ps = to_side(pros);
   ReplayInputs in;
@@ -283,7 +290,9 @@ ReplayInputs load_replay_trial(const ReplayTrialOptions& o) {
       if (!o.map.empty()) throw std::invalid_argument(o.trial + ": a column map and marker angles exclude each other");
       if (!o.events.empty() || !o.grf.empty())
         throw std::invalid_argument(o.trial + ": marker angles use the C3D's own events; --events / --grf do not apply");
-      return replay_inputs_from_markers(io::sagittal_from_markers(f, o.markers), o);
+      ReplayInputs mk = replay_inputs_from_markers(io::sagittal_from_markers(f, o.markers), o);
+      mk.files = {{"trial", o.trial}};
+      return mk;
     }
     if (!o.map.empty()) {
       tr = io::c3d_to_trial(f, io::load_column_map(o.map));
@@ -316,6 +325,14 @@ ReplayInputs load_replay_trial(const ReplayTrialOptions& o) {
   const std::string gmap = !o.grf_map.empty() ? o.grf_map : auto_grf_map;
   ReplayInputs in = build_inputs(tr, o, ev, ev_source, grf, gmap, pelvis_tx, "pelvis_tx of the IK file");
   in.source = o.trial;
+  in.files.emplace_back("trial", o.trial);
+  if (!o.map.empty()) in.files.emplace_back("map", o.map);
+  if (!o.events.empty()) in.files.emplace_back("events", o.events);
+  else if (ev_source == auto_events && !auto_events.empty()) in.files.emplace_back("events", auto_events);
+  if (!grf.empty()) {
+    in.files.emplace_back("grf", grf);
+    in.files.emplace_back("grf_map", gmap);
+  }
   return in;
 }
 

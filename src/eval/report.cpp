@@ -313,6 +313,13 @@ ReportResult write_report(const std::vector<std::pair<std::string, io::RunRecord
          << html_escape(r.kind) << "</h2>\n<p>Parameters <b>" << html_escape(r.params_name) << "</b> (<code>"
          << html_escape(r.params_path) << "</code>, FNV-1a <code>" << html_escape(r.params_hash) << "</code>); input <code>"
          << html_escape(r.input) << "</code>; command <code>" << html_escape(r.command) << "</code></p>\n";
+    if (!r.files.empty()) {
+      html << "<p>Files read:</p><ul>";
+      for (const io::UsedFile& u : r.files)
+        html << "<li>" << html_escape(u.role) << " <code>" << html_escape(u.path) << "</code> (FNV-1a <code>"
+             << html_escape(u.hash) << "</code>)</li>";
+      html << "</ul>\n";
+    }
     if (!r.notes.empty()) {
       html << "<ul>";
       for (const auto& n : r.notes) html << "<li>" << html_escape(n) << "</li>";

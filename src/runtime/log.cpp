@@ -1,10 +1,13 @@
 #include "tandem/runtime/log.hpp"
 
+#include <cerrno>
 #include <chrono>
+#include <cmath>
 #include <cstring>
 #include <type_traits>
 
 #include "tandem/io/errors.hpp"
+#include "tandem/io/files.hpp"
 
 namespace tandem::runtime {
 
@@ -90,15 +93,7 @@ LogHeader make_header(double rate_hz, bool virtual_clock, const std::string& con
 }
 
 Log read_log(const std::string& path) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f) fail(path, "cannot open the log file");
-  std::vector<unsigned char> bytes;
-  unsigned char chunk[1 << 16];
-  std::size_t n;
-  while ((n = std::fread(chunk, 1, sizeof(chunk), f)) > 0) bytes.insert(bytes.end(), chunk, chunk + n);
-  const bool err = std::ferror(f) != 0;
-  std::fclose(f);
-  if (err) fail(path, "read error");
+  const std::string bytes = io::read_file(path, io::kMaxBinaryBytes, "a tandem run log");
 
   Log log;
   if (bytes.size() < sizeof(LogHeader))
@@ -116,6 +111,8 @@ Log read_log(const std::string& path) {
   if (h.controller[sizeof(h.controller) - 1] != 0 || h.backend[sizeof(h.backend) - 1] != 0 ||
       h.params_hash[sizeof(h.params_hash) - 1] != 0 || h.params_path[sizeof(h.params_path) - 1] != 0)
     fail(path, "header: unterminated string field (corrupt header)");
+  if (!(std::isfinite(h.rate_hz) && h.rate_hz > 0 && h.rate_hz <= 1e6))
+    fail(path, "header: control rate " + io::format_number(h.rate_hz) + " Hz is outside (0, 1e6] Hz (corrupt header)");
   if (h.record_count == kLogUnclosed)
     fail(path, "the log was not closed by its writer (the run was interrupted); record count unknown");
   const std::size_t body = bytes.size() - sizeof(LogHeader);
@@ -153,10 +150,14 @@ void write_log(const std::string& path, const LogHeader& header, const std::vect
   if (!ok) fail(path, "write error");
 }
 
-LogWriter::LogWriter(const std::string& path, const LogHeader& header, std::size_t queue_capacity)
+LogWriter::LogWriter(const std::string& path, const LogHeader& header, std::size_t queue_capacity, bool replace)
     : path_(path), header_(header), queue_(queue_capacity) {
-  f_ = std::fopen(path.c_str(), "wb");
-  if (!f_) fail(path, "cannot create the log file");
+  f_ = std::fopen(path.c_str(), replace ? "wb" : "wbx");  // "x": fails if the file exists
+  if (!f_) {
+    const int e = errno;
+    if (e == EEXIST) fail(path, "exists (give --force to replace it)");
+    fail(path, std::string("cannot create the log file (") + std::strerror(e) + ")");
+  }
   header_.record_count = kLogUnclosed;
   header_.dropped = 0;
   if (std::fwrite(&header_, sizeof(header_), 1, f_) != 1) {

@@ -6,6 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "tandem/io/files.hpp"
 #include "tandem/io/params_fsm.hpp"
 #include "tandem/io/params_mlcm.hpp"
 #include "tandem/io/params_supervisor.hpp"
@@ -96,10 +97,15 @@ RunSummary run(const RunConfig& cfg) {
 
   std::unique_ptr<LogWriter> writer;
   if (!cfg.log_path.empty())
+    io::refuse_same_file(cfg.log_path, {{"replay log", cfg.input_log},
+                                        {"parameter file", cfg.params},
+                                        {"supervisor file", cfg.supervisor},
+                                        {"trial", cfg.trial_csv}});
+  if (!cfg.log_path.empty())
     writer = std::make_unique<LogWriter>(
         cfg.log_path, make_header(rate, cfg.virtual_clock, stack->primary->name(), backend->name(), stack->info.hash,
                                   cfg.params),
-        cfg.log_queue);
+        cfg.log_queue, cfg.replace_log);
 
   RunSummary sum;
   SupervisedController<double>& ctl = stack->supervised;

@@ -119,12 +119,16 @@ FaultSpec parse_fault(const std::string& spec) {
   f.t0 = number(spec, window.substr(0, dash), "T0");
   f.t1 = number(spec, window.substr(dash + 1), "T1");
   if (!(f.t0 >= 0 && f.t1 > f.t0)) bad(spec, "expected 0 <= T0 < T1");
+  if (!(f.t1 <= 1e6)) bad(spec, "T1 must be at most 1e6 s");
   if (!value.empty()) {
     const double v = number(spec, value, "VALUE");
     f.has_value = true;
     switch (f.kind) {
       case FaultKind::kStuck:
       case FaultKind::kBias:
+        // plausible sensor values: an angle within +-360 deg, a load within +-1e5 N
+        if (is_angle(f.channel) && !(std::fabs(v) <= 360)) bad(spec, "an angle value must be in [-360, 360] deg");
+        if (!is_angle(f.channel) && !(std::fabs(v) <= 1e5)) bad(spec, "a load value must be in [-1e5, 1e5] N");
         f.value = (is_angle(f.channel) ? kDeg : 1.0) * v;
         if (f.channel == FaultChannel::kAll) bad(spec, "a value needs one channel (its unit depends on it)");
         break;
@@ -133,7 +137,7 @@ FaultSpec parse_fault(const std::string& spec) {
         f.value = v;
         break;
       case FaultKind::kSaturation:
-        if (!(v > 0)) bad(spec, "saturation level must be > 0 N");
+        if (!(v > 0 && v <= 1e5)) bad(spec, "saturation level must be in (0, 1e5] N");
         f.value = v;
         break;
       default:

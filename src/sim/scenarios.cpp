@@ -9,6 +9,7 @@
 #include "tandem/eval/metrics.hpp"
 #include "tandem/io/csv_reader.hpp"
 #include "tandem/io/errors.hpp"
+#include "tandem/io/files.hpp"
 #include "tandem/io/table.hpp"
 
 namespace tandem::sim {
@@ -22,6 +23,23 @@ double frac(double x) { return x - std::floor(x); }
 
 std::string lower_side(char side) { return side == 'L' ? "l" : "r"; }
 char other_side(char side) { return side == 'L' ? 'R' : 'L'; }
+
+// A column of an angle CSV with every value checked (finite, inside `r`; time strictly increasing):
+// an error names the file, the line and the column, before anything is simulated from it.
+Eigen::VectorXd checked_column(const io::Table& tb, const std::string& name, const io::Range& r, bool increasing = false) {
+  const Eigen::VectorXd v = tb.column(name);
+  for (Eigen::Index i = 0; i < v.size(); ++i) {
+    const std::string where = tb.path + ":" +
+                              std::to_string(static_cast<std::size_t>(i) < tb.lines.size() ? tb.lines[static_cast<std::size_t>(i)]
+                                                                                           : static_cast<std::size_t>(i) + 2) +
+                              ": column \"" + name + "\": ";
+    if (!r.contains(v(i))) throw io::DataError(where + io::range_message(r, v(i)));
+    if (increasing && i > 0 && !(v(i) > v(i - 1))) throw io::DataError(where + "time does not increase");
+  }
+  return v;
+}
+const io::Range kTimeRange = io::Range::closed(-io::kMaxTrialTime, io::kMaxTrialTime, "s");
+const io::Range kAngleRange = io::Range::closed(-360, 360, "deg");
 
 void require_side(char side) {
   if (side != 'L' && side != 'R') throw std::invalid_argument("prosthetic side must be 'L' or 'R'");
@@ -77,10 +95,11 @@ GaitCycle mean_cycle_from_csv(const std::string& angles_csv, const std::string& 
   if (harmonics < 1 || harmonics > 40) throw std::invalid_argument("mean cycle: harmonics must be in 1..40");
   const io::Table tb = io::read_table(angles_csv);
   const std::string pro = lower_side(side), snd = lower_side(other_side(side));
-  const Eigen::VectorXd t = tb.column("time_s");
-  const Eigen::VectorXd ch[GaitCycle::kChannels] = {
-      tb.column("hip_flexion_" + pro + "_deg") * kDeg, tb.column("hip_flexion_" + snd + "_deg") * kDeg,
-      tb.column("knee_flexion_" + snd + "_deg") * kDeg, tb.column("knee_flexion_" + pro + "_deg") * kDeg};
+  const Eigen::VectorXd t = checked_column(tb, "time_s", kTimeRange, true);
+  const Eigen::VectorXd ch[GaitCycle::kChannels] = {checked_column(tb, "hip_flexion_" + pro + "_deg", kAngleRange) * kDeg,
+                                                    checked_column(tb, "hip_flexion_" + snd + "_deg", kAngleRange) * kDeg,
+                                                    checked_column(tb, "knee_flexion_" + snd + "_deg", kAngleRange) * kDeg,
+                                                    checked_column(tb, "knee_flexion_" + pro + "_deg", kAngleRange) * kDeg};
   for (const auto& c : ch)
     if (!c.allFinite()) throw io::DataError(angles_csv + ": non-finite angle");
   const std::vector<io::Event> ev = io::read_events_csv(events_csv);
@@ -240,7 +259,7 @@ Scenario scenario_recorded(const std::string& angles_csv, const std::string& eve
   check_options(o);
   const io::Table tb = io::read_table(angles_csv);
   const std::string pro = lower_side(side), snd = lower_side(other_side(side));
-  const Eigen::VectorXd t = tb.column("time_s");
+  const Eigen::VectorXd t = checked_column(tb, "time_s", kTimeRange, true);
   const Eigen::Index m = t.size();
   if (m < 3) throw io::DataError(angles_csv + ": fewer than 3 samples");
   const std::vector<io::Event> ev = io::read_events_csv(events_csv);
@@ -257,10 +276,10 @@ Scenario scenario_recorded(const std::string& angles_csv, const std::string& eve
   s.grf_x = Eigen::VectorXd::Zero(n);
   s.knee_recorded.resize(n);
   s.walk_start = static_cast<double>(pre) * dt;
-  const Eigen::VectorXd thigh = tb.column("hip_flexion_" + pro + "_deg") * kDeg;
-  const Eigen::VectorXd hip = tb.column("hip_flexion_" + snd + "_deg") * kDeg;
-  const Eigen::VectorXd knee = tb.column("knee_flexion_" + snd + "_deg") * kDeg;
-  const Eigen::VectorXd pk = tb.column("knee_flexion_" + pro + "_deg") * kDeg;
+  const Eigen::VectorXd thigh = checked_column(tb, "hip_flexion_" + pro + "_deg", kAngleRange) * kDeg;
+  const Eigen::VectorXd hip = checked_column(tb, "hip_flexion_" + snd + "_deg", kAngleRange) * kDeg;
+  const Eigen::VectorXd knee = checked_column(tb, "knee_flexion_" + snd + "_deg", kAngleRange) * kDeg;
+  const Eigen::VectorXd pk = checked_column(tb, "knee_flexion_" + pro + "_deg", kAngleRange) * kDeg;
   for (Eigen::Index i = 0; i < n; ++i) {
     const Eigen::Index j = std::max<Eigen::Index>(0, i - pre);
     s.t(i) = static_cast<double>(i) * dt;
@@ -365,12 +384,19 @@ std::vector<std::pair<std::string, std::string>> scenario_names() {
 
 Scenario make_scenario(const std::string& name, const ScenarioOptions& o,
                        const std::function<std::string(const std::string&)>& resource) {
-  if (name == "recorded") return scenario_recorded(resource(kBtkAngles), resource(kBtkEvents), 'R', o);
-  if (name == "steady" || name == "ramp" || name == "start_stop") {
-    const GaitCycle c = mean_cycle_from_csv(resource(kBtkAngles), resource(kBtkEvents), 'R');
-    if (name == "steady") return scenario_steady(c, 10, o);
-    if (name == "ramp") return scenario_speed_ramp(c, kmh2ms(4.5), kmh2ms(0.1), o);
-    return scenario_start_stop(c, 3.0, 6, 3.0, o);
+  if (name == "recorded" || name == "steady" || name == "ramp" || name == "start_stop") {
+    const std::string angles = resource(kBtkAngles), events = resource(kBtkEvents);
+    Scenario s;
+    if (name == "recorded") {
+      s = scenario_recorded(angles, events, 'R', o);
+    } else {
+      const GaitCycle c = mean_cycle_from_csv(angles, events, 'R');
+      s = name == "steady" ? scenario_steady(c, 10, o)
+          : name == "ramp" ? scenario_speed_ramp(c, kmh2ms(4.5), kmh2ms(0.1), o)
+                           : scenario_start_stop(c, 3.0, 6, 3.0, o);
+    }
+    s.files = {angles, events};
+    return s;
   }
   const std::filesystem::path p(name);
   if (p.extension() == ".csv") {
@@ -382,7 +408,9 @@ Scenario make_scenario(const std::string& name, const ScenarioOptions& o,
     if (!std::filesystem::exists(p)) throw io::DataError(name + ": cannot open file");
     if (!std::filesystem::exists(events))
       throw io::DataError(name + ": no events file " + events.string() + " beside it (time_s,side,event)");
-    return scenario_recorded(name, events.string(), 'R', o);
+    Scenario s = scenario_recorded(name, events.string(), 'R', o);
+    s.files = {name, events.string()};
+    return s;
   }
   std::string known;
   for (const auto& [k, d] : scenario_names()) known += (known.empty() ? "" : ", ") + k;

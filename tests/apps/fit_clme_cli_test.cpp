@@ -1,7 +1,7 @@
 // `tandem fit clme` end to end: a CSV with a column map generated from the paper's level mapping ->
 // parameter file -> load_clme recovers K and k; the vendored Schreiber manifest with --json (leave-
 // one-subject-out); every error path exits non-zero with exactly one line on stderr and leaves no
-// output file (and an existing one untouched).
+// output file (and an existing one untouched, even with --force).
 #ifdef TANDEM_CLI
 #include <gtest/gtest.h>
 
@@ -173,10 +173,11 @@ TEST(FitClmeCli, ErrorsExitNonZeroWithOneLineAndWriteNothing) {
   }
   for (const Case& c : cases) {
     for (const std::string& target : {out, keep}) {
-      const CliRun r = run_cli(dir, "fit clme " + c.args + " --output " + target);
+      // an existing output is replaced only with --force, and even then not when the fit fails
+      const CliRun r = run_cli(dir, "fit clme " + c.args + " --output " + target + (target == keep ? " --force" : ""));
       EXPECT_NE(r.rc, 0) << c.args;
       EXPECT_EQ(lines(r.err), 1) << c.args << "\n" << r.err;
-      EXPECT_EQ(r.err.rfind("tandem: error: ", 0), 0u) << r.err;
+      EXPECT_TRUE(r.err.rfind("tandem: error: ", 0) == 0 || r.err.rfind("tandem: usage error: ", 0) == 0) << r.err;
       EXPECT_NE(r.err.find(c.fragment), std::string::npos) << c.args << "\n" << r.err;
       EXPECT_TRUE(r.out.empty()) << r.out;
     }

@@ -20,6 +20,7 @@
 #include <cmath>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "tandem/core/controller.hpp"
@@ -44,6 +45,8 @@ struct ReplayInputs {
   double reference_speed = std::nan("");  ///< m/s, walking speed of the trial; NaN if unknown
   std::vector<GaitEvent> events;      ///< heel strikes and toe offs, both sides when known
   std::vector<std::string> notes;     ///< where the data or their preparation differ from a device
+  /// The files read, with their role ("trial", "map", "events", "grf", "grf_map"), as given or found.
+  std::vector<std::pair<std::string, std::string>> files;
   /// std::invalid_argument naming the field: sizes, non-finite values, non-increasing time, side.
   void validate() const;
 };

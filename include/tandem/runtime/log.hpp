@@ -128,7 +128,9 @@ class LogWriter {
  public:
   /// Opens (truncates) the file and writes the header (record_count = kLogUnclosed); starts the
   /// thread. Throws io::DataError if the file cannot be opened.
-  LogWriter(const std::string& path, const LogHeader& header, std::size_t queue_capacity = 1 << 14);
+  /// Opens `path` for writing; with `replace` false an existing file is an io::DataError (the file is
+  /// created exclusively: never a truncated recording).
+  LogWriter(const std::string& path, const LogHeader& header, std::size_t queue_capacity = 1 << 14, bool replace = true);
   ~LogWriter();  ///< close() if not done
   LogWriter(const LogWriter&) = delete;
   LogWriter& operator=(const LogWriter&) = delete;

@@ -49,7 +49,8 @@ struct RunConfig {
   bool virtual_clock = false;
   bool realtime = true;           ///< try SCHED_FIFO / mlockall (degrade with a warning)
   RtOptions rt;
-  std::string log_path;           ///< empty: no log
+  std::string log_path;           ///< empty: no log; never one of the inputs (io::DataError)
+  bool replace_log = false;       ///< false: an existing log_path is an io::DataError (the CLI's --force sets it)
   std::size_t log_queue = 1 << 14;
   /// If set, the run stops after the tick in which it reads true (e.g. set by a SIGINT handler); the
   /// log is still closed properly.

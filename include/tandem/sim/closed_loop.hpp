@@ -32,6 +32,7 @@ struct Scenario {
   char prosthetic_side = 'R';   ///< the simulated knee's side ('L' or 'R')
   double walk_start = 0;        ///< s, end of the off-ground pre-roll: metrics are taken from here on
   std::vector<std::string> notes;  ///< where the scenario differs from a recording (for reports)
+  std::vector<std::string> files;  ///< the files it was built from (make_scenario: angles and events CSV)
 };
 
 struct SimConfig {
