@@ -9,6 +9,7 @@ PACKAGES=(
   libcli11-dev nlohmann-json3-dev # command line, parameter files
   libgtest-dev libgmock-dev libbenchmark-dev
   gnuplot-nox                    # figures for reports
+  clang libclang-rt-14-dev       # libFuzzer targets of fuzz/ (make test-fuzz)
   libmujoco-dev libqhull-dev libgl-dev   # level-2 simulation (qhull/gl: Debian's mujoco CMake config needs them)
   gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm   # Cortex-M4F build of the core, run under QEMU
   libstdc++-arm-none-eabi-newlib  # C++ headers (<cmath>, ...) for the Cortex-M4F build: Eigen needs them
