@@ -139,10 +139,13 @@ if(NOT TANDEM_CORE_ONLY)
     target_link_libraries(tandem_cli PRIVATE ${TANDEM_EXPORTED_TARGETS} CLI11::CLI11 nlohmann_json::nlohmann_json
                                              tandem_warnings)
     # where preset: and data: names resolve (apps/tandem/resources.cpp): the source tree when the
-    # program runs from this build folder, else the install's share/tandem
+    # program runs from this build folder, else the install's share/tandem, found relative to the
+    # installed program (an install moved to another prefix still finds its files)
+    file(RELATIVE_PATH _tandem_data_rel ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_DATADIR}/tandem)
     target_compile_definitions(tandem_cli PRIVATE TANDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                   TANDEM_BINARY_DIR="${PROJECT_BINARY_DIR}"
-                                                  TANDEM_INSTALL_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/tandem")
+                                                  TANDEM_INSTALL_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/tandem"
+                                                  TANDEM_INSTALL_DATA_REL="${_tandem_data_rel}")
     if(TARGET tandem_sim_mujoco)
       # `tandem sim --level 2`: the MuJoCo walker (the installed program then needs libmujoco at run time)
       target_link_libraries(tandem_cli PRIVATE tandem_sim_mujoco)

@@ -55,6 +55,10 @@ std::string data_root() {
   std::error_code ec;
   const fs::path exe = exe_dir();
   if (!exe.empty() && fs::equivalent(exe, TANDEM_BINARY_DIR, ec) && !ec) return TANDEM_SOURCE_DIR;
+  if (!exe.empty()) {
+    const fs::path installed = (exe / TANDEM_INSTALL_DATA_REL).lexically_normal();
+    if (fs::is_directory(installed, ec)) return installed.string();
+  }
   return TANDEM_INSTALL_DATA_DIR;
 }
 
