@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "command.hpp"
+#include "fault_summary.hpp"
 #include "sim_job.hpp"
 #include "tandem/sim/scenarios.hpp"
 
@@ -28,8 +29,9 @@ void print_text(const SimJobResult& r) {
                 o.max_abs_torque, o.knee_min * 180 / kPi<double>, o.knee_max * 180 / kPi<double>,
                 o.latched ? "supervisor latched" : "no latch", o.recovered ? "recovered after" : "not recovered");
     if (o.recovered) std::printf(" %.3f s", o.recovery_time);
-    std::printf("\n");
+    std::printf("; bits raised: %s\n", fault_mask_names(o.faults_raised).c_str());
   }
+  std::printf("  %s\n", fault_summary_text(r.metrics.faults).c_str());
   std::printf("  bounds: torque %s, knee angle %s, values %s\n", r.metrics.torque_within_limit ? "held" : "VIOLATED",
               r.metrics.angle_within_limits ? "held" : "VIOLATED", r.metrics.finite ? "finite" : "NOT FINITE");
 }

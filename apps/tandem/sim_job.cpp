@@ -1,5 +1,7 @@
 #include "sim_job.hpp"
 
+#include "fault_summary.hpp"
+
 #include <unistd.h>
 
 #include <cmath>
@@ -144,10 +146,13 @@ nlohmann::json SimJobResult::to_json() const {
                  {"knee_min_deg", o.knee_min * kR2D},
                  {"knee_max_deg", o.knee_max * kR2D},
                  {"faults_raised", o.faults_raised},
+                 {"faults_raised_names", fault_mask_names(o.faults_raised)},
                  {"latched", o.latched},
                  {"recovered", o.recovered},
                  {"recovery_time_s", o.recovered ? nlohmann::json(o.recovery_time) : nlohmann::json(nullptr)}});
   j["faults"] = f;
+  j["fault_summary"] = fault_summary_json(metrics.faults);
+  j["fault_bits"] = fault_bit_table_json();
   return j;
 }
 
@@ -257,6 +262,7 @@ SimJobResult run_walker_job(const SimJob& job, const std::string& params, const 
       v[k] = std::nan("");
   }
   res.metrics.finite = m.finite;
+  res.metrics.faults = fault_counters_of(r.faults);
   // the drive saturates at the actuator's limit; the supervisor's limit is the one the commands must keep
   res.metrics.torque_within_limit = m.max_abs_torque_command <= stack->supervisor_params.torque_limit + 1e-9;
   res.metrics.angle_within_limits = m.min_knee >= cfg.stops.min_angle - 0.06 && m.max_knee <= cfg.stops.max_angle + 0.06;

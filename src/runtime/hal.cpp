@@ -2,13 +2,16 @@
 
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <limits>
 #include <stdexcept>
 
 #include "tandem/eval/metrics.hpp"
 #include "tandem/fit/signal.hpp"
 #include "tandem/io/errors.hpp"
+#include "tandem/io/csv_reader.hpp"
 #include "tandem/io/table.hpp"
+#include "tandem/sim/scenarios.hpp"
 
 namespace tandem::runtime {
 
@@ -62,8 +65,31 @@ SimBackend::SimBackend(const SimBackendConfig& cfg) : cfg_(cfg), sensors_(cfg.se
   ddphi_ = fit::derivative(t_, dphi_);
   h_angle_ = {hip, knee};
   h_vel_ = {fit::derivative(t_, hip), fit::derivative(t_, knee)};
-  x_.theta = tb.column("knee_flexion_" + pro + "_deg")(0) * kDeg;
+  knee_ = tb.column("knee_flexion_" + pro + "_deg") * kDeg;
+  if (!knee_.allFinite()) throw io::DataError(cfg.trial_csv + ": non-finite value in the trial");
+  x_.theta = knee_(0);
   x_.t = 0;
+  // The stance load from the trial's events, the same model as `tandem sim` (scenario_recorded).
+  events_ = cfg.events_csv;
+  if (events_.empty()) {
+    const std::filesystem::path p(cfg.trial_csv);
+    const std::string stem = p.stem().string();
+    if (stem.size() > 7 && stem.compare(stem.size() - 7, 7, "_angles") == 0) {
+      const std::filesystem::path e = p.parent_path() / (stem.substr(0, stem.size() - 7) + "_events.csv");
+      if (std::filesystem::exists(e)) events_ = e.string();
+    }
+  }
+  const char pro_side = pro == "l" ? 'L' : 'R';
+  if (!events_.empty()) {
+    grf_ = sim::stance_load_from_events(t_, io::read_events_csv(events_), pro_side, cfg.body_mass);
+    if (!(grf_.maxCoeff() > 0))
+      warnings_.push_back(events_ + ": no heel strike or toe off of the prosthetic side: the load cell reads 0 N "
+                                    "(MLCM and FSM will report missing heel strikes)");
+  } else {
+    grf_ = Eigen::VectorXd::Zero(t_.size());
+    warnings_.push_back(cfg.trial_csv + ": no events file (<stem>_events.csv) beside the trial: the load cell reads "
+                                        "0 N (MLCM and FSM will report missing heel strikes)");
+  }
   enc_.b = this;
   imu_.b = this;
   load_.b = this;
@@ -81,6 +107,9 @@ sim::ThighMotion SimBackend::motion(double t) const {
   m.phi = eval::interpolate(t_, phi_, q);
   m.dphi = eval::interpolate(t_, dphi_, q);
   m.ddphi = eval::interpolate(t_, ddphi_, q);
+  // the stance load as a prescribed moment at the recorded knee (as sim::run_closed_loop by default)
+  m.knee_moment = sim::knee_load_moment(eval::interpolate(t_, grf_, q), eval::interpolate(t_, knee_, q),
+                                        cfg_.shank.thigh_length, cfg_.shank.length);
   return m;
 }
 
@@ -107,7 +136,7 @@ bool SimBackend::ImuS::read(double& phi) {
   return true;
 }
 bool SimBackend::Load::read(double& fz) {
-  fz = b->sensors_.load_cell(0.0);  // level-1 plant: no ground contact modelled
+  fz = b->sensors_.load_cell(eval::interpolate(b->t_, b->grf_, b->wrap(b->t_now_)));
   return true;
 }
 int SimBackend::Human::read(double* angle, double* velocity) {

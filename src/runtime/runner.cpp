@@ -131,7 +131,9 @@ RunSummary run(const RunConfig& cfg) {
     sc.trial_csv = cfg.trial_csv;
     sc.control_dt = 1.0 / rate;
     sc.actuator.transmission_ratio = stack->transmission_ratio;
-    backend = std::make_unique<SimBackend>(sc);
+    auto sb = std::make_unique<SimBackend>(sc);
+    for (const std::string& w : sb->warnings()) sum.warnings.push_back(w);
+    backend = std::move(sb);
   }
 
   // a real motor fades out through the supervisor at the end (the duration or a stop request)

@@ -170,6 +170,27 @@ double stance_load(double s, double body_mass) {
   return 1.25 * body_mass * kG * (std::sin(kPi<double> * s) + 0.3 * std::sin(3.0 * kPi<double> * s));
 }
 
+Eigen::VectorXd stance_load_from_events(const Eigen::VectorXd& t, const std::vector<io::Event>& ev, char side,
+                                        double body_mass) {
+  require_side(side);
+  Eigen::VectorXd f = Eigen::VectorXd::Zero(t.size());
+  if (t.size() == 0) return f;
+  std::vector<double> hs = event_times(ev, side, io::kFootStrike), to = event_times(ev, side, io::kFootOff);
+  std::sort(hs.begin(), hs.end());  // an events file need not be in time order
+  std::sort(to.begin(), to.end());
+  const double t_end = t(t.size() - 1);
+  std::vector<std::pair<double, double>> stance;
+  for (double h : hs) {
+    const auto it = std::upper_bound(to.begin(), to.end(), h);
+    stance.push_back({h, it != to.end() ? *it : t_end + 0.6});
+  }
+  if (!to.empty() && (hs.empty() || to.front() < hs.front())) stance.insert(stance.begin(), {t(0) - 0.4, to.front()});
+  for (Eigen::Index i = 0; i < t.size(); ++i)
+    for (const auto& [a, b] : stance)
+      if (t(i) >= a && t(i) <= b && b > a) f(i) = stance_load((t(i) - a) / (b - a), body_mass);
+  return f;
+}
+
 namespace {
 
 // Fills the off-ground pre-roll at the start of a scenario: the thigh and joints still at their first
@@ -294,24 +315,11 @@ Scenario scenario_recorded(const std::string& angles_csv, const std::string& eve
       const Eigen::Index a = std::max<Eigen::Index>(0, i - 1), b = std::min<Eigen::Index>(n - 1, i + 1);
       s.human(i, 2 + c) = (s.human(b, c) - s.human(a, c)) / (s.t(b) - s.t(a));
     }
-  // Load of the prosthetic foot from its events: stance between a heel strike and the next toe off.
-  // Before the first event the foot's state follows from the next event (a toe off next: in stance).
+  // Load of the prosthetic foot from its events (on the trial's clock), after the pre-roll.
   const double shift = s.walk_start - t(0);
-  std::vector<double> hs = event_times(ev, side, io::kFootStrike), to = event_times(ev, side, io::kFootOff);
-  for (double& x : hs) x += shift;
-  for (double& x : to) x += shift;
-  std::sort(hs.begin(), hs.end());  // an events file need not be in time order
-  std::sort(to.begin(), to.end());
   const double t_walk_end = s.t(n - 1);
-  std::vector<std::pair<double, double>> stance;
-  for (double h : hs) {
-    const auto it = std::upper_bound(to.begin(), to.end(), h);
-    stance.push_back({h, it != to.end() ? *it : t_walk_end + 0.6});
-  }
-  if (!to.empty() && (hs.empty() || to.front() < hs.front())) stance.insert(stance.begin(), {s.walk_start - 0.4, to.front()});
-  for (Eigen::Index i = pre; i < n; ++i)
-    for (const auto& [a, b] : stance)
-      if (s.t(i) >= a && s.t(i) <= b && b > a) s.grf_y(i) = stance_load((s.t(i) - a) / (b - a), o.body_mass);
+  const Eigen::VectorXd load = stance_load_from_events(t, ev, side, o.body_mass);
+  for (Eigen::Index i = pre; i < n; ++i) s.grf_y(i) = load(i - pre);
   for (const io::Event& e : ev) {
     const double te = e.time + shift;
     if (te < s.walk_start || te > t_walk_end) continue;

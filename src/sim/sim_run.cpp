@@ -237,6 +237,7 @@ SimMetrics sim_metrics(const SimTrace& r, const Scenario& sc, const SimLimits& l
       latched = true;
     }
   }
+  out.faults = fc;
   v["faulty_step_fraction"] = static_cast<double>(fc.faulty_steps) / static_cast<double>(n);
   for (int b = 0; b < kFaultBitCount; ++b)
     if (fc.count[b]) v[std::string("fault_steps_") + fault_name(1u << b)] = fc.count[b];

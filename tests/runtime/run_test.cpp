@@ -9,7 +9,12 @@
 #include <fstream>
 #include <optional>
 
+#include "io/temp_files.hpp"
+#include "tandem/io/csv_reader.hpp"
 #include "tandem/io/errors.hpp"
+#include "tandem/io/table.hpp"
+#include "tandem/runtime/hal.hpp"
+#include "tandem/sim/scenarios.hpp"
 #include "test_util.hpp"
 
 namespace tandem::runtime {
@@ -191,6 +196,59 @@ TEST(Run, CommandLineRunsAndWritesAReadableLog) {
   EXPECT_EQ(read_log(log).header.rate_hz, 500.0);
 }
 #endif
+
+}  // namespace
+}  // namespace tandem::runtime
+
+namespace tandem::runtime {
+namespace {
+
+// `tandem run --backend sim` loads the prosthetic foot as `tandem sim` does: the same function
+// (sim::stance_load_from_events) gives the backend's load and the recorded scenario's, and MLCM and
+// the FSM see their heel strikes instead of ending faulted on a 0 N load cell.
+TEST(RunSimLoad, TheSimBackendSynthesisesTheStanceLoadAsTandemSimDoes) {
+  const std::string angles = test::repo_path("data/btk_plugingait/PiG_Motion3_FF_angles.csv");
+  const std::string events = test::repo_path("data/btk_plugingait/PiG_Motion3_FF_events.csv");
+  SimBackendConfig sc;
+  sc.trial_csv = angles;  // its events are found beside it
+  const SimBackend b(sc);
+  EXPECT_EQ(b.events_file(), events);
+  EXPECT_TRUE(b.warnings().empty());
+  const io::Table tb = io::read_table(angles);
+  const Eigen::VectorXd t = tb.column("time_s");
+  const Eigen::VectorXd want = sim::stance_load_from_events(t, io::read_events_csv(events), 'R', 75);
+  ASSERT_EQ(b.load().size(), want.size());
+  EXPECT_EQ((b.load() - want).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_GT(want.maxCoeff(), 800);  // 1.25 BW peaks of a 75 kg subject
+  // the recorded scenario of `tandem sim` holds the same samples after its pre-roll
+  sim::ScenarioOptions so;
+  const sim::Scenario s = sim::scenario_recorded(angles, events, 'R', so);
+  const Eigen::Index pre = s.t.size() - t.size();
+  EXPECT_EQ((s.grf_y.tail(t.size()) - want).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ(s.grf_y.head(pre).cwiseAbs().maxCoeff(), 0.0);
+
+  for (const char* params : {"params/mlcm/lv2024_subject1.json", "params/fsm/default_knee.json"}) {
+    RunConfig c;
+    c.params = test::repo_path(params);
+    c.trial_csv = angles;
+    c.duration_s = 10;
+    c.virtual_clock = true;
+    const RunSummary r = run(c);
+    const auto bit = [](std::uint32_t m) { int k = 0; while (!(m & (1u << k))) ++k; return k; };
+    // a run of 1000 steps at 100 Hz: heel strikes arrive, the load cell is not stuck, no safe state
+    EXPECT_LT(r.counters.count[bit(kFaultHeelStrikeMissing)], r.ticks / 10) << params;
+    EXPECT_EQ(r.counters.count[bit(kFaultLoadCellStuck)], 0u) << params;
+    EXPECT_NE(r.final_mode, SupervisorMode::kFaulted) << params;
+  }
+  // a trial without an events file: a warning, not a silent 0 N
+  test::TempDir d;
+  SimBackendConfig lone;
+  lone.trial_csv = d.write("walk_angles.csv", test::slurp(angles));
+  const SimBackend nb(lone);
+  ASSERT_EQ(nb.warnings().size(), 1u);
+  EXPECT_NE(nb.warnings()[0].find("no events file"), std::string::npos);
+  EXPECT_EQ(nb.load().cwiseAbs().maxCoeff(), 0.0);
+}
 
 }  // namespace
 }  // namespace tandem::runtime

@@ -103,9 +103,15 @@ class Backend {
 
 /// Level-1 simulator backend: the knee plant of tandem::sim (knee_plant.hpp) with its sensor
 /// models, the thigh and the observed human joints following a recorded trial (repeated cyclically
-/// when the run is longer than the trial).
+/// when the run is longer than the trial). The stance load on the prosthetic foot is synthesised from
+/// the trial's events as `tandem sim` does (sim::stance_load_from_events): the load cell reads it and
+/// the plant feels it as the moment about the knee at the recorded knee angle (sim::knee_load_moment).
 struct SimBackendConfig {
   std::string trial_csv;           ///< angle CSV as in data/btk_plugingait/ (time_s, hip/knee_flexion_{l,r}_deg)
+  /// Its gait events (CSV: time_s, side, event). "": "<stem minus _angles>_events.csv" beside the
+  /// trial when that exists; without events the load is 0 N and warnings() says so.
+  std::string events_csv;
+  double body_mass = 75;           ///< kg, scales the synthesised load (as sim::ScenarioOptions)
   std::string sound_side = "l";    ///< observed human side; the other side's hip drives the thigh
   double control_dt = 0.001;       ///< s, plant step (the loop period)
   int substeps = 1;                ///< RK4 steps per control period
@@ -128,6 +134,12 @@ class SimBackend final : public Backend {
   HumanJoints& human() override { return human_; }
   const sim::PlantState& plant() const { return x_; }
   double trial_duration() const { return t_(t_.size() - 1) - t_(0); }
+  /// The events file the load came from ("" if none).
+  const std::string& events_file() const { return events_; }
+  /// The synthesised load on the trial's samples (N).
+  const Eigen::VectorXd& load() const { return grf_; }
+  /// Set-up warnings (no events file: no load).
+  const std::vector<std::string>& warnings() const { return warnings_; }
 
  private:
   sim::ThighMotion motion(double t) const;
@@ -153,7 +165,9 @@ class SimBackend final : public Backend {
     int read(double* angle, double* velocity) override;
   };
   SimBackendConfig cfg_;
-  Eigen::VectorXd t_, phi_, dphi_, ddphi_, grf_;
+  Eigen::VectorXd t_, phi_, dphi_, ddphi_, grf_, knee_;
+  std::string events_;
+  std::vector<std::string> warnings_;
   std::vector<Eigen::VectorXd> h_angle_, h_vel_;
   sim::Sensors sensors_;
   sim::PlantState x_;

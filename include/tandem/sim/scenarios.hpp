@@ -26,6 +26,7 @@
 #include <string>
 #include <vector>
 
+#include "tandem/io/trial.hpp"
 #include "tandem/sim/closed_loop.hpp"
 
 namespace tandem::sim {
@@ -104,5 +105,13 @@ std::vector<std::pair<std::string, std::string>> scenario_names();
 
 /// Vertical load of one foot in stance at stance fraction s in [0, 1] (N).
 double stance_load(double s, double body_mass);
+
+/// The vertical load (N) of the `side` foot ('L' or 'R') at the times `t`, synthesised from its gait
+/// events (io::kFootStrike / io::kFootOff, any order): stance_load() over each stance from a heel
+/// strike to the next toe off, 0 in swing. A stance still open at the end lasts 0.6 s past the last
+/// time; a toe off before the first heel strike closes a stance that began 0.4 s before t(0). The one
+/// load model of recorded trials: `tandem sim` (scenario_recorded) and `tandem run`'s sim backend.
+Eigen::VectorXd stance_load_from_events(const Eigen::VectorXd& t, const std::vector<io::Event>& events, char side,
+                                        double body_mass);
 
 }  // namespace tandem::sim

@@ -64,6 +64,7 @@ struct SimLimits {
 
 struct SimMetrics {
   std::map<std::string, double> values;      ///< scalar metrics, units in the names (run.json)
+  FaultCounters faults;                      ///< steps with each fault bit over the whole run
   bool finite = true;
   bool torque_within_limit = true;
   bool angle_within_limits = true;
