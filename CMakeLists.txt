@@ -176,14 +176,18 @@ if(NOT TANDEM_CORE_ONLY)
 
   install(DIRECTORY params/ DESTINATION ${CMAKE_INSTALL_DATADIR}/tandem/params)
   install(DIRECTORY data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/tandem/data)
+  install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DATADIR}/tandem/docs)
+  install(FILES README.md CHANGELOG.md DESTINATION ${CMAKE_INSTALL_DATADIR}/tandem)
 endif()
 
 # ---- package export: find_package(tandem) -------------------------------------------------
 install(TARGETS ${TANDEM_EXPORTED_TARGETS} EXPORT tandemTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(EXPORT tandemTargets NAMESPACE tandem:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tandem)
 include(CMakePackageConfigHelpers)
+set(TANDEM_DATA_INSTALL_DIR ${CMAKE_INSTALL_DATADIR}/tandem)  # presets, bundled data, docs: tandem_DATA_DIR
 configure_package_config_file(cmake/tandemConfig.cmake.in ${PROJECT_BINARY_DIR}/tandemConfig.cmake
-                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tandem)
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tandem
+                              PATH_VARS TANDEM_DATA_INSTALL_DIR)
 write_basic_package_version_file(${PROJECT_BINARY_DIR}/tandemConfigVersion.cmake COMPATIBILITY SameMajorVersion)
 install(FILES ${PROJECT_BINARY_DIR}/tandemConfig.cmake ${PROJECT_BINARY_DIR}/tandemConfigVersion.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tandem)

@@ -45,6 +45,14 @@ if(NOT TANDEM_SANITIZE)
   set_tests_properties(package.find_package_consumer PROPERTIES TIMEOUT 600)
 endif()
 
+if(NOT TANDEM_SANITIZE AND TARGET tandem_cli)
+  # Every command shown in README.md and docs/*.md code blocks that runs offline on bundled data
+  # (tests/docs/run_doc_commands.sh: the skipped ones are listed there with their reasons).
+  add_test(NAME docs.commands_run
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/docs/run_doc_commands.sh ${PROJECT_SOURCE_DIR} $<TARGET_FILE_DIR:tandem_cli>)
+  set_tests_properties(docs.commands_run PROPERTIES TIMEOUT 600)
+endif()
+
 if(NOT TANDEM_SANITIZE)
   # The core on a Cortex-M4F: cross build (cmake/arm-none-eabi.cmake) + QEMU netduinoplus2, outputs
   # compared with the host float build (docs/firmware.md). Skipped (77) only without the cross tools.

@@ -54,6 +54,8 @@ const RegisterCommand reg("eval", [](CLI::App& app) -> std::function<int()> {
   s->add_option("--manifest", o->job.manifests,
                 "Trial manifest (JSON: subject, file, map per trial; as tandem fit clme), repeatable")
       ->check(CLI::ExistingFile);
+  s->add_option("--manifest-base", o->job.manifest_base,
+                "Folder of the manifests' trial files (overrides their \"base\"; for a data set kept elsewhere)");
   s->add_option("--c3d", o->job.c3d,
                 "C3D marker trial with Foot Strike / Foot Off events, repeatable; subject = file name up to its first "
                 "'_' (as fit mlcm --cv-by subject)")

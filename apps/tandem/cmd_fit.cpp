@@ -396,7 +396,7 @@ FitAction setup_mlcm(CLI::App& fit) {
 // ---- fit clme ---------------------------------------------------------------------------------
 
 struct ClmeOptions {
-  std::string manifest;
+  std::string manifest, manifest_base;
   std::vector<std::string> trials, subjects, maps;
   std::string side, activity;
   std::string tmpl = "preset:clme/vallery2009_level";
@@ -431,7 +431,7 @@ int run_fit_clme(const ClmeOptions& o) {
   io::TrialManifest man;
   const std::string manifest = resolve_input(o.manifest);
   if (!o.manifest.empty()) {
-    man = io::read_trial_manifest(manifest);
+    man = io::read_trial_manifest(manifest, o.manifest_base);
   } else {
     if (o.subjects.size() != 1 && o.subjects.size() != o.trials.size())
       throw UsageError("fit clme: give one --subject per --trial (" + std::to_string(o.trials.size()) +
@@ -602,6 +602,8 @@ FitAction setup_clme(CLI::App& fit) {
   auto* mf = s->add_option("--manifest", o->manifest,
                            "JSON manifest of the trials: {\"trials\": [{\"subject\", \"file\", \"map\"}, ...]} "
                            "(docs/training.md)");
+  s->add_option("--manifest-base", o->manifest_base,
+                "Folder of the manifest's trial files (overrides its \"base\"; for a data set kept elsewhere)");
   auto* tr = s->add_option("--trial", o->trials,
                            "A trial file (.csv/.txt, .mot/.sto, .c3d); repeat for several, each with its --subject");
   mf->excludes(tr);

@@ -15,6 +15,7 @@ namespace tandem::app {
 
 struct EvalJob {
   std::vector<std::string> manifests, c3d;
+  std::string manifest_base;  ///< folder of the manifests' trial files (--manifest-base)
   std::vector<std::string> leg_markers, side_prefixes, pelvis_markers;  ///< empty: ISB defaults
   std::string prosthetic_side;          ///< left | right | both | "" (manifest's, else both)
   std::string hip_angle_def = "thigh_inclination";  ///< MLCM hip input (and the fitted MLCM's)

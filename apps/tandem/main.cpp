@@ -42,6 +42,14 @@ int main(int argc, char** argv) {
   app.add_option("--data-dir", data_dir,
                  "Folder holding the bundled presets (params/) and data (data/) that preset: and data: names refer "
                  "to (default: the source tree of this build, or the install's share/tandem)");
+  app.add_flag_callback(
+      "--print-data-dir",
+      [&data_dir] {
+        set_data_dir(data_dir);
+        std::printf("%s\n", data_root().c_str());
+        throw CLI::Success();
+      },
+      "Print the folder of the bundled presets and data (the install's share/tandem) and exit");
   auto& entries = CommandRegistry::entries();
   std::sort(entries.begin(), entries.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
   std::map<std::string, std::function<int()>> actions;

@@ -179,7 +179,7 @@ EvalTrial make_eval_trial(const std::string& subject, const std::string& name, R
 std::vector<EvalTrial> load_eval_trials(const EvalInputOptions& o) {
   std::vector<EvalTrial> out;
   std::vector<io::TrialManifest> manifests;
-  for (const std::string& m : o.manifests) manifests.push_back(io::read_trial_manifest(m));
+  for (const std::string& m : o.manifests) manifests.push_back(io::read_trial_manifest(m, o.manifest_base));
   std::size_t total = o.c3d.size(), done = 0;
   for (const auto& m : manifests) total += m.trials.size();
   const io::HipAngleDef def = o.hip_angle_def, alt = other_def(o.hip_angle_def);

@@ -130,6 +130,7 @@ io::RunRecord replay(Controller<S>& c, const ReplayInputs& in, const ReplayMeta&
     if (nt.rfind("load:", 0) == 0 && cname == "clme") continue;
     r.notes.push_back(nt);
   }
+  for (const std::string& w : in.warnings) r.notes.push_back("warning: " + w);
   r.notes.insert(r.notes.end(), meta.notes.begin(), meta.notes.end());
   r.notes.push_back(std::string("open loop: the recorded knee (fed as the motor angle through the transmission) moves, "
                                 "not the prosthesis; torque_nm is what the controller would command. Scalar: ") +

@@ -1,6 +1,7 @@
 #include "tandem/eval/replay_trial.hpp"
 
 #include <algorithm>
+#include <cstdio>
 #include <filesystem>
 #include <stdexcept>
 
@@ -8,6 +9,7 @@
 #include "tandem/fit/signal.hpp"
 #include "tandem/io/c3d.hpp"
 #include "tandem/io/csv_reader.hpp"
+#include "tandem/io/manifest.hpp"
 #include "tandem/io/opensim.hpp"
 
 namespace tandem::eval {
@@ -44,7 +46,6 @@ std::vector<io::Event> events_from_file(const std::string& path) {
   } else {
     ev = io::read_events_csv(path);
   }
-  io::canonical_event_labels(ev);  // "Foot Strike1" (Schreiber 2019) -> "Foot Strike"
   io::sort_events(ev);
   return ev;
 }
@@ -119,9 +120,10 @@ Eigen::VectorXd synthesise_load(const Eigen::VectorXd& t, const std::vector<Gait
 namespace {
 
 // The inputs of `tr` (read and validated) for o.sound_side; `ev` the events (already canonical and
-// sorted), `ev_source` where they came from ("" if none); `grf`/`gmap` a GRF file and its map ("": none).
+// sorted), `ev_source` where they came from ("" if none); `grf` a vertical GRF of both feet (none: no
+// load measured).
 ReplayInputs build_inputs(const io::Trial& tr, const ReplayTrialOptions& o, std::vector<io::Event> ev,
-                          std::string ev_source, const std::string& grf, const std::string& gmap,
+                          std::string ev_source, const GrfSource& grf,
                           const Eigen::VectorXd& progression, const std::string& progression_note) {
   if (o.sound_side != 'L' && o.sound_side != 'R') throw std::invalid_argument("sound side: expected L or R");
   // the options' physical ranges (the command line checks them too, as usage errors)
@@ -137,6 +139,21 @@ ReplayInputs build_inputs(const io::Trial& tr, const ReplayTrialOptions& o, std:
   in.source = tr.source;
   in.prosthetic_side = pros;
   in.t = tr.time;
+  in.warnings = io::check_angle_units(tr);  // throws on a knee in the wrong unit
+
+  // Event labels: the vocabulary's heel strikes and toe offs; nothing ignored without a warning.
+  const std::size_t n_events = ev.size();
+  const io::EventLabelReport er = io::apply_event_vocabulary(ev, o.event_vocabulary);
+  if (!er.unknown.empty())
+    in.warnings.push_back("events" + (ev_source.empty() ? std::string() : " of " + ev_source) + ": " + er.unknown_text() +
+                          ": ignored (heel strikes and toe offs are " + o.event_vocabulary.origin +
+                          " labels; give a vocabulary file with --event-labels)");
+  if (er.dropped_no_side > 0)
+    in.warnings.push_back("events" + (ev_source.empty() ? std::string() : " of " + ev_source) + ": " +
+                          std::to_string(er.dropped_no_side) +
+                          " heel strike / toe off events have no side (context or label prefix): ignored");
+  if (er.side_from_label > 0)
+    in.notes.push_back("events: the side of " + std::to_string(er.side_from_label) + " events from their label's prefix");
 
   // Angles and their derivatives.
   auto vel = [&](const Eigen::VectorXd& x) { return fit::angular_velocity(in.t, x, o.velocity_cutoff_hz); };
@@ -188,30 +205,45 @@ ReplayInputs build_inputs(const io::Trial& tr, const ReplayTrialOptions& o, std:
 
   // Load: GRF of the prosthetic side, else synthesised from its events.
   bool have_load = false;
-  if (!grf.empty()) {
-    if (gmap.empty() || !fs::exists(gmap))
-      throw io::DataError(grf + ": a GRF file needs a column map naming its left and right vertical force (--grf-map)");
-    io::Trial g = io::read_opensim(grf, io::load_column_map(gmap));
-    io::validate(g);
-    if (ev.empty()) {
+  for (const std::string& w : grf.warnings) in.warnings.push_back(w);
+  if (grf.present) {
+    const io::Trial& g = grf.trial;
+    const bool usable = std::any_of(ev.begin(), ev.end(), [](const io::Event& e) {
+      return e.side != io::Side::kNone && (e.label == io::kFootStrike || e.label == io::kFootOff);
+    });
+    if (!usable) {
       fit::ContactParams cp;
       cp.on_n = 50;
       cp.off_n = 20;
       ev = fit::events_from_grf(g, cp);
-      ev_source = grf + " (detected: hysteresis 50/20 N)";
+      ev_source = grf.what + " (detected: hysteresis 50/20 N)";
     }
     const io::Channel& fz = g.get(io::Joint::kGrf, ps, io::Quantity::kForce);
     Eigen::VectorXd f = fz.values;
     const double rate = g.rate(), target = tr.rate();
     if (fit::is_uniform(g.time) && rate > 1.25 * target) f = fit::lowpass(f, rate, 0.4 * target);
     in.load = on_grid(g.time, f, in.t);
-    have_load = true;
-    in.notes.push_back("load: vertical GRF of the prosthetic side from " + grf +
-                       " (force plates: zero where the foot is off the plates, even in stance)");
+    if (in.load.maxCoeff() >= 50) {
+      have_load = true;
+      in.notes.push_back("load: vertical GRF of the prosthetic side from " + grf.what +
+                         " (force plates: zero where the foot is off the plates, even in stance)");
+    } else {
+      in.warnings.push_back("load: " + grf.what + " has no contact of the prosthetic foot (" +
+                            std::string(pros == 'L' ? "left" : "right") + ", below 50 N throughout): the load is "
+                            "synthesised from the events instead");
+    }
   }
   in.events = to_gait_events(ev);
   if (!ev_source.empty()) in.notes.push_back("events: " + ev_source);
   else in.notes.push_back("events: none (no cycle metrics)");
+  {
+    int pros_events = 0;
+    for (const auto& e : in.events) pros_events += e.side == pros ? 1 : 0;
+    if (n_events > 0 && pros_events == 0)
+      in.warnings.push_back("events: " + std::to_string(n_events) + " in " + (ev_source.empty() ? tr.source : ev_source) +
+                            ", none a heel strike or toe off of the prosthetic side (" +
+                            (pros == 'L' ? "left" : "right") + "): no cycle metrics, and MLCM / FSM get no heel strikes");
+  }
   if (!have_load) {
     in.load = synthesise_load(in.t, in.events, pros, o.synth_load_n);
     bool any = false;
@@ -222,10 +254,22 @@ ReplayInputs build_inputs(const io::Trial& tr, const ReplayTrialOptions& o, std:
                            : "load: none (no events of the prosthetic side): no heel strikes for MLCM / FSM");
   }
 
-  // Progression and reference speed.
+  // Progression and reference speed; data without forward progression (a treadmill, a fixed pelvis)
+  // has no stride length and no speed of its own.
   if (progression.size() == in.t.size()) {
-    in.progression = progression;
-    in.notes.push_back("progression: " + progression_note);
+    const double v = in.t.size() >= 2 ? std::abs(slope(in.t, progression)) : 0.0;
+    if (v >= o.min_progression_speed) {
+      in.progression = progression;
+      in.notes.push_back("progression: " + progression_note);
+    } else {
+      char b[200];
+      std::snprintf(b, sizeof b, "%.3f m over %.2f s (%.3f m/s)", progression.maxCoeff() - progression.minCoeff(),
+                    in.t(in.t.size() - 1) - in.t(0), v);
+      in.warnings.push_back("progression: " + progression_note + " moves " + b +
+                            ": the data has no forward progression (a treadmill or a fixed pelvis), so no stride "
+                            "length and no speed error" +
+                            (std::isfinite(o.reference_speed) ? "" : " (give --reference-speed for a treadmill's speed)"));
+    }
   }
   if (std::isfinite(o.reference_speed)) {
     in.reference_speed = o.reference_speed;
@@ -240,16 +284,68 @@ ReplayInputs build_inputs(const io::Trial& tr, const ReplayTrialOptions& o, std:
 
 }  // namespace
 
+GrfSource grf_from_c3d_plates(const io::C3dFile& f, const ReplayTrialOptions& o) {
+  GrfSource g;
+  const std::vector<io::C3dForcePlate> plates = io::c3d_force_plates(f);
+  if (plates.empty() || f.analog.rows() < 2) return g;
+  const Eigen::VectorXd t = io::c3d_analog_time(f);
+  std::vector<Eigen::VectorXd> fz;
+  for (const auto& p : plates) fz.push_back(fit::compressive(io::c3d_plate_forces(f, p).col(2)));
+  std::vector<io::Event> ev = f.events;
+  io::apply_event_vocabulary(ev, o.event_vocabulary);
+  fit::ContactParams cp;
+  cp.on_n = 50;
+  cp.off_n = 20;
+  const std::vector<fit::PlateContact> contacts = fit::assign_plate_contacts(t, fz, ev, cp);
+  int unassigned = 0, assigned = 0;
+  for (const auto& c : contacts) (c.side == io::Side::kNone ? unassigned : assigned)++;
+  if (contacts.empty()) {
+    g.warnings.push_back(f.path + ": " + std::to_string(plates.size()) +
+                         " force plate(s), no foot contact on them (50/20 N): the load is synthesised from the events");
+    return g;
+  }
+  if (assigned == 0) {
+    g.warnings.push_back(f.path + ": " + std::to_string(contacts.size()) +
+                         " foot contact(s) on the force plates, none matched to a heel strike of the file's events "
+                         "(within 0.15 s): the load is synthesised from the events");
+    return g;
+  }
+  if (unassigned > 0)
+    g.warnings.push_back(f.path + ": " + std::to_string(unassigned) + " of " + std::to_string(contacts.size()) +
+                         " force-plate contacts match no heel strike of the file's events: their force is not used");
+  g.trial.source = f.path + " (FORCE_PLATFORM)";
+  g.trial.time = t;
+  for (io::Side s : {io::Side::kLeft, io::Side::kRight}) {
+    io::Channel c;
+    c.joint = io::Joint::kGrf;
+    c.side = s;
+    c.quantity = io::Quantity::kForce;
+    c.source = "force plates";
+    c.values = fit::side_load_from_plates(t, fz, contacts, s);
+    g.trial.channels.push_back(std::move(c));
+  }
+  io::validate(g.trial);
+  g.present = true;
+  std::string types;
+  for (const auto& p : plates) types += (types.empty() ? "" : ", ") + std::to_string(p.type);
+  g.what = f.path + "'s " + std::to_string(plates.size()) + " force plate(s) (type " + types + "; " +
+           std::to_string(assigned) + " contacts given to a foot by the file's heel strikes)";
+  return g;
+}
+
 ReplayInputs replay_inputs_from_trial(const io::Trial& tr, const ReplayTrialOptions& o, const Eigen::VectorXd& progression) {
   io::validate(tr);
   std::vector<io::Event> ev = tr.events;
-  io::canonical_event_labels(ev);
   io::sort_events(ev);
-  return build_inputs(tr, o, ev, ev.empty() ? "" : tr.source, "", "", progression, "given with the trial");
+  return build_inputs(tr, o, ev, ev.empty() ? "" : tr.source, GrfSource{}, progression, "given with the trial");
 }
 
 ReplayInputs replay_inputs_from_markers(const io::SagittalKinematics& k, const ReplayTrialOptions& o) {
-  ReplayInputs in = build_inputs(k.trial, o, k.trial.events, k.trial.events.empty() ? "" : k.trial.source, "", "",
+  return replay_inputs_from_markers(k, o, GrfSource{});
+}
+
+ReplayInputs replay_inputs_from_markers(const io::SagittalKinematics& k, const ReplayTrialOptions& o, const GrfSource& grf) {
+  ReplayInputs in = build_inputs(k.trial, o, k.trial.events, k.trial.events.empty() ? "" : k.trial.source, grf,
                                  k.progression_m, "pelvis centre from the ASIS/PSIS markers");
   in.notes.insert(in.notes.begin(), "angles: computed from the leg and pelvis markers (thigh FTC-FLE, shank FLE-FAL "
                                     "lines; marker-line angles, a few degrees from a model's joint angles)");
@@ -263,15 +359,16 @@ ReplayInputs load_replay_trial(const ReplayTrialOptions& o) {
   io::Trial tr;
   Eigen::VectorXd pelvis_tx;
   std::string auto_events, auto_grf, auto_grf_map;
+  GrfSource plates;
   const fs::path tp(o.trial);
   const std::string stem = tp.stem().string(), dir = tp.parent_path().string();
   auto beside = [&](const std::string& name) { return (fs::path(dir) / name).string(); };
   if (ext == ".csv") {
-    tr = io::read_csv(o.trial, o.map.empty() ? default_csv_map() : io::load_column_map(o.map));
+    tr = io::read_csv(o.trial, o.map.empty() ? default_csv_map() : io::resolve_column_map(o.map));
     if (ends_with(stem, "_angles")) auto_events = beside(stem.substr(0, stem.size() - 7) + "_events.csv");
   } else if (ext == ".mot" || ext == ".sto") {
     const io::StorageFile f = io::read_storage(o.trial);
-    tr = io::storage_to_trial(f, o.map.empty() ? io::opensim_ik_map(+1) : io::load_column_map(o.map));
+    tr = io::storage_to_trial(f, o.map.empty() ? io::opensim_ik_map(+1) : io::resolve_column_map(o.map));
     for (std::size_t c = 0; c < f.table.names.size(); ++c)
       if (f.table.names[c] == "pelvis_tx") pelvis_tx = f.table.data.col(static_cast<Eigen::Index>(c));
     if (ends_with(stem, "_ik")) {
@@ -282,6 +379,7 @@ ReplayInputs load_replay_trial(const ReplayTrialOptions& o) {
     }
   } else if (ext == ".c3d") {
     const io::C3dFile f = io::read_c3d(o.trial);
+    if (o.grf.empty() && o.use_force_plates) plates = grf_from_c3d_plates(f, o);
     const std::string suffix = io::plugin_gait_suffix(f);
     const bool has_angle_points = f.point_index("LHipAngles" + suffix) >= 0 || f.point_index("RHipAngles" + suffix) >= 0;
     const bool markers = o.c3d_angles == C3dAngles::kMarkers ||
@@ -290,12 +388,13 @@ ReplayInputs load_replay_trial(const ReplayTrialOptions& o) {
       if (!o.map.empty()) throw std::invalid_argument(o.trial + ": a column map and marker angles exclude each other");
       if (!o.events.empty() || !o.grf.empty())
         throw std::invalid_argument(o.trial + ": marker angles use the C3D's own events; --events / --grf do not apply");
-      ReplayInputs mk = replay_inputs_from_markers(io::sagittal_from_markers(f, o.markers), o);
+      ReplayInputs mk = replay_inputs_from_markers(io::sagittal_from_markers(f, o.markers), o,
+                                                   o.use_force_plates ? grf_from_c3d_plates(f, o) : GrfSource{});
       mk.files = {{"trial", o.trial}};
       return mk;
     }
     if (!o.map.empty()) {
-      tr = io::c3d_to_trial(f, io::load_column_map(o.map));
+      tr = io::c3d_to_trial(f, io::resolve_column_map(o.map));
     } else {
       const bool pelvis = f.point_index("LPelvisAngles" + suffix) >= 0 || f.point_index("LPelvisAngles") >= 0;
       io::ColumnMap m = io::plugin_gait_map(suffix, false);
@@ -305,7 +404,6 @@ ReplayInputs load_replay_trial(const ReplayTrialOptions& o) {
       }
       tr = io::c3d_to_trial(f, m);
     }
-    io::canonical_event_labels(tr.events);
   } else {
     throw io::DataError(o.trial + ": unknown trial format '" + ext + "' (expected .csv, .mot, .sto or .c3d)");
   }
@@ -323,10 +421,20 @@ ReplayInputs load_replay_trial(const ReplayTrialOptions& o) {
   }
   const std::string grf = !o.grf.empty() ? o.grf : (fs::exists(auto_grf) ? auto_grf : "");
   const std::string gmap = !o.grf_map.empty() ? o.grf_map : auto_grf_map;
-  ReplayInputs in = build_inputs(tr, o, ev, ev_source, grf, gmap, pelvis_tx, "pelvis_tx of the IK file");
+  GrfSource g = std::move(plates);
+  if (!grf.empty()) {
+    if (gmap.empty() || !fs::exists(gmap))
+      throw io::DataError(grf + ": a GRF file needs a column map naming its left and right vertical force (--grf-map)");
+    g.trial = io::read_opensim(grf, io::load_column_map(gmap));
+    io::validate(g.trial);
+    g.present = true;
+    g.what = grf;
+    g.warnings.clear();
+  }
+  ReplayInputs in = build_inputs(tr, o, ev, ev_source, g, pelvis_tx, "pelvis_tx of the IK file");
   in.source = o.trial;
   in.files.emplace_back("trial", o.trial);
-  if (!o.map.empty()) in.files.emplace_back("map", o.map);
+  if (!o.map.empty() && o.map.rfind("builtin:", 0) != 0) in.files.emplace_back("map", o.map);
   if (!o.events.empty()) in.files.emplace_back("events", o.events);
   else if (ev_source == auto_events && !auto_events.empty()) in.files.emplace_back("events", auto_events);
   if (!grf.empty()) {

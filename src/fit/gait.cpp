@@ -295,4 +295,55 @@ void add_thigh_inclination(io::Trial& trial, io::Side side) {
   trial.channels.push_back(std::move(th));
 }
 
+Eigen::VectorXd compressive(const Eigen::VectorXd& fz) {
+  if (fz.size() == 0) return fz;
+  return std::abs(fz.minCoeff()) > std::abs(fz.maxCoeff()) ? Eigen::VectorXd(-fz) : fz;
+}
+
+std::vector<PlateContact> assign_plate_contacts(const Eigen::VectorXd& t, const std::vector<Eigen::VectorXd>& fz,
+                                                const std::vector<io::Event>& events, const ContactParams& p,
+                                                double tol) {
+  std::vector<PlateContact> out;
+  for (std::size_t k = 0; k < fz.size(); ++k) {
+    const std::vector<io::Event> ev = detect_contacts(t, fz[k], io::Side::kNone, p);
+    // pairs: a strike and the next off (a contact open at either end of the recording has one of them)
+    double on = std::nan("");
+    auto add = [&](double a, double b) {
+      PlateContact c;
+      c.plate = static_cast<int>(k);
+      c.on = a;
+      c.off = b;
+      double best = tol;
+      for (const io::Event& e : events)
+        if (e.label == io::kFootStrike && e.side != io::Side::kNone && std::abs(e.time - a) <= best) {
+          best = std::abs(e.time - a);
+          c.side = e.side;
+        }
+      out.push_back(c);
+    };
+    for (const io::Event& e : ev) {
+      if (e.label == io::kFootStrike) {
+        on = e.time;
+      } else if (e.label == io::kFootOff) {
+        add(std::isnan(on) ? t(0) : on, e.time);
+        on = std::nan("");
+      }
+    }
+    if (!std::isnan(on)) add(on, t(t.size() - 1));
+  }
+  return out;
+}
+
+Eigen::VectorXd side_load_from_plates(const Eigen::VectorXd& t, const std::vector<Eigen::VectorXd>& fz,
+                                      const std::vector<PlateContact>& contacts, io::Side side) {
+  Eigen::VectorXd f = Eigen::VectorXd::Zero(t.size());
+  for (const PlateContact& c : contacts) {
+    if (c.side != side) continue;
+    const Eigen::VectorXd& plate = fz.at(static_cast<std::size_t>(c.plate));
+    for (Eigen::Index i = 0; i < t.size(); ++i)
+      if (t(i) >= c.on && t(i) <= c.off) f(i) += std::max(0.0, plate(i));
+  }
+  return f;
+}
+
 }  // namespace tandem::fit

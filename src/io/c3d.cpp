@@ -5,6 +5,7 @@
 #include "tandem/io/files.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -610,6 +611,104 @@ ColumnMap plugin_gait_map(const std::string& suffix, bool pelvis) {
       .add("RAnkleAngles" + suffix + ".X", Joint::kAnkle, Side::kRight, Quantity::kAngle, Unit::kAuto, 1);
   if (pelvis) m.add("LPelvisAngles" + suffix + ".X", Joint::kPelvisTilt, Side::kNone, Quantity::kAngle, Unit::kAuto, -1);
   return m;
+}
+
+}  // namespace tandem::io
+
+namespace tandem::io {
+
+Eigen::VectorXd c3d_analog_time(const C3dFile& f) {
+  const Eigen::Index na = f.analog.rows();
+  Eigen::VectorXd t(na);
+  for (Eigen::Index i = 0; i < na; ++i) t(i) = f.frame_time(0) + static_cast<double>(i) / f.analog_rate;
+  return t;
+}
+
+std::vector<C3dForcePlate> c3d_force_plates(const C3dFile& f) {
+  std::vector<C3dForcePlate> out;
+  const C3dParameter* used = f.find("FORCE_PLATFORM", "USED");
+  if (!used || used->numbers.empty() || used->numbers[0] < 1) return out;
+  const auto n = static_cast<std::size_t>(used->numbers[0]);
+  const std::string where = f.path + ": FORCE_PLATFORM:";
+  if (n > 64) throw DataError(where + "USED: " + std::to_string(n) + " plates (more than 64: a corrupt group)");
+  const C3dParameter& type = f.get("FORCE_PLATFORM", "TYPE");
+  const C3dParameter& chan = f.get("FORCE_PLATFORM", "CHANNEL");
+  const C3dParameter* corners = f.find("FORCE_PLATFORM", "CORNERS");
+  const C3dParameter* cal = f.find("FORCE_PLATFORM", "CAL_MATRIX");
+  if (type.numbers.size() < n)
+    throw DataError(where + "TYPE: " + std::to_string(type.numbers.size()) + " entries for " + std::to_string(n) + " plates");
+  // CHANNEL is (channels per plate) x plates, first index fastest; its first dimension is the stride
+  const std::size_t stride = chan.dims.size() >= 2 ? static_cast<std::size_t>(chan.dims[0]) : (n ? chan.numbers.size() / n : 0);
+  const auto nch = static_cast<int>(f.analog.cols());
+  for (std::size_t p = 0; p < n; ++p) {
+    C3dForcePlate fp;
+    fp.number = static_cast<int>(p + 1);
+    fp.type = static_cast<int>(type.numbers[p]);
+    const std::string plate = " (plate " + std::to_string(p + 1) + ")";
+    if (fp.type < 1 || fp.type > 4)
+      throw DataError(where + "TYPE" + plate + ": type " + std::to_string(fp.type) + " is not supported (types 1-4)");
+    const std::size_t k = fp.type == 3 ? 8 : 6;
+    if (stride < k || chan.numbers.size() < p * stride + k)
+      throw DataError(where + "CHANNEL" + plate + ": fewer than " + std::to_string(k) + " channels for a type " +
+                      std::to_string(fp.type) + " plate");
+    for (std::size_t c = 0; c < k; ++c) {
+      const double v = chan.numbers[p * stride + c];
+      if (!(v >= 1 && v <= nch))
+        throw DataError(where + "CHANNEL" + plate + ": analog channel " + std::to_string(static_cast<long>(v)) +
+                        " does not exist (the file has " + std::to_string(nch) + ")");
+      fp.channels.push_back(static_cast<int>(v) - 1);
+    }
+    if (corners && corners->numbers.size() >= (p + 1) * 12)
+      for (int c = 0; c < 4; ++c)
+        for (int a = 0; a < 3; ++a) fp.corners(a, c) = corners->numbers[p * 12 + static_cast<std::size_t>(c * 3 + a)];
+    if (fp.type == 4) {
+      if (!cal || cal->numbers.size() < (p + 1) * 36)
+        throw DataError(where + "CAL_MATRIX" + plate + ": a type 4 plate needs its 6 x 6 calibration matrix");
+      for (int j = 0; j < 6; ++j)
+        for (int i = 0; i < 6; ++i) fp.cal(i, j) = cal->numbers[p * 36 + static_cast<std::size_t>(i + 6 * j)];
+      if (!fp.cal.allFinite()) throw DataError(where + "CAL_MATRIX" + plate + ": non-finite entry");
+    }
+    out.push_back(fp);
+  }
+  return out;
+}
+
+Eigen::MatrixXd c3d_plate_forces(const C3dFile& f, const C3dForcePlate& p) {
+  const Eigen::Index na = f.analog.rows();
+  auto col = [&](std::size_t c) -> Eigen::VectorXd { return f.analog.col(p.channels[c]); };
+  // the force channels must be in newtons (type 4: the calibration matrix makes them so)
+  if (p.type != 4)
+    for (std::size_t c = 0; c < (p.type == 3 ? 8u : 3u); ++c) {
+      const auto i = static_cast<std::size_t>(p.channels[c]);
+      std::string u = i < f.analog_units.size() ? f.analog_units[i] : "";
+      for (char& ch : u) ch = static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
+      if (!u.empty() && u != "N")
+        throw DataError(f.path + ": force plate " + std::to_string(p.number) + ": analog channel \"" +
+                        (i < f.analog_labels.size() ? f.analog_labels[i] : std::to_string(i + 1)) + "\" is in \"" +
+                        f.analog_units[i] + "\", expected N");
+    }
+  Eigen::MatrixXd F(na, 3);
+  switch (p.type) {
+    case 1:
+    case 2:
+      for (int a = 0; a < 3; ++a) F.col(a) = col(static_cast<std::size_t>(a));
+      break;
+    case 3:  // fx12, fx34, fy14, fy23, fz1, fz2, fz3, fz4
+      F.col(0) = col(0) + col(1);
+      F.col(1) = col(2) + col(3);
+      F.col(2) = col(4) + col(5) + col(6) + col(7);
+      break;
+    case 4: {
+      Eigen::MatrixXd raw(na, 6);
+      for (int c = 0; c < 6; ++c) raw.col(c) = col(static_cast<std::size_t>(c));
+      const Eigen::MatrixXd out = raw * p.cal.transpose();
+      F = out.leftCols(3);
+      break;
+    }
+    default:
+      throw DataError(f.path + ": force plate " + std::to_string(p.number) + ": unsupported type");
+  }
+  return F;
 }
 
 }  // namespace tandem::io

@@ -291,3 +291,32 @@ std::vector<Event> read_events_csv(const std::string& path) {
 }
 
 }  // namespace tandem::io
+
+namespace tandem::io {
+
+EventVocabulary load_event_vocabulary(const std::string& path) {
+  const detail::json j = detail::parse_json_file(path);
+  const detail::Field root(j, path, "");
+  if (!root.value().is_object()) root.fail("an object {\"foot_strike\": [...], \"foot_off\": [...]}");
+  for (auto it = root.value().begin(); it != root.value().end(); ++it)
+    if (it.key() != "foot_strike" && it.key() != "foot_off") root[it.key()].fail_msg("unknown key (expected foot_strike, foot_off)");
+  EventVocabulary v = EventVocabulary::builtin();
+  v.origin = path + " and the built-in labels";
+  for (const char* key : {"foot_strike", "foot_off"}) {
+    if (!root.has(key)) continue;
+    const detail::Field list = root[key];
+    if (!list.value().is_array()) list.fail("an array of labels");
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      const std::string l = list.at(i).str();
+      if (EventVocabulary::normal(l).empty()) list.at(i).fail("a non-empty label");
+      const bool strike = std::string(key) == "foot_strike";
+      const std::string known = v.kind_of(EventVocabulary::normal(l));
+      if (!known.empty() && known != (strike ? kFootStrike : kFootOff))
+        list.at(i).fail_msg("\"" + l + "\" means " + known + " already (built-in or listed twice)");
+      (strike ? v.foot_strike : v.foot_off).push_back(l);
+    }
+  }
+  return v;
+}
+
+}  // namespace tandem::io

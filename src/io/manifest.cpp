@@ -40,16 +40,31 @@ std::string lower_ext(const std::string& path) {
 
 }  // namespace
 
-TrialManifest read_trial_manifest(const std::string& path) {
+TrialManifest read_trial_manifest(const std::string& path, const std::string& base_override) {
   const detail::json j = detail::parse_json_file(path);
   const Field root(j, path, "");
-  allowed_keys(root, {"tandem_manifest", "activity", "prosthetic_side", "map", "trials", "notes"});
+  allowed_keys(root, {"tandem_manifest", "activity", "prosthetic_side", "map", "trials", "notes", "base"});
   if (root.has("tandem_manifest") &&
       !(root["tandem_manifest"].value().is_number_integer() && root["tandem_manifest"].value().get<std::int64_t>() == 1))
     root["tandem_manifest"].fail("1 (the only manifest version)");
   TrialManifest m;
   m.path = path;
   const fs::path dir = fs::path(path).parent_path();
+  // the folder of the trial files: --manifest-base, else "base" (relative to the manifest), else the manifest's folder
+  fs::path files_dir = dir;
+  if (!base_override.empty()) {
+    files_dir = fs::path(base_override);
+    if (!fs::is_directory(files_dir))
+      throw DataError(base_override + ": no such folder (given as the base of the trial files of " + path + ")");
+  } else if (root.has("base")) {
+    const std::string b = root["base"].str();
+    if (b.empty()) root["base"].fail("a folder");
+    files_dir = fs::path(relative_to(dir, b));
+    if (!fs::is_directory(files_dir))
+      throw DataError(path + ": field base: the folder " + files_dir.string() +
+                      " does not exist (get the data set it names, then give its folder with --manifest-base DIR)");
+  }
+  m.base = files_dir.string();
   m.activity = root.str_or("activity", "");
   m.prosthetic_side = root.str_or("prosthetic_side", "");
   if (!m.prosthetic_side.empty() && m.prosthetic_side != "left" && m.prosthetic_side != "right" &&
@@ -62,7 +77,7 @@ TrialManifest read_trial_manifest(const std::string& path) {
     const Field t = trials.at(i);
     allowed_keys(t, {"subject", "file", "map", "name"});
     TrialSpec s;
-    s.file = relative_to(dir, t["file"].str());
+    s.file = relative_to(files_dir, t["file"].str());
     if (s.file.empty()) t["file"].fail("a file name");
     // an integer id as written (dump(): no wrap-around of ids beyond int, which would merge subjects)
     s.subject = t["subject"].value().is_number_integer() ? t["subject"].value().dump() : t["subject"].str();

@@ -1,11 +1,13 @@
 #include "tandem/io/trial.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
 namespace tandem::io {
 
 namespace {
+constexpr double kDegPerRad = 180.0 / 3.14159265358979323846;
 std::string num(double v) {
   std::ostringstream s;
   s.precision(10);
@@ -43,7 +45,10 @@ void validate(const Trial& trial) {
       if (!(std::fabs(c.values(i)) <= lim))
         throw DataError(f + ": channel " + what + ": " + num(c.values(i)) + " " + si + " at sample " + std::to_string(i) +
                         " (t = " + num(trial.time(i)) + " s) is outside the plausible range [-" + num(lim) + ", " +
-                        num(lim) + "] " + si);
+                        num(lim) + "] " + si +
+                        (c.quantity == Quantity::kAngle && std::fabs(c.values(i)) <= 360.0
+                             ? " (it looks like degrees read as radians: check the column's unit)"
+                             : ""));
     }
   }
   const Eigen::Index na = trial.analog_time.size();
@@ -60,6 +65,31 @@ void validate(const Trial& trial) {
     if (k > 0 && trial.events[k].time < trial.events[k - 1].time)
       throw DataError(f + ": events not sorted by time at event " + std::to_string(k));
   }
+}
+
+std::vector<std::string> check_angle_units(const Trial& trial) {
+  std::vector<std::string> warnings;
+  for (const auto& c : trial.channels) {
+    if (c.quantity != Quantity::kAngle || c.values.size() < 2) continue;
+    if (c.joint != Joint::kKnee && c.joint != Joint::kHip && c.joint != Joint::kThigh) continue;
+    const double lo = c.values.minCoeff(), hi = c.values.maxCoeff();
+    const double maxabs = std::max(std::fabs(lo), std::fabs(hi)), rom = hi - lo;
+    const std::string what = trial.source + ": " + to_string(c.side) + " " + to_string(c.joint) + " angle (\"" + c.source + "\")";
+    // radians read as degrees: a walking knee or hip never stays within +-6.3 deg, but the numbers of an
+    // angle in radians (|x| <= 2 pi) read as degrees do
+    if (maxabs <= 2.0 * 3.14159265358979323846 / kDegPerRad + 1e-12 && rom * kDegPerRad >= 0.5) {
+      const std::string msg = what + " stays within " + num(lo * kDegPerRad) + ".." + num(hi * kDegPerRad) +
+                              " deg: it looks like an angle in radians read as degrees (check the column's unit: "
+                              "\"rad\" in the column map, or the file's inDegrees header)";
+      if (c.joint == Joint::kKnee) throw DataError(msg);
+      warnings.push_back(msg);
+    }
+    // degrees read as radians: a range of motion over 180 deg
+    if (rom > 3.14159265358979323846)
+      throw DataError(what + " moves over " + num(rom * kDegPerRad) +
+                      " deg: it looks like an angle in degrees read as radians (check the column's unit)");
+  }
+  return warnings;
 }
 
 }  // namespace tandem::io

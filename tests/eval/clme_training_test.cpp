@@ -161,8 +161,9 @@ TEST(ClmeTrainingData, MissingChannelIsADataErrorNamingTheFile) {
 
 // ---- leave-one-subject-out on the vendored Schreiber 2019 windows ---------------------------
 
-std::vector<fit::ClmeTrialData> trials_from_manifest(const std::string& path, eval::ProstheticSide side) {
-  const io::TrialManifest m = io::read_trial_manifest(path);
+std::vector<fit::ClmeTrialData> trials_from_manifest(const std::string& path, eval::ProstheticSide side,
+                                                     const std::string& base = "") {
+  const io::TrialManifest m = io::read_trial_manifest(path, base);
   std::vector<fit::ClmeTrialData> out;
   for (const auto& s : m.trials)
     for (auto& d : eval::clme_trial_data(io::read_gait_trial(s.file, io::resolve_column_map(s.map)), s.subject, s.name, side))
@@ -246,8 +247,9 @@ TEST(ClmeTrainingSchreiber, LeaveOneSubjectOutEqualsFitsComputedDirectlyFromTheF
 
 TEST(ClmeTrainingSchreiberShared, AllTenSubjectsLeaveOneSubjectOut) {
   TANDEM_REQUIRE_SHARED(root, "schreiber2019_subset/2014048/ik/C5_02/C5_02_ik.mot");
+  // the data set's folder given as the manifest's base: works wherever the checkout sits
   const auto trials = trials_from_manifest(test::repo_path("data/schreiber2019_subset/manifest_shared_all.json"),
-                                           eval::ProstheticSide::kRight);
+                                           eval::ProstheticSide::kRight, test::shared_data("schreiber2019_subset"));
   ASSERT_EQ(trials.size(), 20u);
   const eval::ClmeTrainingResult r = eval::train_clme(trials, level_template());
   ASSERT_EQ(r.subjects.size(), 10u);

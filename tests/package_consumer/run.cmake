@@ -15,9 +15,12 @@ execute_process(COMMAND ${CMAKE_COMMAND} --build ${WORK_DIR}/build RESULT_VARIAB
 if(rc)
   message(FATAL_ERROR "consumer build failed: ${rc}")
 endif()
-execute_process(COMMAND ${WORK_DIR}/build/consumer RESULT_VARIABLE rc)
+# run from an empty directory: nothing it reads may come from the current directory or a source tree
+file(MAKE_DIRECTORY ${WORK_DIR}/empty)
+execute_process(COMMAND ${WORK_DIR}/build/consumer WORKING_DIRECTORY ${WORK_DIR}/empty RESULT_VARIABLE rc
+                OUTPUT_VARIABLE out ERROR_VARIABLE err)
 if(rc)
-  message(FATAL_ERROR "consumer run failed: ${rc}")
+  message(FATAL_ERROR "consumer run failed: ${rc} ${out} ${err}")
 endif()
 # The installed program finds its bundled presets and data in the install's share/tandem (relative to
 # the program, so in this scratch prefix too), never in the build's source tree.
@@ -32,5 +35,29 @@ if(EXISTS ${WORK_DIR}/prefix/bin/tandem)
   string(FIND "${run_json}" "${WORK_DIR}/prefix/share/tandem/params/fsm/default_knee.json" at)
   if(at EQUAL -1)
     message(FATAL_ERROR "the installed program did not read its own share/tandem: ${run_json}")
+  endif()
+endif()
+
+# The install is self-contained: copied to another prefix (the build's own is gone from its paths),
+# the program prints that prefix's share/tandem and runs the demo there from an empty directory.
+if(EXISTS ${WORK_DIR}/prefix/bin/tandem)
+  file(COPY ${WORK_DIR}/prefix/ DESTINATION ${WORK_DIR}/moved)
+  execute_process(COMMAND ${WORK_DIR}/moved/bin/tandem --print-data-dir RESULT_VARIABLE rc OUTPUT_VARIABLE dir
+                  OUTPUT_STRIP_TRAILING_WHITESPACE)
+  file(REAL_PATH ${WORK_DIR}/moved/share/tandem want)
+  file(REAL_PATH "${dir}" got)
+  if(rc OR NOT got STREQUAL want)
+    message(FATAL_ERROR "tandem --print-data-dir printed '${dir}', expected ${want} (${rc})")
+  endif()
+  foreach(f params/clme/vallery2009_level.json data/btk_plugingait/PiG_Motion3_FF.c3d docs/presets.md README.md)
+    if(NOT EXISTS ${want}/${f})
+      message(FATAL_ERROR "the install lacks share/tandem/${f}")
+    endif()
+  endforeach()
+  file(MAKE_DIRECTORY ${WORK_DIR}/demo)
+  execute_process(COMMAND ${WORK_DIR}/moved/bin/tandem demo WORKING_DIRECTORY ${WORK_DIR}/demo RESULT_VARIABLE rc
+                  OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(rc OR NOT EXISTS ${WORK_DIR}/demo/demo_out/report/index.html)
+    message(FATAL_ERROR "tandem demo from the moved install failed: ${rc} ${err}")
   endif()
 endif()

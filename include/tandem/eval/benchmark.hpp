@@ -62,6 +62,7 @@ EvalTrial make_eval_trial(const std::string& subject, const std::string& name, R
 
 struct EvalInputOptions {
   std::vector<std::string> manifests;  ///< trial manifests (io/manifest.hpp); paths relative to each manifest
+  std::string manifest_base;           ///< "" or the folder of the manifests' trial files (overrides "base")
   std::vector<std::string> c3d;        ///< marker trials; subject = file name up to the first '_'
   io::SagittalMarkerSet markers;       ///< marker names of the C3D trials
   /// "left", "right" or "both" (each trial twice: prosthetic left with the right leg as the sound

@@ -45,6 +45,9 @@ struct ReplayInputs {
   double reference_speed = std::nan("");  ///< m/s, walking speed of the trial; NaN if unknown
   std::vector<GaitEvent> events;      ///< heel strikes and toe offs, both sides when known
   std::vector<std::string> notes;     ///< where the data or their preparation differ from a device
+  /// What the user must know about the data (ignored events, no progression, doubtful units): also
+  /// in the run's notes as "warning: ...", and printed by tandem replay on stderr.
+  std::vector<std::string> warnings;
   /// The files read, with their role ("trial", "map", "events", "grf", "grf_map"), as given or found.
   std::vector<std::pair<std::string, std::string>> files;
   /// std::invalid_argument naming the field: sizes, non-finite values, non-increasing time, side.

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "tandem/eval/replay.hpp"
+#include "tandem/io/c3d.hpp"
 #include "tandem/io/markers.hpp"
 #include "tandem/io/params.hpp"
 #include "tandem/io/trial.hpp"
@@ -40,6 +41,15 @@ struct ReplayTrialOptions {
   double synth_load_n = 700;       ///< N, stance load of a synthesised load signal
   double reference_speed = std::nan("");  ///< m/s; overrides the slope of pelvis_tx
   C3dAngles c3d_angles = C3dAngles::kAuto;
+  /// Which event labels are heel strikes and toe offs (io::load_event_vocabulary for a lab's own).
+  /// Events with other labels are ignored and named in a warning, never dropped silently.
+  io::EventVocabulary event_vocabulary = io::EventVocabulary::builtin();
+  /// A C3D's force plates give the load and, without events, nothing else (heel strikes come from
+  /// the events they are matched to); false: synthesise the load from the events as for other files.
+  bool use_force_plates = true;
+  /// Below this |slope| (m/s) of the progression the data has no forward progression (a treadmill, a
+  /// fixed pelvis): no stride length and no speed error, and a warning says so.
+  double min_progression_speed = 0.2;
   io::SagittalMarkerSet markers;  ///< marker names for C3dAngles::kMarkers (the defaults of `fit mlcm --c3d`)
 };
 
@@ -50,9 +60,24 @@ struct ReplayTrialOptions {
 ReplayInputs replay_inputs_from_trial(const io::Trial& tr, const ReplayTrialOptions& o,
                                       const Eigen::VectorXd& progression = Eigen::VectorXd());
 
+/// A vertical GRF of both feet (kGrf channels, left and right) and where it came from.
+struct GrfSource {
+  bool present = false;
+  io::Trial trial;                     ///< time and the two kGrf channels
+  std::string what;                    ///< for the notes: the file, or the C3D's force plates
+  std::vector<std::string> warnings;   ///< e.g. plate contacts no heel strike explains
+};
+
+/// The vertical GRF of both feet from a C3D's force plates (FORCE_PLATFORM types 1-4): each plate's
+/// vertical force (fit::compressive), its contacts (50 / 20 N hysteresis) given to the foot whose heel
+/// strike in the file's events (o.event_vocabulary) is nearest their start (fit::assign_plate_contacts).
+/// Not present (with a warning) when the file has plates but no contact can be given to a foot.
+GrfSource grf_from_c3d_plates(const io::C3dFile& f, const ReplayTrialOptions& o);
+
 /// The inputs of a marker trial (io::sagittal_from_markers): thigh inclination, knee and hip joint
-/// angles of both legs, the pelvis progression, the file's events.
+/// angles of both legs, the pelvis progression, the file's events; the load from `grf` when present.
 ReplayInputs replay_inputs_from_markers(const io::SagittalKinematics& k, const ReplayTrialOptions& o);
+ReplayInputs replay_inputs_from_markers(const io::SagittalKinematics& k, const ReplayTrialOptions& o, const GrfSource& grf);
 
 /// Reads the trial (and its events / GRF) and prepares the inputs: angles in rad, velocities by
 /// fit::angular_velocity, accelerations by differentiating those, the load, the progression, the

@@ -77,6 +77,30 @@ std::vector<io::Event> detect_contacts(const Eigen::VectorXd& t, const Eigen::Ve
 /// Both sides' events from the trial's kGrf channels (DataError if the trial has none).
 std::vector<io::Event> events_from_grf(const io::Trial& trial, const ContactParams& p);
 
+// ---- force plates -----------------------------------------------------------------------------
+
+/// A plate's vertical force made compressive-positive: a plate's z axis may point up or down, but a
+/// foot only ever pushes on it, so the sign is the one that makes the largest |value| positive.
+Eigen::VectorXd compressive(const Eigen::VectorXd& fz);
+
+/// One foot's contact with a force plate.
+struct PlateContact {
+  int plate = 0;                ///< index into the plates' forces
+  double on = 0, off = 0;       ///< s
+  io::Side side = io::Side::kNone;  ///< kNone: no heel strike of the events explains it
+};
+
+/// The contacts on each plate's (compressive) vertical force (detect_contacts), each given to the side
+/// of the events' heel strike (io::kFootStrike with a side) nearest its start within `tol` s.
+std::vector<PlateContact> assign_plate_contacts(const Eigen::VectorXd& t, const std::vector<Eigen::VectorXd>& fz,
+                                                const std::vector<io::Event>& events, const ContactParams& p,
+                                                double tol = 0.15);
+
+/// The vertical load of one side on the plates' time: the force of the plate of each of its contacts
+/// inside that contact, 0 elsewhere (off the plates the load is unknown: 0, even in stance).
+Eigen::VectorXd side_load_from_plates(const Eigen::VectorXd& t, const std::vector<Eigen::VectorXd>& fz,
+                                      const std::vector<PlateContact>& contacts, io::Side side);
+
 // ---- cycles and normalisation -------------------------------------------------------------
 
 struct GaitCycle {

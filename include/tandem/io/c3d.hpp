@@ -78,6 +78,30 @@ struct C3dFile {
 /// Reads the whole file (see the header comment for the errors).
 C3dFile read_c3d(const std::string& path);
 
+/// One force platform of the FORCE_PLATFORM group (C3D types 1-4).
+struct C3dForcePlate {
+  int number = 0;                      ///< 1-based, in FORCE_PLATFORM order
+  int type = 0;                        ///< 1: Fx Fy Fz Px Py Mz; 2: Fx Fy Fz Mx My Mz; 3: Kistler 8 channels; 4: type 2 + CAL_MATRIX
+  std::vector<int> channels;           ///< 0-based analog columns: 6 (types 1, 2, 4) or 8 (type 3)
+  Eigen::Matrix<double, 3, 4> corners = Eigen::Matrix<double, 3, 4>::Zero();  ///< lab frame, POINT units (0 when absent)
+  Eigen::Matrix<double, 6, 6> cal = Eigen::Matrix<double, 6, 6>::Identity();  ///< type 4: forces = cal * channels
+  Eigen::Vector3d centre() const { return corners.rowwise().mean(); }
+};
+
+/// The force platforms of a file (empty without a FORCE_PLATFORM group or with USED = 0). DataError
+/// naming the file and the parameter: an unsupported type, a CHANNEL outside the analog channels,
+/// too few CHANNEL / CORNERS / CAL_MATRIX entries.
+std::vector<C3dForcePlate> c3d_force_plates(const C3dFile& f);
+
+/// A plate's force (N) on the analog samples, (frames * analog_per_frame) x 3: Fx, Fy, Fz in the
+/// plate's own axes (type 3: the sums of the corner sensors; type 4: CAL_MATRIX applied to the six
+/// channels, C3D's column-major order, first index the output). Analog channels must be in N (and
+/// N m / mm for types 2 and 4); a force channel in another unit is a DataError.
+Eigen::MatrixXd c3d_plate_forces(const C3dFile& f, const C3dForcePlate& p);
+
+/// The times (s) of the analog samples, on the clock of the points and events.
+Eigen::VectorXd c3d_analog_time(const C3dFile& f);
+
 /// Builds a trial from a C3D file: columns of the map are "<point label>.X" (or .Y / .Z); the unit
 /// "auto" takes POINT:ANGLE_UNITS for points listed in POINT:ANGLES (an explicit unit that contradicts
 /// it is an error). Events and leg length (PROCESSING LLegLength / RLegLength, mm -> metadata

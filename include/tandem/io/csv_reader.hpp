@@ -74,4 +74,9 @@ Trial read_csv(const std::string& path, const ColumnMap& map);
 /// as in data/btk_plugingait/*_events.csv. DataError with file:line on a bad row.
 std::vector<Event> read_events_csv(const std::string& path);
 
+/// An event vocabulary file: {"foot_strike": ["IC", ...], "foot_off": ["FC", ...]} (either key may be
+/// absent; unknown keys are errors). The labels are added to the built-in ones
+/// (EventVocabulary::builtin()). ParamError naming the file and the field.
+EventVocabulary load_event_vocabulary(const std::string& path);
+
 }  // namespace tandem::io

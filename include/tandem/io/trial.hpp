@@ -124,21 +124,110 @@ inline void rename_events(Trial& t, const std::map<std::string, std::string>& fr
     if (auto it = from_to.find(e.label); it != from_to.end()) e.label = it->second;
 }
 
-/// Data sets that number their events (Schreiber & Moissenet 2019: "Foot Strike1", "Foot Strike2")
-/// get the canonical kFootStrike / kFootOff labels: only a label that is the canonical one followed by
-/// digits is changed. Returns how many labels changed.
-inline int canonical_event_labels(std::vector<Event>& ev) {
-  int n = 0;
-  for (auto& e : ev)
-    for (const char* base : {kFootStrike, kFootOff}) {
-      const std::string b = base;
-      if (e.label.size() > b.size() && e.label.compare(0, b.size(), b) == 0 &&
-          e.label.find_first_not_of("0123456789", b.size()) == std::string::npos) {
-        e.label = b;
-        ++n;
+/// The event labels that mean a heel strike (kFootStrike) or a toe off (kFootOff). Labels match
+/// ignoring case, '_' / '-' / repeated spaces and trailing digits ("Foot Strike2" is "foot strike"),
+/// and a side prefix "L", "R", "Left", "Right" (with or without a space, '_' or '-': "LHS", "Right
+/// Foot Off", "R_TO") gives the side of an event that has none (a prefix that contradicts the event's
+/// side leaves the label unknown).
+struct EventVocabulary {
+  std::vector<std::string> foot_strike, foot_off;
+  std::string origin = "built-in";
+  /// The common labels: Vicon/C3D "Foot Strike" / "Foot Off", "FS"/"FO", manual and automatic marks
+  /// "mFS"/"mFO", "eFS"/"eFO", "HS"/"TO", "Heel Strike"/"Toe Off", "IC"/"Initial Contact",
+  /// "Heel Contact"/"HC", "Foot Contact", "Touch Down"/"TD", "Lift Off"/"LO", "Foot Lift".
+  static EventVocabulary builtin() {
+    EventVocabulary v;
+    v.foot_strike = {"foot strike", "fs",  "mfs", "efs",          "hs",         "heel strike", "heelstrike",
+                     "ic",          "initial contact", "heel contact", "hc", "foot contact", "touch down",
+                     "touchdown",   "td"};
+    v.foot_off = {"foot off", "fo", "mfo", "efo", "to", "toe off", "toeoff", "lift off", "liftoff", "lo", "foot lift"};
+    return v;
+  }
+  /// The normal form labels are compared in: lower case, '_' and '-' as spaces, single spaces, no
+  /// trailing digits or spaces.
+  static std::string normal(const std::string& label) {
+    std::string s;
+    for (char c : label) {
+      char d = (c == '_' || c == '-') ? ' ' : static_cast<char>(c >= 'A' && c <= 'Z' ? c - 'A' + 'a' : c);
+      if (d == ' ' && (s.empty() || s.back() == ' ')) continue;
+      s += d;
+    }
+    while (!s.empty() && (s.back() == ' ' || (s.back() >= '0' && s.back() <= '9'))) s.pop_back();
+    return s;
+  }
+  /// kFootStrike, kFootOff or "" for a normalised label without side prefix.
+  const char* kind_of(const std::string& normal_label) const {
+    for (const auto& l : foot_strike)
+      if (normal(l) == normal_label) return kFootStrike;
+    for (const auto& l : foot_off)
+      if (normal(l) == normal_label) return kFootOff;
+    return "";
+  }
+};
+
+/// What apply_event_vocabulary() did.
+struct EventLabelReport {
+  int renamed = 0;                    ///< labels changed to kFootStrike / kFootOff
+  int side_from_label = 0;            ///< events whose side came from the label's prefix
+  std::map<std::string, int> unknown; ///< labels not in the vocabulary (kept as they are), with counts
+  int dropped_no_side = 0;            ///< strikes / offs without any side (the gait tools cannot use them)
+  /// "3 events with labels not in the vocabulary: 'Event' x2, 'X' x1" ("" when all were known).
+  std::string unknown_text() const {
+    if (unknown.empty()) return "";
+    int n = 0;
+    std::string s;
+    for (const auto& [l, c] : unknown) {
+      n += c;
+      s += (s.empty() ? "'" : ", '") + l + "' x" + std::to_string(c);
+    }
+    return std::to_string(n) + " event(s) with labels not in the event vocabulary: " + s;
+  }
+};
+
+/// Renames the labels of `ev` that the vocabulary knows to kFootStrike / kFootOff (and takes a side
+/// from a side prefix where the event has none); other labels are kept and counted.
+inline EventLabelReport apply_event_vocabulary(std::vector<Event>& ev, const EventVocabulary& v) {
+  EventLabelReport r;
+  for (auto& e : ev) {
+    const std::string n = EventVocabulary::normal(e.label);
+    const char* kind = v.kind_of(n);
+    Side prefix_side = Side::kNone;
+    if (!*kind) {  // a side prefix: "left ", "right ", "l", "r" (LHS, RTO, "Left Foot Strike")
+      for (const auto& [pre, side] : {std::pair<const char*, Side>{"left ", Side::kLeft}, {"right ", Side::kRight},
+                                      {"left", Side::kLeft}, {"right", Side::kRight}, {"l ", Side::kLeft},
+                                      {"r ", Side::kRight}, {"l", Side::kLeft}, {"r", Side::kRight}}) {
+        const std::string p = pre;
+        if (n.size() > p.size() && n.compare(0, p.size(), p) == 0) {
+          const char* k = v.kind_of(n.substr(p.size()));
+          if (*k) {
+            kind = k;
+            prefix_side = side;
+            break;
+          }
+        }
       }
     }
-  return n;
+    if (!*kind || (prefix_side != Side::kNone && e.side != Side::kNone && e.side != prefix_side)) {
+      if (e.label != kFootStrike && e.label != kFootOff) ++r.unknown[e.label];
+      continue;
+    }
+    if (prefix_side != Side::kNone && e.side == Side::kNone) {
+      e.side = prefix_side;
+      ++r.side_from_label;
+    }
+    if (e.label != kind) {
+      e.label = kind;
+      ++r.renamed;
+    }
+    if (e.side == Side::kNone) ++r.dropped_no_side;
+  }
+  return r;
+}
+
+/// The built-in vocabulary applied (data sets that number their events, "Foot Strike1"; other labs'
+/// "mFS" / "eFO", "LHS", ...). Returns how many labels changed.
+inline int canonical_event_labels(std::vector<Event>& ev) {
+  return apply_event_vocabulary(ev, EventVocabulary::builtin()).renamed;
 }
 
 /// Checks what every reader guarantees and throws a DataError naming `trial.source` otherwise: time
@@ -146,5 +235,12 @@ inline int canonical_event_labels(std::vector<Event>& ev) {
 /// channel as long as the time vector and finite (the first non-finite sample is named), analog
 /// channels as long as analog_time, events finite and sorted (src/io/trial.cpp).
 void validate(const Trial& trial);
+
+/// Unit plausibility of the hip, knee and thigh angles of a gait trial (after validate()): a knee
+/// that stays within +-6.3 deg while it moves (>= 0.5 deg) is an angle in radians read as degrees, a
+/// DataError saying so and naming the channel; a hip or thigh doing the same gives a warning (a
+/// standing trial may); any of them moving over 180 deg is an angle in degrees read as radians
+/// (DataError). Returns the warnings.
+std::vector<std::string> check_angle_units(const Trial& trial);
 
 }  // namespace tandem::io
