@@ -5,6 +5,7 @@
 
 #include <cmath>
 
+#include "io/temp_files.hpp"
 #include "tandem/eval/replay_trial.hpp"
 #include "tandem/io/csv_reader.hpp"
 #include "test_util.hpp"

@@ -6,6 +6,7 @@
 
 #include <cmath>
 
+#include "io/temp_files.hpp"
 #include "tandem/fit/gait.hpp"
 #include "tandem/io/c3d.hpp"
 #include "test_util.hpp"
