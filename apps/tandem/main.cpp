@@ -1,7 +1,8 @@
 // The tandem command-line program: `tandem <subcommand> --help`.
 //
 // Exit codes: 0 success, 1 runtime error (a file missing, unreadable or malformed, an output that
-// exists, a failed run), 2 usage error (the command line itself is wrong). Every failure prints
+// exists, a failed run), 2 usage error (the command line itself is wrong), and a command's own
+// documented code (tandem run --backend can: 5 when the motor reported a fault, docs/can.md). Every failure prints
 // exactly one line on stderr, "tandem: error: ..." or "tandem: usage error: ...", naming the file
 // or option and the problem.
 #include <algorithm>
@@ -72,8 +73,9 @@ int main(int argc, char** argv) {
     set_data_dir(data_dir);
     for (auto& [name, sub] : subs)
       if (sub->parsed()) {
+        // a command's own code: 0, 1, or a documented one (tandem run --backend can: 5, a device fault)
         const int rc = actions[name]();
-        return rc == 0 ? 0 : 1;
+        return rc >= 0 && rc <= 125 ? rc : 1;
       }
   } catch (const UsageError& e) {
     std::fprintf(stderr, "tandem: usage error: %s\n", one_line(e.what()).c_str());

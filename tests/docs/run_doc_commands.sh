@@ -29,6 +29,14 @@ skip_why=(
   'a benchmark: a long measurement on purpose, not a check of the docs'
 )
 
+# Commands whose documented outcome is a non-zero exit code: a pattern and the expected code.
+expect_pat=(
+  '--backend can .*--inject '
+)
+expect_rc=(
+  5  # an injected CAN device fault: the supervisor latches, tandem run exits 5 (docs/can.md)
+)
+
 fail=0; ran=0; skipped=0
 for doc in "$src/README.md" "$src"/docs/*.md; do
   name=${doc#"$src/"}
@@ -61,10 +69,16 @@ for doc in "$src/README.md" "$src"/docs/*.md; do
       continue
     fi
     ran=$((ran + 1))
-    if out=$(cd "$work" && timeout 120 bash -c "$c" 2>&1); then
+    want=0
+    for i in "${!expect_pat[@]}"; do
+      if printf '%s' "$c" | grep -Eq -- "${expect_pat[$i]}"; then want=${expect_rc[$i]}; break; fi
+    done
+    out=$(cd "$work" && timeout 120 bash -c "$c" 2>&1)
+    rc=$?
+    if [ "$rc" -eq "$want" ]; then
       echo "ok   $name: $c"
     else
-      echo "FAIL $name: $c"
+      echo "FAIL $name (exit $rc, expected $want): $c"
       printf '%s\n' "$out" | tail -n 5 | sed 's/^/     /'
       fail=$((fail + 1))
     fi
