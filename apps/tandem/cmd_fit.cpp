@@ -1,5 +1,6 @@
 // `tandem fit <method>`: training of a coordination mapping from recorded gait, writing a parameter
-// file and a report. Methods: `clme` (paper 1) and `mlcm` (paper 2); docs/training.md.
+// file and a report. Methods: `clme` (paper 1), `mlcm` (paper 2) and `phase` (docs/phase.md);
+// docs/training.md.
 //
 // Adding a method: write a `FitMethod setup_<method>(CLI::App& fit)` that adds its sub-subcommand
 // to `fit` and returns the action, and list it in kFitMethods below.
@@ -16,6 +17,8 @@
 
 #include "command.hpp"
 #include "tandem/eval/clme_training.hpp"
+#include "tandem/eval/phase_training.hpp"
+#include "tandem/eval/replay_trial.hpp"
 #include "tandem/fit/cross_validation.hpp"
 #include "tandem/fit/mlcm_fit.hpp"
 #include "tandem/io/c3d.hpp"
@@ -23,6 +26,7 @@
 #include "tandem/io/markers.hpp"
 #include "tandem/io/mlcm_groups.hpp"
 #include "tandem/io/params_mlcm.hpp"
+#include "tandem/io/params_phase.hpp"
 
 namespace tandem::app {
 namespace {
@@ -53,6 +57,45 @@ class Progress {
   std::chrono::steady_clock::time_point t0_;
   bool shown_ = false;
 };
+
+/// The marker set of `--c3d` trials from --leg-markers, --side-prefixes, --pelvis-markers (each empty:
+/// the ISB defaults of io::SagittalMarkerSet).
+io::SagittalMarkerSet marker_set(const std::vector<std::string>& leg, const std::vector<std::string>& prefixes,
+                                 const std::vector<std::string>& pelvis) {
+  io::SagittalMarkerSet ms;
+  if (!leg.empty()) {
+    ms.hip = leg.at(0);
+    ms.knee = leg.at(1);
+    ms.ankle = leg.at(2);
+  }
+  if (!prefixes.empty()) {
+    ms.left_prefix = prefixes.at(0);
+    ms.right_prefix = prefixes.at(1);
+  }
+  if (!pelvis.empty()) {
+    ms.pelvis_anterior = {pelvis.at(0), pelvis.at(1)};
+    ms.pelvis_posterior = {pelvis.at(2), pelvis.at(3)};
+  }
+  return ms;
+}
+
+/// The marker options of `--c3d` (shared by fit mlcm and fit phase).
+void add_marker_options(CLI::App* s, std::vector<std::string>& leg, std::vector<std::string>& prefixes,
+                        std::vector<std::string>& pelvis) {
+  s->add_option("--leg-markers", leg,
+                "With --c3d: hip (greater trochanter), knee (lateral epicondyle), ankle (lateral malleolus) marker "
+                "names without the side prefix (default FTC,FLE,FAL)")
+      ->expected(3)
+      ->delimiter(',');
+  s->add_option("--side-prefixes", prefixes, "With --c3d: left and right marker prefixes (default L_,R_)")
+      ->expected(2)
+      ->delimiter(',');
+  s->add_option("--pelvis-markers", pelvis,
+                "With --c3d: left and right anterior, then left and right posterior superior iliac spine markers "
+                "(default L_IAS,R_IAS,L_IPS,R_IPS)")
+      ->expected(4)
+      ->delimiter(',');
+}
 
 // ---- fit mlcm ---------------------------------------------------------------------------------
 
@@ -113,20 +156,7 @@ int run_fit_mlcm(const MlcmOptions& o) {
     io::MlcmStrideOptions so;
     so.hip = o.hip_angle_def == "hip_joint" ? io::Joint::kHip : io::Joint::kThigh;
     so.samples_per_cycle = o.samples_per_stride;
-    io::SagittalMarkerSet ms;
-    if (!o.leg_markers.empty()) {
-      ms.hip = o.leg_markers.at(0);
-      ms.knee = o.leg_markers.at(1);
-      ms.ankle = o.leg_markers.at(2);
-    }
-    if (!o.side_prefixes.empty()) {
-      ms.left_prefix = o.side_prefixes.at(0);
-      ms.right_prefix = o.side_prefixes.at(1);
-    }
-    if (!o.pelvis_markers.empty()) {
-      ms.pelvis_anterior = {o.pelvis_markers.at(0), o.pelvis_markers.at(1)};
-      ms.pelvis_posterior = {o.pelvis_markers.at(2), o.pelvis_markers.at(3)};
-    }
+    const io::SagittalMarkerSet ms = marker_set(o.leg_markers, o.side_prefixes, o.pelvis_markers);
     for (const std::string& file : o.c3d) {
       const io::SagittalKinematics k = io::sagittal_from_markers(io::read_c3d(file), ms);
       const double a = k.trial.metadata.at("marker_frames_trimmed_start"), b = k.trial.metadata.at("marker_frames_trimmed_end");
@@ -266,19 +296,7 @@ FitAction setup_mlcm(CLI::App& fit) {
                            "side, angles from the lateral leg and pelvis markers (docs/training.md)")
                  ->check(CLI::ExistingFile);
   in->excludes(c3);
-  s->add_option("--leg-markers", o->leg_markers,
-                "With --c3d: hip (greater trochanter), knee (lateral epicondyle), ankle (lateral malleolus) marker "
-                "names without the side prefix (default FTC,FLE,FAL)")
-      ->expected(3)
-      ->delimiter(',');
-  s->add_option("--side-prefixes", o->side_prefixes, "With --c3d: left and right marker prefixes (default L_,R_)")
-      ->expected(2)
-      ->delimiter(',');
-  s->add_option("--pelvis-markers", o->pelvis_markers,
-                "With --c3d: left and right anterior, then left and right posterior superior iliac spine markers "
-                "(default L_IAS,R_IAS,L_IPS,R_IPS)")
-      ->expected(4)
-      ->delimiter(',');
+  add_marker_options(s, o->leg_markers, o->side_prefixes, o->pelvis_markers);
   s->add_option("--samples-per-stride", o->samples_per_stride, "With --c3d: uniform samples per stride")
       ->check(CLI::Range(10, 10000))
       ->capture_default_str();
@@ -585,9 +603,275 @@ FitAction setup_clme(CLI::App& fit) {
   };
 }
 
+// ---- fit phase --------------------------------------------------------------------------------
+
+struct PhaseOptions {
+  std::vector<std::string> c3d, trials, subjects;
+  std::vector<std::string> leg_markers, side_prefixes, pelvis_markers;
+  std::string side = "both";
+  std::string hip_angle_def = "thigh_inclination";
+  std::string cv_by = "subject";
+  std::string tmpl = "params/phase/schreiber2019.json";
+  std::string output;
+  std::string name = "phase_fit";
+  std::string data_source;
+  int harmonics = 6;
+  bool no_load_cell = false, no_toe_off = false;
+  bool cv = false;
+  bool json = false;
+};
+
+nlohmann::json phase_scores_json(const eval::PhaseScores& s) {
+  return {{"samples", s.samples},          {"samples_not_ready", s.samples_not_ready},
+          {"samples_faulty", s.samples_faulty}, {"strides", s.strides},
+          {"rmse_angle_deg", s.rmse_angle_deg}, {"rmse_velocity_degps", s.rmse_velocity_degps},
+          {"r_angle", s.r_angle}};
+}
+
+int run_fit_phase(const PhaseOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<char> pros;  // prosthetic sides to train
+  if (o.side == "left" || o.side == "both") pros.push_back('L');
+  if (o.side == "right" || o.side == "both") pros.push_back('R');
+  const io::HipAngleDef hdef = io::parse_hip_angle_def(o.hip_angle_def, "--hip-angle-def");
+  std::vector<eval::ReplayInputs> trials;
+  std::vector<std::string> keys, subjects, notes;
+  auto key_of = [&](const std::string& file, const std::string& subject) {
+    const std::string stem = std::filesystem::path(file).stem().string();
+    return o.cv_by == "file" ? stem : subject;
+  };
+  {
+    const std::size_t total = o.c3d.size() + o.trials.size();
+    Progress bar("reading trials");
+    std::size_t done = 0;
+    const io::SagittalMarkerSet ms = marker_set(o.leg_markers, o.side_prefixes, o.pelvis_markers);
+    for (const std::string& file : o.c3d) {
+      const io::SagittalKinematics k = io::sagittal_from_markers(io::read_c3d(file), ms);
+      const double a = k.trial.metadata.at("marker_frames_trimmed_start"), b = k.trial.metadata.at("marker_frames_trimmed_end");
+      if (a > 0 || b > 0)
+        notes.push_back(file + ": " + std::to_string(static_cast<int>(a)) + " leading and " +
+                        std::to_string(static_cast<int>(b)) + " trailing frames without every marker left out");
+      const std::string stem = std::filesystem::path(file).stem().string();
+      const std::string subject = stem.substr(0, stem.find('_'));
+      for (char ps : pros) {
+        eval::ReplayTrialOptions ro;
+        ro.sound_side = ps == 'L' ? 'R' : 'L';
+        ro.hip_angle_def = hdef;
+        eval::ReplayInputs in = eval::replay_inputs_from_markers(k, ro);
+        in.source = file + " (prosthetic " + std::string(1, ps) + ")";
+        trials.push_back(std::move(in));
+        keys.push_back(key_of(file, subject));
+        subjects.push_back(subject);
+      }
+      bar(++done, total);
+    }
+    for (std::size_t i = 0; i < o.trials.size(); ++i) {
+      const std::string& file = o.trials[i];
+      const std::string stem = std::filesystem::path(file).stem().string();
+      const std::string subject = o.subjects.empty() ? stem.substr(0, stem.find('_'))
+                                                     : o.subjects[o.subjects.size() == 1 ? 0 : i];
+      for (char ps : pros) {
+        eval::ReplayTrialOptions ro;
+        ro.trial = file;
+        ro.sound_side = ps == 'L' ? 'R' : 'L';
+        ro.hip_angle_def = hdef;
+        eval::ReplayInputs in = eval::load_replay_trial(ro);
+        in.source = file + " (prosthetic " + std::string(1, ps) + ")";
+        trials.push_back(std::move(in));
+        keys.push_back(key_of(file, subject));
+        subjects.push_back(subject);
+      }
+      bar(++done, total);
+    }
+  }
+
+  const std::string tmpl = resource_path(o.tmpl);
+  io::LoadedPhase<double> base = io::load_phase<double>(tmpl);
+  if (o.no_load_cell) base.params.load.use = false;
+  if (o.no_toe_off) base.params.load.use_toe_off = false;
+  eval::PhaseTrainingOptions to;
+  to.knee_harmonics = o.harmonics;
+  const eval::PhaseFit fit = eval::fit_phase(trials, base.params, to);
+
+  // in-sample: the parameters to write, replayed over the training trials
+  std::vector<eval::PhaseTrialScores> in_trials;
+  eval::PhaseScores in_pooled;
+  for (std::size_t i = 0; i < trials.size(); ++i) {
+    in_trials.push_back(eval::score_phase_trial(fit.params, trials[i], subjects[i]));
+    in_pooled.add(in_trials.back().scores);
+  }
+  std::vector<std::string> distinct;
+  for (const std::string& k : keys)
+    if (std::find(distinct.begin(), distinct.end(), k) == distinct.end()) distinct.push_back(k);
+  eval::PhaseLosoResult cv;
+  const bool do_cv = o.cv && distinct.size() >= 2;
+  if (o.cv && !do_cv) notes.push_back("--cv: one " + o.cv_by + " only, no cross-validation");
+  if (do_cv) {
+    Progress cvbar("leave-one-" + o.cv_by + "-out");
+    cv = eval::loso_phase(trials, keys, base.params, to, [&cvbar](std::size_t d, std::size_t n) { cvbar(d, n); });
+  }
+
+  std::string subject_list;
+  for (const std::string& s : subjects)
+    if (subject_list.find(s) == std::string::npos) subject_list += (subject_list.empty() ? "" : ",") + s;
+  const std::string side_written = o.side == "both" ? "any" : o.side;
+  const std::string load_desc = !fit.params.load.use ? "no load cell (thigh only)"
+                                : fit.params.load.use_toe_off ? "load cell heel strikes and toe offs"
+                                                              : "load cell heel strikes";
+  const std::string source = "tandem fit phase on " + std::to_string(o.c3d.size()) + " C3D marker trial(s) and " +
+                             std::to_string(o.trials.size()) + " other trial(s) of subjects " + subject_list +
+                             " (prosthetic side " + o.side + ", " + o.hip_angle_def + ", " + load_desc + ", " +
+                             std::to_string(fit.report.strides) + " whole strides); untrained fields from " + o.tmpl +
+                             (o.data_source.empty() ? "" : "; data: " + o.data_source);
+  if (!o.output.empty()) {
+    io::PhaseFileMeta meta;
+    meta.name = o.name;
+    meta.source = source;
+    meta.activity = base.info.activity.empty() ? "level" : base.info.activity;
+    meta.hip_angle_def = hdef;
+    meta.prosthetic_side = side_written;
+    io::save_phase(o.output, fit.params, meta);
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double r2d = 180.0 / kPi<double>;
+  const PhaseParams<double>& p = fit.params;
+  const eval::PhaseFitReport& fr = fit.report;
+
+  if (o.json) {
+    nlohmann::json j;
+    j["c3d"] = o.c3d;
+    j["trials"] = o.trials;
+    j["notes"] = notes;
+    j["prosthetic_side"] = o.side;
+    j["hip_angle_def"] = o.hip_angle_def;
+    j["load_cell"] = load_desc;
+    j["template"] = o.tmpl;
+    j["output"] = o.output.empty() ? nlohmann::json(nullptr) : nlohmann::json(o.output);
+    j["fit"] = {{"trials", fr.trials},
+                {"strides", fr.strides},
+                {"thigh_center_deg", p.portrait.thigh_center * r2d},
+                {"velocity_scale_per_s", p.portrait.velocity_scale},
+                {"amplitude_deg", p.portrait.amplitude * r2d},
+                {"period_mean_s", fr.period_mean_s},
+                {"period_sd_s", fr.period_sd_s},
+                {"heel_strike_phase", p.load.heel_strike_phase},
+                {"toe_off_phase", p.load.toe_off_phase},
+                {"heel_strikes", fr.heel_strikes},
+                {"toe_offs", fr.toe_offs},
+                {"map_samples", fr.map_samples},
+                {"map_rmse_cycles", fr.map_rmse_cycles},
+                {"knee_samples", fr.knee_samples},
+                {"knee_rmse_deg", fr.knee_rmse_deg}};
+    nlohmann::json ji;
+    ji["pooled"] = phase_scores_json(in_pooled);
+    for (const auto& t : in_trials)
+      ji["trials"].push_back({{"source", t.source}, {"subject", t.subject}, {"scores", phase_scores_json(t.scores)}});
+    j["in_sample"] = ji;
+    if (do_cv) {
+      nlohmann::json c;
+      c["scheme"] = "leave-one-" + o.cv_by + "-out through the real-time step; whole strides; not-ready samples excluded";
+      for (const auto& s : cv.subjects) c["folds"].push_back({{"held_out", s.subject}, {"scores", phase_scores_json(s.scores)}});
+      for (const auto& t : cv.trials)
+        c["trials"].push_back({{"source", t.source}, {"subject", t.subject}, {"gait_phase_rmse", t.gait_phase_rmse},
+                               {"scores", phase_scores_json(t.scores)}});
+      c["mean_rmse_angle_deg"] = cv.mean_rmse_angle_deg;
+      c["mean_rmse_velocity_degps"] = cv.mean_rmse_velocity_degps;
+      c["pooled"] = phase_scores_json(cv.pooled);
+      j["cross_validation"] = c;
+    } else {
+      j["cross_validation"] = nullptr;
+    }
+    j["seconds"] = seconds;
+    std::printf("%s\n", j.dump(2).c_str());
+    return 0;
+  }
+  std::printf("tandem fit phase: %zu prosthetic-side trials from %zu files, %zu whole strides; %s; %s\n", trials.size(),
+              o.c3d.size() + o.trials.size(), fr.strides, o.hip_angle_def.c_str(), load_desc.c_str());
+  for (const auto& n : notes) std::printf("  note: %s\n", n.c_str());
+  std::printf("  portrait: thigh centre %.2f deg, velocity scale %.3f 1/s, amplitude %.2f deg\n",
+              p.portrait.thigh_center * r2d, p.portrait.velocity_scale, p.portrait.amplitude * r2d);
+  std::printf("  stride period prior %.3f +- %.3f s; portrait map RMS %.4f cycles over %zu samples\n", fr.period_mean_s,
+              fr.period_sd_s, fr.map_rmse_cycles, fr.map_samples);
+  if (p.load.use)
+    std::printf("  load cell: heel strike at phase %.4f (%zu), toe off at phase %.4f (%zu)%s\n", p.load.heel_strike_phase,
+                fr.heel_strikes, p.load.toe_off_phase, fr.toe_offs, p.load.use_toe_off ? "" : " (not used)");
+  std::printf("  knee model: %d harmonics x 3 terms, in-sample RMSE %.2f deg over %zu samples\n",
+              p.knee.term[0].harmonics, fr.knee_rmse_deg, fr.knee_samples);
+  std::printf("\n  %-50s %8s %8s %10s %11s %7s\n", "trial (real-time step, whole strides)", "scored", "not rdy",
+              "knee deg", "vel deg/s", "r");
+  auto line = [](const std::string& what, const eval::PhaseScores& s) {
+    std::printf("  %-50s %8zu %8zu %10.2f %11.1f %7.3f\n", what.c_str(), s.samples, s.samples_not_ready,
+                s.rmse_angle_deg, s.rmse_velocity_degps, s.r_angle);
+  };
+  line("in-sample, all trials", in_pooled);
+  if (do_cv) {
+    std::printf("\n  leave-one-%s-out (fit on the others, the held-out one replayed):\n", o.cv_by.c_str());
+    for (const auto& s : cv.subjects) line("held out " + s.subject, s.scores);
+    line("pooled", cv.pooled);
+    std::printf("  mean over %zu held-out %ss: knee %.2f deg, velocity %.1f deg/s\n", cv.subjects.size(),
+                o.cv_by.c_str(), cv.mean_rmse_angle_deg, cv.mean_rmse_velocity_degps);
+  }
+  std::printf("\n  %.3f s\n", seconds);
+  if (!o.output.empty()) std::printf("  wrote %s\n", o.output.c_str());
+  return 0;
+}
+
+FitAction setup_phase(CLI::App& fit) {
+  auto o = std::make_shared<PhaseOptions>();
+  CLI::App* s = fit.add_subcommand(
+      "phase", "Fit the phase estimator (docs/phase.md): thigh phase portrait -> gait phase (load cell aligned) -> "
+               "knee, from C3D marker trials or replay trials; leave-one-subject-out with --cv");
+  s->add_option("--c3d", o->c3d,
+                "C3D trial with markers and Foot Strike / Foot Off events, repeatable: angles from the lateral leg and "
+                "pelvis markers (as fit mlcm --c3d)")
+      ->check(CLI::ExistingFile);
+  add_marker_options(s, o->leg_markers, o->side_prefixes, o->pelvis_markers);
+  s->add_option("--trial", o->trials,
+                "Another trial (angle CSV, OpenSim .mot, Plug-in-Gait C3D, read as tandem replay does), repeatable")
+      ->check(CLI::ExistingFile);
+  s->add_option("--subject", o->subjects,
+                "Subject id of each --trial (or one for all); default: the file name up to its first '_'");
+  s->add_option("--prosthetic-side", o->side, "Which leg stands in for the prosthesis: left, right or both (each "
+                                              "trial used once per side; the file says \"any\")")
+      ->check(CLI::IsMember({"left", "right", "both"}))
+      ->capture_default_str();
+  s->add_option("--hip-angle-def", o->hip_angle_def,
+                "The thigh input: thigh_inclination (thigh IMU) or hip_joint (motion capture); written to the file")
+      ->check(CLI::IsMember({"hip_joint", "thigh_inclination"}))
+      ->capture_default_str();
+  s->add_option("--template", o->tmpl, "Phase parameter file giving every untrained field (controller, limits, "
+                                       "observer constants, load-cell thresholds)")
+      ->capture_default_str();
+  s->add_option("--harmonics", o->harmonics, "Harmonics of the knee model")->check(CLI::Range(1, kPhaseMaxHarmonics))
+      ->capture_default_str();
+  s->add_flag("--no-load-cell", o->no_load_cell, "Train for a device without a load cell (thigh only)");
+  s->add_flag("--no-toe-off", o->no_toe_off, "Align the phase at heel strikes only, not at toe offs");
+  s->add_option("--output", o->output,
+                "Parameter file to write (validated, re-read by load_phase, then renamed into place; nothing on error)");
+  s->add_option("--name", o->name, "\"name\" of the written parameter file")->capture_default_str();
+  s->add_option("--data-source", o->data_source,
+                "Where the training data come from and their licence, appended to the file's \"source\"");
+  s->add_flag("--cv", o->cv, "Also cross-validate through the real-time step");
+  s->add_option("--cv-by", o->cv_by,
+                "Folds of --cv: subject (the file name up to its first '_', or --subject) or file")
+      ->check(CLI::IsMember({"subject", "file"}))
+      ->capture_default_str();
+  s->add_flag("--json", o->json, "Machine-readable output");
+  return [o, s]() -> int {
+    if (!s->parsed()) return -1;
+    if (o->c3d.empty() && o->trials.empty()) throw std::invalid_argument("fit phase: give --c3d or --trial files");
+    if (!o->subjects.empty() && o->subjects.size() != 1 && o->subjects.size() != o->trials.size())
+      throw std::invalid_argument("fit phase: give one --subject per --trial (" + std::to_string(o->trials.size()) +
+                                  " trials, " + std::to_string(o->subjects.size()) + " subjects), or one for all");
+    if (o->c3d.empty() && (!o->leg_markers.empty() || !o->side_prefixes.empty() || !o->pelvis_markers.empty()))
+      throw std::invalid_argument("fit phase: --leg-markers, --side-prefixes and --pelvis-markers belong to --c3d");
+    return run_fit_phase(*o);
+  };
+}
+
 // ---- fit ---------------------------------------------------------------------------------------
 
-constexpr FitMethod kFitMethods[] = {&setup_clme, &setup_mlcm};
+constexpr FitMethod kFitMethods[] = {&setup_clme, &setup_mlcm, &setup_phase};
 
 const RegisterCommand reg("fit", [](CLI::App& app) -> std::function<int()> {
   CLI::App* fit = app.add_subcommand("fit", "Train a coordination mapping from recorded gait and write a parameter file");

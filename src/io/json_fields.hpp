@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "tandem/core/gait_estimators.hpp"
 #include "tandem/io/errors.hpp"
 #include "tandem/io/params.hpp"
 
@@ -114,6 +115,16 @@ struct ParamFile {
   ParamInfo info;
 };
 ParamFile open_param_file(const std::string& path, const char* method);
+
+/// The load cell's heel-strike detector (gait_estimators.hpp) from a block of a parameter file ("heel_strike"
+/// of MLCM files, "load_cell.detector" of phase files), force in N, time in s. Every key is optional and
+/// keeps the value in `h`: on_delta, off_delta (< on_delta), release_time, min_interval, fz0_mode
+/// ("fixed" | "startup"), fz0, calibration_time, calibration_max_spread, calibration_max_abs, fz_range
+/// [min, max], stuck_time.
+template <typename S>
+void read_heel_strike(const Field& block, HeelStrikeParams<S>& h);
+/// The same block as written (every key).
+json heel_strike_json(const HeelStrikeParams<double>& h);
 
 /// Writes text to `path` atomically (temporary file in the same folder, then rename): a failed
 /// write never leaves a half-written file behind.

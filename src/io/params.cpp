@@ -9,6 +9,7 @@
 #include "json_fields.hpp"
 #include "tandem/io/params_mlcm.hpp"
 #include "tandem/io/params_fsm.hpp"
+#include "tandem/io/params_phase.hpp"
 
 namespace tandem::io {
 
@@ -61,8 +62,8 @@ ParamInfo info_from(const Field& root, const std::string& path) {
   const int version = root["tandem_params"].integer();
   if (version != 1) root["tandem_params"].fail("schema version 1");
   info.method = root["method"].str();
-  if (info.method != "clme" && info.method != "mlcm" && info.method != "fsm")
-    root["method"].fail_msg("unknown method \"" + info.method + "\" (expected \"clme\", \"mlcm\" or \"fsm\")");
+  if (info.method != "clme" && info.method != "mlcm" && info.method != "fsm" && info.method != "phase")
+    root["method"].fail_msg("unknown method \"" + info.method + "\" (expected \"clme\", \"mlcm\", \"fsm\" or \"phase\")");
   info.name = root.str_or("name", "");
   info.source = root.str_or("source", "");
   info.activity = root.str_or("activity", "");
@@ -228,6 +229,7 @@ std::unique_ptr<Controller<S>> load_controller(const std::string& path) {
     return c;
   }
   if (info.method == "fsm") return std::make_unique<FsmController<S>>(load_fsm<S>(path).params);
+  if (info.method == "phase") return std::make_unique<PhaseController<S>>(load_phase<S>(path).params);
   throw ParamError(path + ": field method: \"" + info.method + "\" is not available in this build");
 }
 

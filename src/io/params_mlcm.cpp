@@ -20,7 +20,6 @@ Range range(const Field& f) {
   return {v[0], v[1]};
 }
 
-double num_field(const Field& obj, const char* key, double def) { return obj.has(key) ? obj[key].num() : def; }
 double pos_field(const Field& obj, const char* key, double def) { return obj.has(key) ? obj[key].positive() : def; }
 double nonneg_field(const Field& obj, const char* key, double def) {
   return obj.has(key) ? obj[key].non_negative() : def;
@@ -121,34 +120,7 @@ LoadedMlcm<S> load_mlcm(const std::string& path) {
   if (gait.has("moving_range")) g.moving_range = S(gait["moving_range"].positive() * ang);
 
   // ---- heel strikes ------------------------------------------------------------------------
-  if (root.has("heel_strike")) {
-    const Field hs = root["heel_strike"];
-    HeelStrikeParams<S>& h = p.heel;
-    h.on_delta = S(pos_field(hs, "on_delta", double(h.on_delta)));
-    h.off_delta = S(num_field(hs, "off_delta", double(h.off_delta)));
-    if (!(double(h.off_delta) < double(h.on_delta))) hs["off_delta"].fail("a number < on_delta (hysteresis)");
-    h.release_time = S(nonneg_field(hs, "release_time", double(h.release_time)));
-    h.min_interval = S(pos_field(hs, "min_interval", double(h.min_interval)));
-    if (hs.has("fz0_mode")) {
-      const std::string m = hs["fz0_mode"].str();
-      if (m == "fixed")
-        h.fz0_mode = Fz0Mode::kFixed;
-      else if (m == "startup")
-        h.fz0_mode = Fz0Mode::kStartup;
-      else
-        hs["fz0_mode"].fail("\"fixed\" or \"startup\"");
-    }
-    h.fz0 = S(num_field(hs, "fz0", double(h.fz0)));
-    h.calibration_time = S(pos_field(hs, "calibration_time", double(h.calibration_time)));
-    h.calibration_max_spread = S(pos_field(hs, "calibration_max_spread", double(h.calibration_max_spread)));
-    h.calibration_max_abs = S(pos_field(hs, "calibration_max_abs", double(h.calibration_max_abs)));
-    if (hs.has("fz_range")) {
-      const Range r = range(hs["fz_range"]);
-      h.fz_min = S(r.lo);
-      h.fz_max = S(r.hi);
-    }
-    h.stuck_time = S(pos_field(hs, "stuck_time", double(h.stuck_time)));
-  }
+  if (root.has("heel_strike")) detail::read_heel_strike(root["heel_strike"], p.heel);
 
   // ---- filters, rate limits, plausibility, safe state --------------------------------------
   if (root.has("hip_filter")) p.hip_filter_window = S(root["hip_filter"]["window"].non_negative());

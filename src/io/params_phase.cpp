@@ -1,0 +1,251 @@
+#include "tandem/io/params_phase.hpp"
+
+#include <filesystem>
+#include <system_error>
+
+#include "json_fields.hpp"
+
+namespace tandem::io {
+
+using detail::Field;
+using detail::json;
+using ordered = nlohmann::ordered_json;  // the file keeps the order written here
+
+std::string parse_phase_side(const std::string& s, const std::string& where) {
+  if (s == "left" || s == "right" || s == "any") return s;
+  throw ParamError(where + ": expected \"left\", \"right\" or \"any\", got \"" + s + "\"");
+}
+
+namespace {
+
+struct Range {
+  double lo, hi;
+};
+Range range(const Field& f) {
+  const std::vector<double> v = f.vec(2);
+  if (!(v[0] < v[1])) f.fail("[min, max] with min < max");
+  return {v[0], v[1]};
+}
+
+// {"harmonics": H, "coef": [2H + 1 numbers]} scaled by `scale`.
+template <typename S>
+PhaseFourier<S> fourier(const Field& f, double scale) {
+  PhaseFourier<S> out;
+  const int h = f["harmonics"].integer();
+  if (h < 0 || h > kPhaseMaxHarmonics) f["harmonics"].fail("an integer in 0..8");
+  out.harmonics = h;
+  const std::vector<double> c = f["coef"].vec(static_cast<std::size_t>(2 * h + 1));
+  for (int i = 0; i < 2 * h + 1; ++i) out.coef[i] = S(c[static_cast<std::size_t>(i)] * scale);
+  return out;
+}
+
+ordered fourier_json(const PhaseFourier<double>& f, double scale) {
+  ordered c = ordered::array();
+  for (int i = 0; i < 2 * f.harmonics + 1; ++i) c.push_back(f.coef[i] * scale);
+  return ordered{{"harmonics", f.harmonics}, {"coef", c}};
+}
+
+void expect_unit(const Field& units, const char* key, const char* want) {
+  const std::string u = units[key].str();
+  if (u != want) units[key].fail_msg("unknown unit \"" + u + "\" (expected \"" + want + "\")");
+}
+
+bool boolean(const Field& f) {
+  if (!f.value().is_boolean()) f.fail("true or false");
+  return f.value().get<bool>();
+}
+
+}  // namespace
+
+template <typename S>
+LoadedPhase<S> load_phase(const std::string& path) {
+  const detail::ParamFile file = detail::open_param_file(path, "phase");
+  const Field root(file.root, path, "");
+  LoadedPhase<S> out;
+  out.info = file.info;
+  if (root.has("prosthetic_side"))
+    out.prosthetic_side = parse_phase_side(root["prosthetic_side"].str(), path + ": field prosthetic_side");
+
+  const Field units = root["units"];
+  const double ang = angle_to_rad(parse_angle_unit(units["angle"].str(), path + ": field units.angle"));
+  expect_unit(units, "time", "s");
+  expect_unit(units, "force", "N");
+  expect_unit(units, "torque", "N m");
+
+  PhaseParams<S>& p = out.params;
+  p.control_rate = S(root["control_rate"].positive());
+
+  const Field por = root["portrait"];
+  p.portrait.thigh_center = S(por["thigh_center"].num() * ang);
+  p.portrait.velocity_scale = S(por["velocity_scale"].positive());
+  p.portrait.amplitude = S(por["amplitude"].positive() * ang);
+  p.portrait.velocity_cutoff = S(por["velocity_cutoff"].positive());
+
+  const Field ob = root["observer"];
+  p.observer.period_prior = S(ob["period_prior"].positive());
+  p.observer.period_prior_sd = S(ob["period_prior_sd"].positive());
+  const Range pr = range(ob["period_range"]);
+  if (!(pr.lo > 0)) ob["period_range"].fail("[min, max] with 0 < min < max");
+  p.observer.period_min = S(pr.lo);
+  p.observer.period_max = S(pr.hi);
+  p.observer.rate_noise = S(ob["rate_noise"].non_negative());
+  p.observer.correlation_time = S(ob["correlation_time"].positive());
+  p.observer.gate = S(ob["gate"].positive());
+  p.observer.output_rate_max = S(ob["output_rate_max"].positive());
+  p.observer.offset = fourier<S>(ob["offset"], 1.0);
+  p.observer.variance = fourier<S>(ob["variance"], 1.0);
+  p.observer.variance_floor = S(ob["variance"]["floor"].positive());
+
+  const Field lc = root["load_cell"];
+  p.load.use = boolean(lc["use"]);
+  p.load.use_toe_off = boolean(lc["toe_off"]);
+  p.load.heel_strike_phase = S(lc["heel_strike_phase"].num());
+  p.load.heel_strike_sd = S(lc["heel_strike_sd"].positive());
+  p.load.toe_off_phase = S(lc["toe_off_phase"].num());
+  p.load.toe_off_sd = S(lc["toe_off_sd"].positive());
+  p.load.missing_cycles = S(lc["missing_cycles"].positive());
+  detail::read_heel_strike(lc["detector"], p.load.detector);
+
+  const Field kn = root["knee"];
+  const int kh = kn["harmonics"].integer();
+  if (kh < 0 || kh > kPhaseMaxHarmonics) kn["harmonics"].fail("an integer in 0..8");
+  const Field coef = kn["coef"];
+  if (!coef.value().is_array() || coef.size() != std::size_t(kPhaseKneeTerms))
+    coef.fail("3 rows (constant, thigh, thigh velocity) of 2 harmonics + 1 numbers");
+  for (int j = 0; j < kPhaseKneeTerms; ++j) {
+    const std::vector<double> c = coef.at(std::size_t(j)).vec(static_cast<std::size_t>(2 * kh + 1));
+    p.knee.term[j].harmonics = kh;
+    const double scale = j == 0 ? ang : 1.0;  // the constant term is an angle; the others angle per angle
+    for (int i = 0; i < 2 * kh + 1; ++i) p.knee.term[j].coef[i] = S(c[static_cast<std::size_t>(i)] * scale);
+  }
+  const Range xr = range(kn["thigh_range"]);
+  const Range yr = range(kn["velocity_range"]);
+  p.knee.x_min = S(xr.lo * ang);
+  p.knee.x_max = S(xr.hi * ang);
+  p.knee.y_min = S(yr.lo * ang);
+  p.knee.y_max = S(yr.hi * ang);
+
+  const Field wk = root["walking"];
+  const Range wr = range(wk["radius"]);
+  if (!(wr.lo > 0)) wk["radius"].fail("[off, on] with 0 < off < on");
+  p.walk_off = S(wr.lo);
+  p.walk_on = S(wr.hi);
+  p.walk_time_constant = S(wk["time_constant"].positive());
+
+  const Field lim = root["limits"];
+  const Range th = range(lim["thigh"]);
+  p.thigh_min = S(th.lo * ang);
+  p.thigh_max = S(th.hi * ang);
+  p.thigh_rate_max = S(lim["thigh_rate_max"].positive() * ang);
+  p.max_dt = S(lim["max_dt"].positive());
+  const Range kr = range(lim["knee_reference"]);
+  p.ref_min = S(kr.lo * ang);
+  p.ref_max = S(kr.hi * ang);
+
+  const Field sf = root["safe"];
+  p.safe_angle = S(sf["angle"].num() * ang);
+  p.hold_time = S(sf["hold_time"].non_negative());
+  p.blend_time = S(sf["blend_time"].positive());
+
+  const Field ctl = root["controller"];
+  p.joint.kp = S(ctl["kp"].non_negative() / ang);
+  p.joint.kd = S(ctl["kd"].non_negative() / ang);
+  p.joint.torque_limit = S(ctl["torque_limit"].positive());
+  const double ratio = ctl["transmission_ratio"].num();
+  if (ratio == 0) ctl["transmission_ratio"].fail("a non-zero number");
+  p.joint.transmission_ratio = S(ratio);
+
+  const Status st = p.configure();
+  if (!st.ok()) throw ParamError(path + ": " + st.error);
+  return out;
+}
+
+void save_phase(const std::string& path, const PhaseParams<double>& params, const PhaseFileMeta& meta) {
+  PhaseParams<double> p = params;
+  const Status st = p.configure();
+  if (!st.ok()) throw ParamError(path + ": " + st.error);
+  const std::string side = parse_phase_side(meta.prosthetic_side, path + ": prosthetic side");
+  const double ang = angle_to_rad(meta.unit);
+  const char* au = meta.unit == AngleUnit::kDeg ? "deg" : "rad";
+  ordered j;
+  j["tandem_params"] = 1;
+  j["method"] = "phase";
+  j["name"] = meta.name;
+  j["source"] = meta.source;
+  j["activity"] = meta.activity;
+  j["hip_angle_def"] = to_string(meta.hip_angle_def);
+  j["prosthetic_side"] = side;
+  j["units"] = {{"angle", au}, {"time", "s"}, {"force", "N"}, {"torque", "N m"}};
+  j["control_rate"] = p.control_rate;
+  j["portrait"] = {{"_", std::string("x = thigh - thigh_center (") + au + "), y = -thigh velocity / velocity_scale (" + au +
+                            "); psi = atan2(y, x) / 2 pi"},
+                   {"thigh_center", p.portrait.thigh_center / ang},
+                   {"velocity_scale", p.portrait.velocity_scale},
+                   {"amplitude", p.portrait.amplitude / ang},
+                   {"velocity_cutoff", p.portrait.velocity_cutoff}};
+  ordered var = fourier_json(p.observer.variance, 1.0);
+  var["floor"] = p.observer.variance_floor;
+  j["observer"] = {{"_", "Kalman filter on (phase, phase rate); phases in cycles, rate in 1/s"},
+                   {"period_prior", p.observer.period_prior},
+                   {"period_prior_sd", p.observer.period_prior_sd},
+                   {"period_range", {p.observer.period_min, p.observer.period_max}},
+                   {"rate_noise", p.observer.rate_noise},
+                   {"correlation_time", p.observer.correlation_time},
+                   {"gate", p.observer.gate},
+                   {"output_rate_max", p.observer.output_rate_max},
+                   {"offset", fourier_json(p.observer.offset, 1.0)},
+                   {"variance", var}};
+  j["load_cell"] = {{"use", p.load.use},
+                    {"toe_off", p.load.use_toe_off},
+                    {"heel_strike_phase", p.load.heel_strike_phase},
+                    {"heel_strike_sd", p.load.heel_strike_sd},
+                    {"toe_off_phase", p.load.toe_off_phase},
+                    {"toe_off_sd", p.load.toe_off_sd},
+                    {"missing_cycles", p.load.missing_cycles},
+                    {"detector", ordered(detail::heel_strike_json(p.load.detector))}};
+  ordered coef = ordered::array();
+  for (int t = 0; t < kPhaseKneeTerms; ++t) {
+    if (p.knee.term[t].harmonics != p.knee.term[0].harmonics)
+      throw ParamError(path + ": field knee.coef: every term must have the same number of harmonics");
+    coef.push_back(fourier_json(p.knee.term[t], t == 0 ? 1 / ang : 1.0)["coef"]);
+  }
+  j["knee"] = {{"_", std::string("knee = sum_j B_j(phase) (coef[0][j] + coef[1][j] x + coef[2][j] y); B = (1, cos 2 pi p, "
+                                 "sin 2 pi p, cos 4 pi p, ...); coef[0] in ") + au + ", coef[1], coef[2] per " + au},
+               {"harmonics", p.knee.term[0].harmonics},
+               {"coef", coef},
+               {"thigh_range", {p.knee.x_min / ang, p.knee.x_max / ang}},
+               {"velocity_range", {p.knee.y_min / ang, p.knee.y_max / ang}}};
+  j["walking"] = {{"radius", {p.walk_off, p.walk_on}}, {"time_constant", p.walk_time_constant}};
+  j["limits"] = {{"thigh", {p.thigh_min / ang, p.thigh_max / ang}},
+                 {"thigh_rate_max", p.thigh_rate_max / ang},
+                 {"max_dt", p.max_dt},
+                 {"knee_reference", {p.ref_min / ang, p.ref_max / ang}}};
+  j["safe"] = {{"angle", p.safe_angle / ang}, {"hold_time", p.hold_time}, {"blend_time", p.blend_time}};
+  j["controller"] = {{"kp", p.joint.kp * ang},
+                     {"kd", p.joint.kd * ang},
+                     {"torque_limit", p.joint.torque_limit},
+                     {"transmission_ratio", p.joint.transmission_ratio}};
+
+  // Written next to the target, read back, then renamed over it: an invalid result never replaces a file.
+  const std::string tmp = path + ".partial~";
+  detail::write_file_atomic(tmp, j.dump(2) + "\n");
+  std::error_code ec;
+  try {
+    (void)load_phase<double>(tmp);
+    (void)load_phase<float>(tmp);
+  } catch (...) {
+    std::filesystem::remove(tmp, ec);
+    throw;
+  }
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    const std::string why = ec.message();
+    std::filesystem::remove(tmp, ec);
+    throw ParamError(path + ": cannot replace file: " + why);
+  }
+}
+
+template LoadedPhase<float> load_phase<float>(const std::string&);
+template LoadedPhase<double> load_phase<double>(const std::string&);
+
+}  // namespace tandem::io
