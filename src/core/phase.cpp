@@ -153,6 +153,8 @@ Status PhaseParams<S>::configure() {
   if (!(is_finite(max_dt) && max_dt > S(0))) return Status::fail("limits.max_dt: expected a finite value > 0");
   if (!(is_finite(ref_min) && is_finite(ref_max) && ref_min < ref_max))
     return Status::fail("limits.knee_reference: expected finite min < max");
+  if (!(is_finite(ref_rate_max) && ref_rate_max > S(0)))
+    return Status::fail("limits.knee_reference_rate_max: expected a finite value > 0");
   if (!(is_finite(hold_time) && hold_time >= S(0))) return Status::fail("safe.hold_time: expected a finite value >= 0");
   if (!(is_finite(safe_angle) && safe_angle >= ref_min && safe_angle <= ref_max))
     return Status::fail("safe.angle: expected a value inside limits.knee_reference");
@@ -393,10 +395,13 @@ Command<S> phase_step(const PhaseParams<S>& p, PhaseState<S>& s, const Sample<S>
       s.cycles_since_hs += d;
     }
   }
+  // Heel strikes missing while walking: raised once per missed cycle, not on every step; the
+  // estimator runs on the thigh alone meanwhile (a supervisor need not fall back for it).
   if (s.heel_strike) s.cycles_since_hs = S(0);
-  if (p.load.use && load_ok && s.walking && s.cycles_since_hs > p.load.missing_cycles) faults |= kFaultHeelStrikeMissing;
-  if (p.load.use && (faults & kFaultHeelStrikeMissing) && t - s.heel.t_last_transition > p.observer.period_max)
-    faults |= kFaultLoadCellStuck;  // the leg walks but the contact state has not changed for a whole period
+  if (p.load.use && s.walking && s.cycles_since_hs > p.load.missing_cycles) {
+    faults |= kFaultHeelStrikeMissing;
+    s.cycles_since_hs -= S(1);
+  }
 
   // ---- knee model ---------------------------------------------------------------------------
   S est = p.safe_angle, est_vel = S(0);
@@ -427,7 +432,15 @@ Command<S> phase_step(const PhaseParams<S>& p, PhaseState<S>& s, const Sample<S>
   S ref = w * est + (S(1) - w) * p.safe_angle;
   S ref_vel = w * est_vel + (w - w_old) / dt * (est - p.safe_angle);
   if (safe) faults |= kFaultSafeState;
-  else if (!ready || w < S(1)) faults |= kFaultNotReady;
+  else if (!ready || w_old < S(1)) faults |= kFaultNotReady;  // the blend still moved this step
+  // Never a jump: the reference moves at most ref_rate_max per second (a thigh back after a dropout,
+  // a phase correction), then it is bounded to the joint range (a projection: no jump either).
+  const S max_step = p.ref_rate_max * dt;
+  if (!first && (ref > s.last_ref + max_step || ref < s.last_ref - max_step)) {
+    faults |= kFaultReferenceLimited;
+    ref = clamp(ref, s.last_ref - max_step, s.last_ref + max_step);
+    ref_vel = (ref - s.last_ref) / dt;
+  }
   if (ref < p.ref_min || ref > p.ref_max) {
     faults |= kFaultReferenceLimited;
     ref = clamp(ref, p.ref_min, p.ref_max);

@@ -43,7 +43,8 @@ Eigen::VectorXd solve_normal(Eigen::MatrixXd G, const Eigen::VectorXd& rhs, doub
     if (pen) G(i, i) += ridge * static_cast<double>(n);
   }
   const Eigen::LDLT<Eigen::MatrixXd> ldlt(G);
-  if (ldlt.info() != Eigen::Success || !ldlt.isPositive())
+  const Eigen::VectorXd d = ldlt.vectorD();
+  if (ldlt.info() != Eigen::Success || !ldlt.isPositive() || !(d.minCoeff() > 1e-12 * d.cwiseAbs().maxCoeff()))
     throw std::invalid_argument(std::string(what) + ": the samples do not determine the coefficients (too few phases)");
   const Eigen::VectorXd c = ldlt.solve(rhs);
   if (!c.allFinite()) throw std::invalid_argument(std::string(what) + ": the solve gave non-finite coefficients");

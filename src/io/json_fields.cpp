@@ -21,6 +21,22 @@ json parse_json_file(const std::string& path) {
   }
 }
 
+void only_keys(const Field& f, std::initializer_list<const char*> allowed, bool comments) {
+  if (!f.value().is_object()) f.fail("an object");
+  for (auto it = f.value().begin(); it != f.value().end(); ++it) {
+    if (comments && !it.key().empty() && it.key()[0] == '_') continue;
+    bool known = false;
+    for (const char* a : allowed)
+      if (it.key() == a) known = true;
+    if (!known) {
+      std::string list;
+      for (const char* a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
+      const std::string where = f.path().empty() ? it.key() : f.path() + "." + it.key();
+      throw ParamError(f.file() + ": field " + where + ": unknown field (expected one of: " + list + ")");
+    }
+  }
+}
+
 template <typename S>
 void read_heel_strike(const Field& hs, HeelStrikeParams<S>& h) {
   auto pos = [&](const char* key, S def) { return hs.has(key) ? S(hs[key].positive()) : def; };

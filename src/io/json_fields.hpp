@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <cmath>
+#include <initializer_list>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -115,6 +116,11 @@ struct ParamFile {
   ParamInfo info;
 };
 ParamFile open_param_file(const std::string& path, const char* method);
+
+/// Rejects keys the schema does not know: a misspelt optional field must not silently fall back to
+/// its default. "<file>: field <path>.<key>: unknown field (expected one of: ...)". With
+/// `comments`, keys starting with '_' (notes for the reader) are allowed.
+void only_keys(const Field& f, std::initializer_list<const char*> allowed, bool comments = false);
 
 /// The load cell's heel-strike detector (gait_estimators.hpp) from a block of a parameter file ("heel_strike"
 /// of MLCM files, "load_cell.detector" of phase files), force in N, time in s. Every key is optional and

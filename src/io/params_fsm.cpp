@@ -9,25 +9,9 @@ namespace tandem::io {
 
 using detail::Field;
 using detail::json;
+using detail::only_keys;
 
 namespace {
-
-// Rejects keys the schema does not know: a misspelt optional field must not silently fall back to
-// its default.
-void only_keys(const Field& f, std::initializer_list<const char*> allowed) {
-  if (!f.value().is_object()) f.fail("an object");
-  for (auto it = f.value().begin(); it != f.value().end(); ++it) {
-    bool known = false;
-    for (const char* a : allowed)
-      if (it.key() == a) known = true;
-    if (!known) {
-      std::string list;
-      for (const char* a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
-      const std::string where = f.path().empty() ? it.key() : f.path() + "." + it.key();
-      throw ParamError(f.file() + ": field " + where + ": unknown field (expected one of: " + list + ")");
-    }
-  }
-}
 
 constexpr const char* kPhaseKeys[kFsmPhaseCount] = {"early_stance", "late_stance", "swing_flexion", "swing_extension"};
 

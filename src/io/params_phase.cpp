@@ -9,6 +9,7 @@ namespace tandem::io {
 
 using detail::Field;
 using detail::json;
+using detail::only_keys;
 using ordered = nlohmann::ordered_json;  // the file keeps the order written here
 
 std::string parse_phase_side(const std::string& s, const std::string& where) {
@@ -61,12 +62,16 @@ template <typename S>
 LoadedPhase<S> load_phase(const std::string& path) {
   const detail::ParamFile file = detail::open_param_file(path, "phase");
   const Field root(file.root, path, "");
+  only_keys(root, {"tandem_params", "method", "name", "source", "activity", "hip_angle_def", "prosthetic_side", "units",
+                   "control_rate", "portrait", "observer", "load_cell", "knee", "walking", "limits", "safe", "controller"},
+            true);
   LoadedPhase<S> out;
   out.info = file.info;
   if (root.has("prosthetic_side"))
     out.prosthetic_side = parse_phase_side(root["prosthetic_side"].str(), path + ": field prosthetic_side");
 
   const Field units = root["units"];
+  only_keys(units, {"angle", "time", "force", "torque"});
   const double ang = angle_to_rad(parse_angle_unit(units["angle"].str(), path + ": field units.angle"));
   expect_unit(units, "time", "s");
   expect_unit(units, "force", "N");
@@ -76,12 +81,18 @@ LoadedPhase<S> load_phase(const std::string& path) {
   p.control_rate = S(root["control_rate"].positive());
 
   const Field por = root["portrait"];
+  only_keys(por, {"thigh_center", "velocity_scale", "amplitude", "velocity_cutoff"}, true);
   p.portrait.thigh_center = S(por["thigh_center"].num() * ang);
   p.portrait.velocity_scale = S(por["velocity_scale"].positive());
   p.portrait.amplitude = S(por["amplitude"].positive() * ang);
   p.portrait.velocity_cutoff = S(por["velocity_cutoff"].positive());
 
   const Field ob = root["observer"];
+  only_keys(ob, {"period_prior", "period_prior_sd", "period_range", "rate_noise", "correlation_time", "gate",
+                 "output_rate_max", "offset", "variance"},
+            true);
+  only_keys(ob["offset"], {"harmonics", "coef"}, true);
+  only_keys(ob["variance"], {"harmonics", "coef", "floor"}, true);
   p.observer.period_prior = S(ob["period_prior"].positive());
   p.observer.period_prior_sd = S(ob["period_prior_sd"].positive());
   const Range pr = range(ob["period_range"]);
@@ -97,6 +108,13 @@ LoadedPhase<S> load_phase(const std::string& path) {
   p.observer.variance_floor = S(ob["variance"]["floor"].positive());
 
   const Field lc = root["load_cell"];
+  only_keys(lc, {"use", "toe_off", "heel_strike_phase", "heel_strike_sd", "toe_off_phase", "toe_off_sd", "missing_cycles",
+                 "detector"},
+            true);
+  only_keys(lc["detector"], {"on_delta", "off_delta", "release_time", "min_interval", "fz0_mode", "fz0",
+                             "calibration_time", "calibration_max_spread", "calibration_max_abs", "fz_range",
+                             "stuck_time"},
+            true);
   p.load.use = boolean(lc["use"]);
   p.load.use_toe_off = boolean(lc["toe_off"]);
   p.load.heel_strike_phase = S(lc["heel_strike_phase"].num());
@@ -107,6 +125,7 @@ LoadedPhase<S> load_phase(const std::string& path) {
   detail::read_heel_strike(lc["detector"], p.load.detector);
 
   const Field kn = root["knee"];
+  only_keys(kn, {"harmonics", "coef", "thigh_range", "velocity_range"}, true);
   const int kh = kn["harmonics"].integer();
   if (kh < 0 || kh > kPhaseMaxHarmonics) kn["harmonics"].fail("an integer in 0..8");
   const Field coef = kn["coef"];
@@ -126,6 +145,7 @@ LoadedPhase<S> load_phase(const std::string& path) {
   p.knee.y_max = S(yr.hi * ang);
 
   const Field wk = root["walking"];
+  only_keys(wk, {"radius", "time_constant"}, true);
   const Range wr = range(wk["radius"]);
   if (!(wr.lo > 0)) wk["radius"].fail("[off, on] with 0 < off < on");
   p.walk_off = S(wr.lo);
@@ -133,6 +153,7 @@ LoadedPhase<S> load_phase(const std::string& path) {
   p.walk_time_constant = S(wk["time_constant"].positive());
 
   const Field lim = root["limits"];
+  only_keys(lim, {"thigh", "thigh_rate_max", "max_dt", "knee_reference", "knee_reference_rate_max"}, true);
   const Range th = range(lim["thigh"]);
   p.thigh_min = S(th.lo * ang);
   p.thigh_max = S(th.hi * ang);
@@ -141,13 +162,16 @@ LoadedPhase<S> load_phase(const std::string& path) {
   const Range kr = range(lim["knee_reference"]);
   p.ref_min = S(kr.lo * ang);
   p.ref_max = S(kr.hi * ang);
+  p.ref_rate_max = S(lim["knee_reference_rate_max"].positive() * ang);
 
   const Field sf = root["safe"];
+  only_keys(sf, {"angle", "hold_time", "blend_time"}, true);
   p.safe_angle = S(sf["angle"].num() * ang);
   p.hold_time = S(sf["hold_time"].non_negative());
   p.blend_time = S(sf["blend_time"].positive());
 
   const Field ctl = root["controller"];
+  only_keys(ctl, {"kp", "kd", "torque_limit", "transmission_ratio"}, true);
   p.joint.kp = S(ctl["kp"].non_negative() / ang);
   p.joint.kd = S(ctl["kd"].non_negative() / ang);
   p.joint.torque_limit = S(ctl["torque_limit"].positive());
@@ -219,7 +243,8 @@ void save_phase(const std::string& path, const PhaseParams<double>& params, cons
   j["limits"] = {{"thigh", {p.thigh_min / ang, p.thigh_max / ang}},
                  {"thigh_rate_max", p.thigh_rate_max / ang},
                  {"max_dt", p.max_dt},
-                 {"knee_reference", {p.ref_min / ang, p.ref_max / ang}}};
+                 {"knee_reference", {p.ref_min / ang, p.ref_max / ang}},
+                 {"knee_reference_rate_max", p.ref_rate_max / ang}};
   j["safe"] = {{"angle", p.safe_angle / ang}, {"hold_time", p.hold_time}, {"blend_time", p.blend_time}};
   j["controller"] = {{"kp", p.joint.kp * ang},
                      {"kd", p.joint.kd * ang},

@@ -95,7 +95,8 @@ struct PhaseLoadParams {
   S heel_strike_sd = S(0.01);       ///< cycles
   S toe_off_phase = S(0.63);        ///< cycles, phase at a detected toe off (trained)
   S toe_off_sd = S(0.01);           ///< cycles
-  S missing_cycles = S(2);          ///< cycles of walking without a heel strike: heel strikes missing
+  S missing_cycles = S(2);          ///< cycles of walking without a heel strike: kFaultHeelStrikeMissing,
+                                    ///< raised once per further missed cycle
   PhaseLoadParams() {
     detector.fz0_mode = Fz0Mode::kFixed;
     detector.fz0 = S(0);
@@ -132,7 +133,15 @@ struct PhaseParams {
   S blend_time = S(0.1);            ///< s, ramp between the safe reference and the estimate (both ways)
   S ref_min = deg2rad(S(-5));       ///< rad, knee reference limits
   S ref_max = deg2rad(S(100));      ///< rad
-  JointControllerParams<S> joint;   ///< the knee PD
+  S ref_rate_max = deg2rad(S(1000));  ///< rad/s, slew limit of the reference (above the knee's own speed in gait)
+  JointControllerParams<S> joint;   ///< the knee PD (defaults: MLCM's subject-1 stance gains, 50:1, 110 N m)
+
+  PhaseParams() {
+    joint.kp = S(4.5) * S(180) / kPi<S>;  // 4.5 N m/deg
+    joint.kd = S(0.3) * S(180) / kPi<S>;  // 0.3 N m s/deg
+    joint.torque_limit = S(110);
+    joint.transmission_ratio = S(50);
+  }
 
   // Derived by configure():
   S rate_min = S(0), rate_max = S(0);  ///< cycles/s, from the period range
