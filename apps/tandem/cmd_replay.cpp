@@ -77,8 +77,8 @@ int replay_cmd(const ReplayOptions& o) {
 const RegisterCommand reg("replay", [](CLI::App& app) -> std::function<int()> {
   auto o = std::make_shared<ReplayOptions>();
   CLI::App* s = app.add_subcommand("replay", "Replay a controller over a recorded trial (open loop) and write a run directory");
-  s->add_option("--controller", o->controller, "clme, mlcm or fsm (default: the params file's \"method\")")
-      ->check(CLI::IsMember({"clme", "mlcm", "fsm"}));
+  s->add_option("--controller", o->controller, "clme, mlcm, fsm or phase (default: the params file's \"method\")")
+      ->check(CLI::IsMember({"clme", "mlcm", "fsm", "phase"}));
   s->add_option("--params", o->params, "Controller parameter file")->required();
   s->add_option("--trial", o->trial, "Recorded trial: angle CSV, OpenSim IK .mot/.sto, or Plug-in-Gait C3D")->required();
   s->add_option("--map", o->map, "Column map (JSON) of the trial (default: per format, docs/replay.md)");

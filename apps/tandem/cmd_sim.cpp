@@ -38,8 +38,8 @@ const RegisterCommand reg("sim", [](CLI::App& app) -> std::function<int()> {
   std::string scen_help = "Scenario name or angle CSV:";
   for (const auto& [k, d] : sim::scenario_names()) scen_help += "\n  " + k + ": " + d;
   CLI::App* sub = app.add_subcommand("sim", "Closed-loop simulation of one controller on a scenario (level 1: knee plant)");
-  sub->add_option("--controller", o->job.controller, "clme | mlcm | fsm (default: the --params file's method)")
-      ->check(CLI::IsMember({"clme", "mlcm", "fsm"}));
+  sub->add_option("--controller", o->job.controller, "clme | mlcm | fsm | phase (default: the --params file's method)")
+      ->check(CLI::IsMember({"clme", "mlcm", "fsm", "phase"}));
   sub->add_option("--params", o->job.params, "Controller parameter file (default: the controller's preset)")
       ->check(CLI::ExistingFile);
   sub->add_option("--supervisor", o->job.supervisor, "Supervisor parameter file (default: the params file's block or defaults)")

@@ -10,6 +10,7 @@
 #include "command.hpp"
 #include "tandem/io/params.hpp"
 #include "tandem/io/params_mlcm.hpp"
+#include "tandem/io/params_phase.hpp"
 #include "tandem/io/run_record.hpp"
 #include "tandem/runtime/runner.hpp"
 #include "tandem/sim/scenarios.hpp"
@@ -25,6 +26,7 @@ constexpr double kR2D = 180.0 / kPi<double>;
 double default_rate(const std::string& method, const std::string& params) {
   if (method == "mlcm") return io::load_mlcm<double>(params).params.control_rate;
   if (method == "clme") return 1.0 / io::load_clme<double>(params).params.kalman[0].nominal_dt;
+  if (method == "phase") return io::load_phase<double>(params).params.control_rate;
   return 100.0;  // FSM: paper 2's 100 Hz hardware loop
 }
 
@@ -118,7 +120,8 @@ std::string default_params(const std::string& controller) {
   if (controller == "clme") return "params/clme/vallery2009_level.json";
   if (controller == "mlcm") return "params/mlcm/lv2024_subject1.json";
   if (controller == "fsm") return "params/fsm/default_knee.json";
-  throw std::invalid_argument("unknown controller '" + controller + "' (expected clme, mlcm or fsm)");
+  if (controller == "phase") return "params/phase/schreiber2019.json";
+  throw std::invalid_argument("unknown controller '" + controller + "' (expected clme, mlcm, fsm or phase)");
 }
 
 nlohmann::json SimJobResult::to_json() const {

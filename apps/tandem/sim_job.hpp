@@ -14,7 +14,7 @@
 namespace tandem::app {
 
 struct SimJob {
-  std::string controller;          ///< "clme" | "mlcm" | "fsm"; empty: the parameter file's method
+  std::string controller;          ///< "clme" | "mlcm" | "fsm" | "phase"; empty: the parameter file's method
   std::string params;              ///< parameter file; empty: the controller's default preset
   std::string supervisor;          ///< optional supervisor file (runtime::make_controller_stack)
   std::string scenario = "steady"; ///< name (sim::scenario_names) or angle CSV

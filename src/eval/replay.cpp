@@ -6,6 +6,7 @@
 
 #include "tandem/io/params_fsm.hpp"
 #include "tandem/io/params_mlcm.hpp"
+#include "tandem/io/params_phase.hpp"
 
 namespace tandem::eval {
 
@@ -104,6 +105,10 @@ ReplayController<S> load_replay_controller(const std::string& path, const std::s
     const io::LoadedFsm<S> l = io::load_fsm<S>(path);
     r.transmission_ratio = double(l.params.joint.transmission_ratio);
     r.controller = std::make_unique<FsmController<S>>(l.params);
+  } else if (r.info.method == "phase") {
+    const io::LoadedPhase<S> l = io::load_phase<S>(path);
+    r.transmission_ratio = double(l.params.joint.transmission_ratio);
+    r.controller = std::make_unique<PhaseController<S>>(l.params);
   } else {
     r.controller = io::load_controller<S>(path);  // names the unknown method
   }
@@ -126,7 +131,7 @@ io::RunRecord replay(Controller<S>& c, const ReplayInputs& in, const ReplayMeta&
   r.command = meta.command;
   const std::string cname = c.name();
   for (const std::string& nt : in.notes) {  // notes on channels this controller does not read are left out
-    if (nt.rfind("MLCM hip input", 0) == 0 && cname != "mlcm") continue;
+    if (nt.rfind("MLCM hip input", 0) == 0 && cname != "mlcm" && cname != "phase") continue;
     if (nt.rfind("load:", 0) == 0 && cname == "clme") continue;
     r.notes.push_back(nt);
   }
@@ -138,8 +143,8 @@ io::RunRecord replay(Controller<S>& c, const ReplayInputs& in, const ReplayMeta&
     r.events.push_back({e.t, e.side, e.kind == GaitEvent::kHeelStrike ? "heel_strike" : "toe_off"});
 
   const std::string name = c.name();
-  const bool clme = name == "clme", mlcm = name == "mlcm", fsm = name == "fsm";
-  const bool all = !clme && !mlcm && !fsm;
+  const bool clme = name == "clme", mlcm = name == "mlcm", fsm = name == "fsm", phase = name == "phase";
+  const bool all = !clme && !mlcm && !fsm && !phase;
   using Get = double (*)(const ReplayInputs&, const Command<S>&, Eigen::Index);
   std::vector<std::pair<std::string, Get>> cols;
   auto add = [&](const char* n, Get g) { cols.emplace_back(n, g); };
@@ -152,9 +157,9 @@ io::RunRecord replay(Controller<S>& c, const ReplayInputs& in, const ReplayMeta&
     add("sound_knee_velocity_degps",
         [](const ReplayInputs& x, const Command<S>&, Eigen::Index i) { return x.sound_knee_velocity(i) * kR2D; });
   }
-  if (mlcm || all)
+  if (mlcm || phase || all)
     add("thigh_deg", [](const ReplayInputs& x, const Command<S>&, Eigen::Index i) { return x.thigh(i) * kR2D; });
-  if (mlcm || fsm || all)
+  if (mlcm || fsm || phase || all)
     add("load_n", [](const ReplayInputs& x, const Command<S>&, Eigen::Index i) { return x.load(i); });
   add("knee_measured_deg", [](const ReplayInputs& x, const Command<S>&, Eigen::Index i) { return x.knee(i) * kR2D; });
   add("knee_measured_velocity_degps",
@@ -162,7 +167,7 @@ io::RunRecord replay(Controller<S>& c, const ReplayInputs& in, const ReplayMeta&
   add("ref_angle_deg", [](const ReplayInputs&, const Command<S>& k, Eigen::Index) { return double(k.ref_angle) * kR2D; });
   add("ref_velocity_degps",
       [](const ReplayInputs&, const Command<S>& k, Eigen::Index) { return double(k.ref_velocity) * kR2D; });
-  if (clme || mlcm || all) {
+  if (clme || mlcm || phase || all) {
     add("raw_angle_deg", [](const ReplayInputs&, const Command<S>& k, Eigen::Index) { return double(k.raw_angle) * kR2D; });
     add("raw_velocity_degps",
         [](const ReplayInputs&, const Command<S>& k, Eigen::Index) { return double(k.raw_velocity) * kR2D; });
@@ -173,8 +178,11 @@ io::RunRecord replay(Controller<S>& c, const ReplayInputs& in, const ReplayMeta&
     add("period_s", [](const ReplayInputs&, const Command<S>& k, Eigen::Index) { return double(k.period); });
     add("lag_s", [](const ReplayInputs&, const Command<S>& k, Eigen::Index) { return double(k.lag); });
   }
+  if (phase) add("period_s", [](const ReplayInputs&, const Command<S>& k, Eigen::Index) { return double(k.period); });
+  if (phase || all)
+    add("gait_phase", [](const ReplayInputs&, const Command<S>& k, Eigen::Index) { return double(k.gait_phase); });
   if (fsm || all) add("phase", [](const ReplayInputs&, const Command<S>& k, Eigen::Index) { return double(k.phase); });
-  if (mlcm || fsm || all)
+  if (mlcm || fsm || phase || all)
     add("heel_strike", [](const ReplayInputs&, const Command<S>& k, Eigen::Index) { return k.heel_strike ? 1.0 : 0.0; });
   add("faults", [](const ReplayInputs&, const Command<S>& k, Eigen::Index) { return double(k.faults); });
   if (in.progression.size() == in.t.size())

@@ -8,6 +8,7 @@
 
 #include "tandem/io/params_fsm.hpp"
 #include "tandem/io/params_mlcm.hpp"
+#include "tandem/io/params_phase.hpp"
 #include "tandem/io/params_supervisor.hpp"
 
 namespace tandem::runtime {
@@ -32,6 +33,7 @@ std::unique_ptr<ControllerStack> make_controller_stack(const std::string& params
   if (st->info.method == "clme") st->transmission_ratio = io::load_clme<double>(params_path).params.joint.transmission_ratio;
   if (st->info.method == "mlcm") st->transmission_ratio = io::load_mlcm<double>(params_path).params.stance.transmission_ratio;
   if (st->info.method == "fsm") st->transmission_ratio = io::load_fsm<double>(params_path).params.joint.transmission_ratio;
+  if (st->info.method == "phase") st->transmission_ratio = io::load_phase<double>(params_path).params.joint.transmission_ratio;
 
   io::LoadedSupervisor<double> sup;
   std::string sup_from;

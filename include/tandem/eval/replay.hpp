@@ -67,7 +67,7 @@ struct ReplayController {
   int clme_input_order = 2;        ///< CLME only
 };
 /// Loads any method's parameter file (io::load_controller's dispatch on "method"). `expected`:
-/// "clme", "mlcm", "fsm" or "" (any); a different method is a ParamError.
+/// "clme", "mlcm", "fsm", "phase" or "" (any); a different method is a ParamError.
 template <typename S>
 ReplayController<S> load_replay_controller(const std::string& params_path, const std::string& expected = "");
 
