@@ -32,7 +32,8 @@ struct GoldenCase {
 };
 
 const char* kSeriesColumns[] = {"t_s",       "knee_measured_deg", "ref_angle_deg", "ref_velocity_degps", "raw_angle_deg",
-                                "torque_nm", "speed_kmh",         "lag_s",         "phase",              "faults"};
+                                "torque_nm", "speed_kmh",         "lag_s",         "phase",              "faults",
+                                "gait_phase"};
 const char* kMetrics[] = {"knee_rmse_deg",          "knee_correlation",           "knee_velocity_rmse_degps",
                           "knee_velocity_correlation", "raw_knee_rmse_deg",       "raw_knee_velocity_rmse_degps",
                           "peak_flexion_error_deg", "peak_timing_error_pct",      "knee_cycle_rmse_mean_deg",
@@ -153,6 +154,7 @@ const std::string kM3 = "data/btk_plugingait/PiG_Motion3_FF_angles.csv";
 const std::string kM3c3d = "data/btk_plugingait/PiG_Motion3_FF.c3d";
 const std::string kFF = "data/btk_plugingait/PiG_Motion-FlatFoot-Full_angles.csv";
 const std::string kSch = "data/schreiber2019_subset/2014001_C4_05_ik.mot";
+const std::string kSchC3d = "data/schreiber2019_subset/2014001_C4_05.c3d";  // markers only: marker angles
 
 INSTANTIATE_TEST_SUITE_P(
     Presets, GoldenReplay,
@@ -165,7 +167,9 @@ INSTANTIATE_TEST_SUITE_P(
                       GoldenCase{"mlcm_lv2024_subject4_motion3c3d_r", "params/mlcm/lv2024_subject4.json", kM3c3d, 'R'},
                       GoldenCase{"mlcm_lv2024_subject1_schreiber2014001_r", "params/mlcm/lv2024_subject1.json", kSch, 'R'},
                       GoldenCase{"fsm_default_knee_motion3_r", "params/fsm/default_knee.json", kM3, 'R'},
-                      GoldenCase{"fsm_default_knee_schreiber2014001_r", "params/fsm/default_knee.json", kSch, 'R'}),
+                      GoldenCase{"fsm_default_knee_schreiber2014001_r", "params/fsm/default_knee.json", kSch, 'R'},
+                      GoldenCase{"phase_schreiber2019_schreiber2014001c3d_r", "params/phase/schreiber2019.json", kSchC3d, 'R'},
+                      GoldenCase{"phase_schreiber2019_motion3c3d_r", "params/phase/schreiber2019.json", kM3c3d, 'R'}),
     [](const ::testing::TestParamInfo<GoldenCase>& i) { return i.param.name; });
 
 }  // namespace
