@@ -68,6 +68,44 @@ TEST(CApi, CExampleMatchesTheCppControllerExactly) {
 }
 #endif
 
+// The phase preset through the C ABI: the same outputs as the C++ stack, bit for bit, on a walking
+// thigh with a load cell, and past start-up the estimator is ready (no kFaultNotReady).
+TEST(CApi, PhasePresetStepsExactlyLikeTheCppStack) {
+  const std::string params = test::repo_path("params/phase/schreiber2019.json");
+  tandem_controller* c = tandem_create(params.c_str(), 100);
+  ASSERT_NE(c, nullptr) << tandem_last_error();
+  auto stack = make_controller_stack(params, 100.0);
+  tandem_enable(c);
+  stack->supervised.enable();
+  const double pi = 3.14159265358979323846;
+  int ready = 0;
+  for (unsigned k = 0; k < 600; ++k) {
+    const double t = 0.01 * k, ph = t / 1.05;
+    Sample<double> s;
+    s.t = t;
+    s.seq = k;
+    s.thigh_angle = (4.0 + 20.0 * std::cos(2 * pi * ph)) * pi / 180;
+    s.load_fz = (ph - std::floor(ph) < 0.62 ? 700.0 : 0.0) + 1.5 * std::sin(0.7 * k);
+    s.motor_angle = 50.0 * (0.35 + 0.3 * std::sin(2 * pi * ph));
+    tandem_sample cs;
+    std::memset(&cs, 0, sizeof(cs));
+    cs.t = s.t;
+    cs.seq = s.seq;
+    cs.thigh_angle = s.thigh_angle;
+    cs.load_fz = s.load_fz;
+    cs.motor_angle = s.motor_angle;
+    tandem_command out;
+    ASSERT_EQ(tandem_step(c, &cs, &out), 0);
+    const Command<double> want = stack->supervised.step(s);
+    ASSERT_EQ(out.torque, want.torque) << k;
+    ASSERT_EQ(out.ref_angle, want.ref_angle) << k;
+    ASSERT_EQ(out.faults, want.faults) << k;
+    if (k > 100 && !(out.faults & kFaultNotReady)) ++ready;
+  }
+  EXPECT_EQ(ready, 499);
+  tandem_destroy(c);
+}
+
 TEST(CApi, InProcessCallsHandleErrorsWithoutCrashing) {
   EXPECT_EQ(tandem_abi_version(), TANDEM_ABI_VERSION);
   EXPECT_EQ(tandem_create(nullptr, 1000), nullptr);

@@ -1,4 +1,4 @@
-// Fault injection in closed loop: for CLME, MLCM and FSM (each behind its supervisor, as on the
+// Fault injection in closed loop: for CLME, MLCM, FSM and the phase estimator (each behind its supervisor, as on the
 // device), every fault kind keeps the torque within the supervisor's limit, the knee within its
 // range and every value finite; faults on channels a controller does not read change nothing;
 // a persistent NaN encoder latches the safe state; runs repeat bit-exactly.
@@ -57,7 +57,8 @@ struct Case {
 };
 const Case kControllers[] = {{"clme", "params/clme/vallery2009_level.json", 1000},
                              {"mlcm", "params/mlcm/lv2024_subject1.json", 100},
-                             {"fsm", "params/fsm/default_knee.json", 100}};
+                             {"fsm", "params/fsm/default_knee.json", 100},
+                             {"phase", "params/phase/schreiber2019.json", 100}};
 
 const char* const kFaults[] = {
     "dropout:knee@4.5-4.8",  "dropout:thigh@4.5-5",      "dropout:human@4.5-5",   "missing@4.5-4.6",
@@ -138,6 +139,21 @@ TEST(FaultInjection, FaultsOnUnreadChannelsChangeNothing) {
   for (const char* f : {"nan:thigh@4-5", "nan:human@4-5", "bias:thigh@4-6=10"}) EXPECT_EQ(run(fsm, {f}).torque, fb.torque) << f;
   // ... and on a channel it reads, it does change something
   EXPECT_NE(run(fsm, {"missed_heel_strike@4-5.5"}).torque, fb.torque);
+}
+
+TEST(FaultInjection, PhaseEstimatorTracksTheRecordedKneeAndRidesThroughAMissedHeelStrike) {
+  // A subject outside the preset's training data (the BTK Plug-in-Gait trial), in closed loop.
+  Rig s = make("params/phase/schreiber2019.json", 100);
+  const SimTrace base = run(s, {});
+  const SimMetrics m = sim_metrics(base, scenario(), s.lim);
+  std::printf("[ phase ] closed loop: knee RMSE %.2f deg vs recorded, knee vs reference %.2f deg\n",
+              m.values.at("knee_rmse_deg"), m.values.at("ref_rmse_deg"));
+  EXPECT_LT(m.values.at("knee_rmse_deg"), 8.0);
+  // without the load cell's heel strikes it continues on the thigh: no latch, back within 5 deg
+  const SimTrace r = run(s, {"missed_heel_strike@4-5.5"});
+  const auto out = fault_outcomes(r, base, {parse_fault("missed_heel_strike@4-5.5")});
+  EXPECT_FALSE(out[0].latched);
+  EXPECT_TRUE(out[0].recovered);
 }
 
 TEST(FaultInjection, InjectorModifiesOnlyItsChannelInItsWindow) {
