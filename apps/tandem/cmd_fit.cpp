@@ -615,7 +615,7 @@ struct PhaseOptions {
   std::string output;
   std::string name = "phase_fit";
   std::string data_source;
-  int harmonics = 6;
+  int harmonics = 4;
   bool no_load_cell = false, no_toe_off = false;
   bool cv = false;
   bool json = false;

@@ -44,7 +44,7 @@ PhaseParams<S> sine_params(bool load) {
   p.load.use = load;
   p.load.heel_strike_phase = S(0);
   p.load.toe_off_phase = S(0.6);
-  p.knee.term[0].harmonics = 1;
+  for (auto& term : p.knee.term) term.harmonics = 1;  // the thigh terms stay zero
   p.knee.term[0].coef[0] = S(d2r(30));
   p.knee.term[0].coef[1] = S(d2r(20));
   EXPECT_TRUE(p.configure().ok());
@@ -84,6 +84,34 @@ TYPED_TEST(Typed, FourierSeriesEqualsTheDirectFormulaAndItsDerivative) {
     EXPECT_NEAR(double(phase_fourier_eval(f, S(p), &d)), want, test::tol<S>(1e-12, 2e-5)) << p;
     EXPECT_NEAR(double(d), dwant, test::tol<S>(1e-10, 1e-4)) << p;
   }
+}
+
+TYPED_TEST(Typed, PortraitAngleEqualsAtan2OnTheWholeCircle) {
+  using S = TypeParam;
+  // every octant, the axes and diagonals, and radii from 1e-6 to 1e3 against the library atan2
+  double worst = 0;
+  for (int i = 0; i < 7200; ++i) {
+    const double a = 2 * kPiD * i / 7200.0;
+    for (double r : {1e-6, 0.3, 20.0, 1e3}) {
+      const double x = r * std::cos(a), y = r * std::sin(a);
+      double want = std::atan2(double(S(y)), double(S(x))) / (2 * kPiD);
+      if (want < 0) want += 1;
+      const double got = double(phase_portrait_angle(S(y), S(x)));
+      ASSERT_GE(got, 0.0);
+      ASSERT_LT(got, 1.0);
+      double e = std::abs(got - want);
+      e = std::min(e, 1 - e);  // 0 and 1 are the same angle
+      worst = std::max(worst, e);
+    }
+  }
+  EXPECT_LT(worst, test::tol<S>(3e-7, 5e-7)) << worst;  // 1.7e-6 rad = 2.7e-7 cycles
+  EXPECT_GT(worst, 1e-9);  // a polynomial, not the library: the bound above is what it is tested for
+  EXPECT_EQ(double(phase_portrait_angle(S(0), S(0))), 0.0);
+  EXPECT_EQ(double(phase_portrait_angle(S(std::numeric_limits<double>::quiet_NaN()), S(1))), 0.0);
+  EXPECT_EQ(double(phase_portrait_angle(S(1), S(std::numeric_limits<double>::quiet_NaN()))), 0.0);
+  EXPECT_NEAR(double(phase_portrait_angle(S(1), S(0))), 0.25, 1e-6);
+  EXPECT_NEAR(double(phase_portrait_angle(S(0), S(-1))), 0.5, 1e-6);
+  EXPECT_NEAR(double(phase_portrait_angle(S(-1), S(0))), 0.75, 1e-6);
 }
 
 TYPED_TEST(Typed, SinusoidalThighGivesItsOwnPhaseAndTheTrainedKnee) {
@@ -183,6 +211,7 @@ TYPED_TEST(Typed, ConfigureRejectsImpossibleParametersNamingTheField) {
       {[](PhaseParams<S>& p) { p.load.toe_off_sd = g_nan; }, "load_cell.toe_off_sd"},
       {[](PhaseParams<S>& p) { p.load.missing_cycles = S(0.5); }, "load_cell.missing_cycles"},
       {[](PhaseParams<S>& p) { p.knee.term[2].harmonics = -1; }, "knee.coef"},
+      {[](PhaseParams<S>& p) { p.knee.term[1].harmonics = 2; }, "knee.coef"},
       {[](PhaseParams<S>& p) { p.knee.x_max = p.knee.x_min; }, "knee.thigh_range"},
       {[](PhaseParams<S>& p) { p.knee.y_min = g_nan; }, "knee.velocity_range"},
       {[](PhaseParams<S>& p) { p.control_rate = S(0); }, "control_rate"},
@@ -358,9 +387,7 @@ TYPED_TEST(Typed, ReferenceIsClampedToTheJointRange) {
 TYPED_TEST(Typed, AdversarialInputKeepsTheReferenceBoundedAndContinuous) {
   using S = TypeParam;
   PhaseParams<S> p = sine_params<S>(true);
-  p.knee.term[1].harmonics = 1;  // thigh terms too, so that the bound covers them
-  p.knee.term[1].coef[0] = S(0.8);
-  p.knee.term[2].harmonics = 1;
+  p.knee.term[1].coef[0] = S(0.8);  // thigh terms too, so that the bound covers them
   p.knee.term[2].coef[1] = S(-0.3);
   ASSERT_TRUE(p.configure().ok());
   // the slew limit over the time since the last accepted sample (a rejected time holds the reference)

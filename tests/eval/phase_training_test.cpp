@@ -122,7 +122,7 @@ TEST(PhaseTraining, LeaveOneSubjectOutNeverSeesTheHeldOutSubject) {
   // coefficients), so far above the 10-subject figure
   std::printf("[ bundled LOSO ] mean %.4f deg, pooled %.4f deg, not ready %zu of %zu\n", r.mean_rmse_angle_deg,
               r.pooled.rmse_angle_deg, r.pooled.samples_not_ready, r.pooled.samples + r.pooled.samples_not_ready);
-  EXPECT_NEAR(r.mean_rmse_angle_deg, 10.77, 0.02);
+  EXPECT_NEAR(r.mean_rmse_angle_deg, 10.80, 0.02);
 }
 
 TEST(PhaseTraining, NoWholeStrideIsAnError) {
@@ -157,7 +157,7 @@ TEST(PhaseTrainingShared, TenSchreiberSubjectsLeaveOneSubjectOut) {
   for (const auto& s : r.subjects) std::printf("  %s %.2f deg\n", s.subject.c_str(), s.scores.rmse_angle_deg);
   std::printf("[ 10 subjects ] mean %.4f deg, pooled %.4f deg\n", r.mean_rmse_angle_deg, r.pooled.rmse_angle_deg);
   EXPECT_LE(r.mean_rmse_angle_deg, 5.0);  // the goal
-  EXPECT_NEAR(r.mean_rmse_angle_deg, 4.19, 0.02);  // change indicator
+  EXPECT_NEAR(r.mean_rmse_angle_deg, 4.26, 0.02);  // change indicator
   EXPECT_LT(r.pooled.samples_not_ready, r.pooled.samples / 20);
 }
 

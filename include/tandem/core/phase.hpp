@@ -58,6 +58,11 @@ S phase_fourier_eval(const PhaseFourier<S>& f, const S* c, const S* s);
 template <typename S>
 S phase_fourier_eval(const PhaseFourier<S>& f, S p, S* derivative = nullptr);
 
+/// atan2(y, x) / 2 pi in [0, 1) from a polynomial atan (|error| < 1.7e-6 rad = 2.7e-7 cycles, with
+/// float rounding on top); (0, 0) and NaN give 0. The portrait angle psi.
+template <typename S>
+S phase_portrait_angle(S y, S x);
+
 /// The thigh's phase portrait (trained values).
 template <typename S>
 struct PhasePortraitParams {
@@ -176,6 +181,7 @@ struct PhaseState {
   // output
   bool has_output = false;
   S phase_out = S(0);               ///< cycles in [0, 1)
+  S out_cos = S(1), out_sin = S(0);  ///< cos and sin of 2 pi phase_out (kept by rotation)
   S rate_out = S(0);                ///< cycles/s, actual advance of the output phase
   S cycles_since_hs = S(0);         ///< output cycles since the last heel strike (or the start)
   // load cell

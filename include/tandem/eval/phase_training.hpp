@@ -26,8 +26,8 @@
 namespace tandem::eval {
 
 struct PhaseTrainingOptions {
-  int knee_harmonics = 6;     ///< harmonics of each term of the knee model
-  int map_harmonics = 6;      ///< harmonics of the offset and variance maps
+  int knee_harmonics = 4;     ///< harmonics of each term of the knee model
+  int map_harmonics = 4;      ///< harmonics of the offset and variance maps
   double ridge = 1e-4;        ///< ridge penalty (x samples) on the non-constant coefficients
   double range_margin = 0.1;  ///< the knee model's x and y clamp ranges: training range +- this fraction
 };
