@@ -1,23 +1,74 @@
 #include "json_fields.hpp"
 
-#include <cstdio>
-#include <filesystem>
-#include <fstream>
-#include <sstream>
-#include <system_error>
+#include <set>
+#include <vector>
 
 namespace tandem::io::detail {
 
-json parse_json_file(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw ParamError(path + ": cannot open file");
-  std::stringstream ss;
-  ss << f.rdbuf();
+namespace {
+
+// One open object or array while parsing: its dotted path, the keys seen so far (objects) or the
+// number of elements so far (arrays).
+struct Open {
+  bool object = false;
+  std::string path;
+  std::set<std::string> keys;
+  std::string key;  // the key whose value comes next (objects)
+  std::size_t count = 0;  // elements (arrays)
+};
+
+std::string child_path(const std::vector<Open>& stack) {
+  if (stack.empty()) return "";
+  const Open& top = stack.back();
+  if (top.object) return top.path.empty() ? top.key : top.path + "." + top.key;
+  return top.path + "[" + std::to_string(top.count) + "]";
+}
+
+}  // namespace
+
+json parse_json_text(const std::string& text, const std::string& name) {
+  if (text.size() > kMaxJsonBytes)
+    throw ParamError(name + ": " + std::to_string(text.size()) + " bytes of JSON, more than the limit of " +
+                     std::to_string(kMaxJsonBytes >> 20) + " MiB");
+  std::vector<Open> stack;
+  const json::parser_callback_t cb = [&](int depth, json::parse_event_t ev, json& parsed) -> bool {
+    switch (ev) {
+      case json::parse_event_t::object_start:
+      case json::parse_event_t::array_start: {
+        const std::string p = child_path(stack);
+        if (depth >= kMaxJsonDepth)
+          throw ParamError(name + ": field " + (p.empty() ? std::string("(top level)") : p) + ": JSON nested deeper than " +
+                           std::to_string(kMaxJsonDepth) + " levels");
+        Open o;
+        o.object = ev == json::parse_event_t::object_start;
+        o.path = p;
+        stack.push_back(std::move(o));
+        break;
+      }
+      case json::parse_event_t::key: {
+        Open& top = stack.back();
+        top.key = parsed.get<std::string>();
+        if (!top.keys.insert(top.key).second)
+          throw ParamError(name + ": field " + child_path(stack) +
+                           ": duplicated key (each field may appear once in an object; which value was meant?)");
+        break;
+      }
+      case json::parse_event_t::object_end:
+      case json::parse_event_t::array_end:
+        stack.pop_back();
+        if (!stack.empty() && !stack.back().object) ++stack.back().count;
+        break;
+      case json::parse_event_t::value:
+        if (!stack.empty() && !stack.back().object) ++stack.back().count;
+        break;
+    }
+    return true;
+  };
   try {
-    return json::parse(ss.str());
+    return json::parse(text, cb);
   } catch (const json::exception& e) {
-    // parse_error, and out_of_range for a number literal that overflows (e.g. 1e400)
-    throw ParamError(path + ": not valid JSON (" + std::string(e.what()) + ")");
+    // parse_error (with line and column), and out_of_range for a number literal that overflows (1e400)
+    throw ParamError(name + ": not valid JSON (" + std::string(e.what()) + ")");
   }
 }
 
@@ -39,14 +90,13 @@ void only_keys(const Field& f, std::initializer_list<const char*> allowed, bool 
 
 template <typename S>
 void read_heel_strike(const Field& hs, HeelStrikeParams<S>& h) {
-  auto pos = [&](const char* key, S def) { return hs.has(key) ? S(hs[key].positive()) : def; };
-  auto nonneg = [&](const char* key, S def) { return hs.has(key) ? S(hs[key].non_negative()) : def; };
-  auto num = [&](const char* key, S def) { return hs.has(key) ? S(hs[key].num()) : def; };
-  h.on_delta = pos("on_delta", h.on_delta);
-  h.off_delta = num("off_delta", h.off_delta);
+  const Range force_r = Range::closed(-1e5, 1e5, "N");
+  auto num = [&](const char* key, S def, const Range& r) { return hs.has(key) ? S(hs[key].num(r)) : def; };
+  h.on_delta = num("on_delta", h.on_delta, Range::positive(1e4, "N"));
+  h.off_delta = num("off_delta", h.off_delta, Range::closed(-1e4, 1e4, "N"));
   if (!(double(h.off_delta) < double(h.on_delta))) hs["off_delta"].fail("a number < on_delta (hysteresis)");
-  h.release_time = nonneg("release_time", h.release_time);
-  h.min_interval = pos("min_interval", h.min_interval);
+  h.release_time = num("release_time", h.release_time, Range::non_negative(10, "s"));
+  h.min_interval = num("min_interval", h.min_interval, Range::positive(10, "s"));
   if (hs.has("fz0_mode")) {
     const std::string m = hs["fz0_mode"].str();
     if (m == "fixed")
@@ -56,18 +106,18 @@ void read_heel_strike(const Field& hs, HeelStrikeParams<S>& h) {
     else
       hs["fz0_mode"].fail("\"fixed\" or \"startup\"");
   }
-  h.fz0 = num("fz0", h.fz0);
-  h.calibration_time = pos("calibration_time", h.calibration_time);
-  h.calibration_max_spread = pos("calibration_max_spread", h.calibration_max_spread);
-  h.calibration_max_abs = pos("calibration_max_abs", h.calibration_max_abs);
+  h.fz0 = num("fz0", h.fz0, force_r);
+  h.calibration_time = num("calibration_time", h.calibration_time, Range::positive(60, "s"));
+  h.calibration_max_spread = num("calibration_max_spread", h.calibration_max_spread, Range::positive(1e4, "N"));
+  h.calibration_max_abs = num("calibration_max_abs", h.calibration_max_abs, Range::positive(1e5, "N"));
   if (hs.has("fz_range")) {
     const Field f = hs["fz_range"];
-    const std::vector<double> v = f.vec(2);
+    const std::vector<double> v = f.vec(2, force_r);
     if (!(v[0] < v[1])) f.fail("[min, max] with min < max");
     h.fz_min = S(v[0]);
     h.fz_max = S(v[1]);
   }
-  h.stuck_time = pos("stuck_time", h.stuck_time);
+  h.stuck_time = num("stuck_time", h.stuck_time, Range::positive(60, "s"));
 }
 
 template void read_heel_strike<float>(const Field&, HeelStrikeParams<float>&);
@@ -87,27 +137,21 @@ json heel_strike_json(const HeelStrikeParams<double>& h) {
               {"stuck_time", h.stuck_time}};
 }
 
-void write_file_atomic(const std::string& path, const std::string& text) {
-  const std::filesystem::path target(path);
-  std::filesystem::path tmp = target;
-  tmp += ".tmp~";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) throw ParamError(path + ": cannot write file");
-    f << text;
-    f.flush();
-    if (!f) {
-      f.close();
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      throw ParamError(path + ": write failed");
-    }
+json parse_json_file(const std::string& path) {
+  std::string text;
+  try {
+    text = read_file(path, kMaxJsonBytes, "a JSON file");
+  } catch (const DataError& e) {
+    throw ParamError(e.what());
   }
-  std::error_code ec;
-  std::filesystem::rename(tmp, target, ec);
-  if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw ParamError(path + ": cannot replace file: " + ec.message());
+  return parse_json_text(text, path);
+}
+
+void write_file_atomic(const std::string& path, const std::string& text) {
+  try {
+    io::write_file_atomic(path, text, Overwrite::kReplace);
+  } catch (const DataError& e) {
+    throw ParamError(e.what());
   }
 }
 

@@ -19,23 +19,24 @@ std::string parse_phase_side(const std::string& s, const std::string& where) {
 
 namespace {
 
-struct Range {
+struct Interval {
   double lo, hi;
 };
-Range range(const Field& f) {
-  const std::vector<double> v = f.vec(2);
+// [min, max] with min < max, both inside the physical range `r`.
+Interval interval(const Field& f, const Range& r) {
+  const std::vector<double> v = f.vec(2, r);
   if (!(v[0] < v[1])) f.fail("[min, max] with min < max");
   return {v[0], v[1]};
 }
 
-// {"harmonics": H, "coef": [2H + 1 numbers]} scaled by `scale`.
+// {"harmonics": H, "coef": [2H + 1 numbers, each inside `r`]} scaled by `scale`.
 template <typename S>
-PhaseFourier<S> fourier(const Field& f, double scale) {
+PhaseFourier<S> fourier(const Field& f, double scale, const Range& r) {
   PhaseFourier<S> out;
   const int h = f["harmonics"].integer();
   if (h < 0 || h > kPhaseMaxHarmonics) f["harmonics"].fail("an integer in 0..8");
   out.harmonics = h;
-  const std::vector<double> c = f["coef"].vec(static_cast<std::size_t>(2 * h + 1));
+  const std::vector<double> c = f["coef"].vec(static_cast<std::size_t>(2 * h + 1), r);
   for (int i = 0; i < 2 * h + 1; ++i) out.coef[i] = S(c[static_cast<std::size_t>(i)] * scale);
   return out;
 }
@@ -63,7 +64,7 @@ LoadedPhase<S> load_phase(const std::string& path) {
   const detail::ParamFile file = detail::open_param_file(path, "phase");
   const Field root(file.root, path, "");
   only_keys(root, {"tandem_params", "method", "name", "source", "activity", "hip_angle_def", "prosthetic_side", "units",
-                   "control_rate", "portrait", "observer", "load_cell", "knee", "walking", "limits", "safe", "controller"},
+                   "control_rate", "control_rate_range", "portrait", "observer", "load_cell", "knee", "walking", "limits", "safe", "controller"},
             true);
   LoadedPhase<S> out;
   out.info = file.info;
@@ -72,20 +73,28 @@ LoadedPhase<S> load_phase(const std::string& path) {
 
   const Field units = root["units"];
   only_keys(units, {"angle", "time", "force", "torque"});
-  const double ang = angle_to_rad(parse_angle_unit(units["angle"].str(), path + ": field units.angle"));
+  const std::string ang_unit = units["angle"].str();
+  const double ang = angle_to_rad(parse_angle_unit(ang_unit, path + ": field units.angle"));
+  // physical ranges are given in deg (deg/s, N m/deg) and converted to the file's angle unit
+  const double deg = kPi<double> / 180.0;
+  auto angles = [&](Range r, const std::string& per = "") { return r.in_unit(ang / deg, ang_unit + per); };
+  auto per_angle = [&](Range r, const std::string& num) { return r.in_unit(deg / ang, num + "/" + ang_unit); };
+  const Range angle_r = angles(Range::closed(-360, 360, "deg"));
+  const Range phase_r = Range::closed(-1, 1, "cycles");
+  const Range time_r = Range::positive(10, "s");
   expect_unit(units, "time", "s");
   expect_unit(units, "force", "N");
   expect_unit(units, "torque", "N m");
 
   PhaseParams<S>& p = out.params;
-  p.control_rate = S(root["control_rate"].positive());
+  p.control_rate = S(out.info.control_rate);  // read and range-checked with the header
 
   const Field por = root["portrait"];
   only_keys(por, {"thigh_center", "velocity_scale", "amplitude", "velocity_cutoff"}, true);
-  p.portrait.thigh_center = S(por["thigh_center"].num() * ang);
-  p.portrait.velocity_scale = S(por["velocity_scale"].positive());
-  p.portrait.amplitude = S(por["amplitude"].positive() * ang);
-  p.portrait.velocity_cutoff = S(por["velocity_cutoff"].positive());
+  p.portrait.thigh_center = S(por["thigh_center"].num(angles(Range::closed(-90, 90, "deg"))) * ang);
+  p.portrait.velocity_scale = S(por["velocity_scale"].num(Range::positive(100, "1/s")));
+  p.portrait.amplitude = S(por["amplitude"].num(angles(Range::positive(180, "deg"))) * ang);
+  p.portrait.velocity_cutoff = S(por["velocity_cutoff"].num(Range::positive(1000, "Hz")));
 
   const Field ob = root["observer"];
   only_keys(ob, {"period_prior", "period_prior_sd", "period_range", "rate_noise", "correlation_time", "gate",
@@ -93,19 +102,18 @@ LoadedPhase<S> load_phase(const std::string& path) {
             true);
   only_keys(ob["offset"], {"harmonics", "coef"}, true);
   only_keys(ob["variance"], {"harmonics", "coef", "floor"}, true);
-  p.observer.period_prior = S(ob["period_prior"].positive());
-  p.observer.period_prior_sd = S(ob["period_prior_sd"].positive());
-  const Range pr = range(ob["period_range"]);
-  if (!(pr.lo > 0)) ob["period_range"].fail("[min, max] with 0 < min < max");
+  p.observer.period_prior = S(ob["period_prior"].num(time_r));
+  p.observer.period_prior_sd = S(ob["period_prior_sd"].num(time_r));
+  const Interval pr = interval(ob["period_range"], time_r);
   p.observer.period_min = S(pr.lo);
   p.observer.period_max = S(pr.hi);
-  p.observer.rate_noise = S(ob["rate_noise"].non_negative());
-  p.observer.correlation_time = S(ob["correlation_time"].positive());
-  p.observer.gate = S(ob["gate"].positive());
-  p.observer.output_rate_max = S(ob["output_rate_max"].positive());
-  p.observer.offset = fourier<S>(ob["offset"], 1.0);
-  p.observer.variance = fourier<S>(ob["variance"], 1.0);
-  p.observer.variance_floor = S(ob["variance"]["floor"].positive());
+  p.observer.rate_noise = S(ob["rate_noise"].num(Range::non_negative(100, "cycles^2/s^3")));
+  p.observer.correlation_time = S(ob["correlation_time"].num(time_r));
+  p.observer.gate = S(ob["gate"].num(Range::positive(100, "sd")));
+  p.observer.output_rate_max = S(ob["output_rate_max"].num(Range::positive(100, "cycles/s")));
+  p.observer.offset = fourier<S>(ob["offset"], 1.0, phase_r);
+  p.observer.variance = fourier<S>(ob["variance"], 1.0, Range::closed(-1, 1, "cycles^2"));
+  p.observer.variance_floor = S(ob["variance"]["floor"].num(Range::positive(1, "cycles^2")));
 
   const Field lc = root["load_cell"];
   only_keys(lc, {"use", "toe_off", "heel_strike_phase", "heel_strike_sd", "toe_off_phase", "toe_off_sd", "missing_cycles",
@@ -117,11 +125,11 @@ LoadedPhase<S> load_phase(const std::string& path) {
             true);
   p.load.use = boolean(lc["use"]);
   p.load.use_toe_off = boolean(lc["toe_off"]);
-  p.load.heel_strike_phase = S(lc["heel_strike_phase"].num());
-  p.load.heel_strike_sd = S(lc["heel_strike_sd"].positive());
-  p.load.toe_off_phase = S(lc["toe_off_phase"].num());
-  p.load.toe_off_sd = S(lc["toe_off_sd"].positive());
-  p.load.missing_cycles = S(lc["missing_cycles"].positive());
+  p.load.heel_strike_phase = S(lc["heel_strike_phase"].num(phase_r));
+  p.load.heel_strike_sd = S(lc["heel_strike_sd"].num(Range::positive(1, "cycles")));
+  p.load.toe_off_phase = S(lc["toe_off_phase"].num(phase_r));
+  p.load.toe_off_sd = S(lc["toe_off_sd"].num(Range::positive(1, "cycles")));
+  p.load.missing_cycles = S(lc["missing_cycles"].num(Range::positive(100, "cycles")));
   detail::read_heel_strike(lc["detector"], p.load.detector);
 
   const Field kn = root["knee"];
@@ -132,13 +140,15 @@ LoadedPhase<S> load_phase(const std::string& path) {
   if (!coef.value().is_array() || coef.size() != std::size_t(kPhaseKneeTerms))
     coef.fail("3 rows (constant, thigh, thigh velocity) of 2 harmonics + 1 numbers");
   for (int j = 0; j < kPhaseKneeTerms; ++j) {
-    const std::vector<double> c = coef.at(std::size_t(j)).vec(static_cast<std::size_t>(2 * kh + 1));
+    // the constant term is an angle; the thigh terms are angle per angle (unit-free)
+    const Range cr = j == 0 ? angles(Range::closed(-1e4, 1e4, "deg")) : Range::closed(-1e3, 1e3, "");
+    const std::vector<double> c = coef.at(std::size_t(j)).vec(static_cast<std::size_t>(2 * kh + 1), cr);
     p.knee.term[j].harmonics = kh;
-    const double scale = j == 0 ? ang : 1.0;  // the constant term is an angle; the others angle per angle
+    const double scale = j == 0 ? ang : 1.0;
     for (int i = 0; i < 2 * kh + 1; ++i) p.knee.term[j].coef[i] = S(c[static_cast<std::size_t>(i)] * scale);
   }
-  const Range xr = range(kn["thigh_range"]);
-  const Range yr = range(kn["velocity_range"]);
+  const Interval xr = interval(kn["thigh_range"], angle_r);
+  const Interval yr = interval(kn["velocity_range"], angles(Range::closed(-1e4, 1e4, "deg")));
   p.knee.x_min = S(xr.lo * ang);
   p.knee.x_max = S(xr.hi * ang);
   p.knee.y_min = S(yr.lo * ang);
@@ -146,36 +156,35 @@ LoadedPhase<S> load_phase(const std::string& path) {
 
   const Field wk = root["walking"];
   only_keys(wk, {"radius", "time_constant"}, true);
-  const Range wr = range(wk["radius"]);
-  if (!(wr.lo > 0)) wk["radius"].fail("[off, on] with 0 < off < on");
+  const Interval wr = interval(wk["radius"], Range::positive(100, ""));
   p.walk_off = S(wr.lo);
   p.walk_on = S(wr.hi);
-  p.walk_time_constant = S(wk["time_constant"].positive());
+  p.walk_time_constant = S(wk["time_constant"].num(Range::positive(60, "s")));
 
   const Field lim = root["limits"];
   only_keys(lim, {"thigh", "thigh_rate_max", "max_dt", "knee_reference", "knee_reference_rate_max"}, true);
-  const Range th = range(lim["thigh"]);
+  const Interval th = interval(lim["thigh"], angle_r);
   p.thigh_min = S(th.lo * ang);
   p.thigh_max = S(th.hi * ang);
-  p.thigh_rate_max = S(lim["thigh_rate_max"].positive() * ang);
-  p.max_dt = S(lim["max_dt"].positive());
-  const Range kr = range(lim["knee_reference"]);
+  p.thigh_rate_max = S(lim["thigh_rate_max"].num(angles(Range::positive(1e5, "deg"), "/s")) * ang);
+  p.max_dt = S(lim["max_dt"].num(Range::positive(1, "s")));
+  const Interval kr = interval(lim["knee_reference"], angle_r);
   p.ref_min = S(kr.lo * ang);
   p.ref_max = S(kr.hi * ang);
-  p.ref_rate_max = S(lim["knee_reference_rate_max"].positive() * ang);
+  p.ref_rate_max = S(lim["knee_reference_rate_max"].num(angles(Range::positive(1e5, "deg"), "/s")) * ang);
 
   const Field sf = root["safe"];
   only_keys(sf, {"angle", "hold_time", "blend_time"}, true);
-  p.safe_angle = S(sf["angle"].num() * ang);
-  p.hold_time = S(sf["hold_time"].non_negative());
-  p.blend_time = S(sf["blend_time"].positive());
+  p.safe_angle = S(sf["angle"].num(angles(Range::closed(-180, 180, "deg"))) * ang);
+  p.hold_time = S(sf["hold_time"].num(Range::non_negative(60, "s")));
+  p.blend_time = S(sf["blend_time"].num(Range::positive(60, "s")));
 
   const Field ctl = root["controller"];
   only_keys(ctl, {"kp", "kd", "torque_limit", "transmission_ratio"}, true);
-  p.joint.kp = S(ctl["kp"].non_negative() / ang);
-  p.joint.kd = S(ctl["kd"].non_negative() / ang);
-  p.joint.torque_limit = S(ctl["torque_limit"].positive());
-  const double ratio = ctl["transmission_ratio"].num();
+  p.joint.kp = S(ctl["kp"].num(per_angle(Range::non_negative(100, "deg"), "N m")) / ang);
+  p.joint.kd = S(ctl["kd"].num(per_angle(Range::non_negative(10, "deg"), "N m s")) / ang);
+  p.joint.torque_limit = S(ctl["torque_limit"].num(Range::positive(500, "N m")));
+  const double ratio = ctl["transmission_ratio"].num(Range::closed(-1000, 1000, ""));
   if (ratio == 0) ctl["transmission_ratio"].fail("a non-zero number");
   p.joint.transmission_ratio = S(ratio);
 
