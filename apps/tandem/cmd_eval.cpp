@@ -48,8 +48,8 @@ int run_eval_cmd(EvalCliOptions& o) {
 const RegisterCommand reg("eval", [](CLI::App& app) -> std::function<int()> {
   auto o = std::make_shared<EvalCliOptions>();
   CLI::App* s = app.add_subcommand(
-      "eval", "Leave-one-subject-out benchmark of every knee estimator (mean-curve baselines, CLME, MLCM, parameter "
-              "files): fit on the other subjects, replay the held-out one through step(), score whole strides "
+      "eval", "Leave-one-subject-out benchmark of every knee estimator (mean-curve baselines, CLME, MLCM, the phase "
+              "estimator, parameter files): fit on the other subjects, replay the held-out one through step(), score whole strides "
               "(docs/evaluation.md)");
   s->add_option("--manifest", o->job.manifests,
                 "Trial manifest (JSON: subject, file, map per trial; as tandem fit clme), repeatable")
@@ -82,7 +82,7 @@ const RegisterCommand reg("eval", [](CLI::App& app) -> std::function<int()> {
   s->add_option("--velocity-cutoff", o->job.velocity_cutoff_hz,
                 "Low-pass (zero-phase Butterworth) before differentiating the angles, Hz (0: central differences)")
       ->capture_default_str();
-  s->add_option("--methods", o->job.methods, "Standard methods to run, comma separated: mean_curve,clme,mlcm (default all)")
+  s->add_option("--methods", o->job.methods, "Standard methods to run, comma separated: mean_curve,clme,mlcm,phase (default all)")
       ->delimiter(',');
   s->add_option("--params", o->job.params,
                 "A parameter file (any method) scored on every subject without fitting, e.g. a paper preset; repeatable")
@@ -91,6 +91,10 @@ const RegisterCommand reg("eval", [](CLI::App& app) -> std::function<int()> {
       ->capture_default_str();
   s->add_option("--mlcm-template", o->job.mlcm_template,
                 "MLCM file giving the untrained fields, ranges and lag template of the fitted MLCM")
+      ->capture_default_str();
+  s->add_option("--phase-template", o->job.phase_template,
+                "Phase file giving the untrained fields of the fitted phase estimator (controller, limits, observer "
+                "constants, load-cell detector)")
       ->capture_default_str();
   s->add_option("--report", o->job.report, "Folder of the HTML page (index.html, fig/, data/)");
   s->add_flag("--json", o->json, "Machine-readable output");

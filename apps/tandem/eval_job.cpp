@@ -13,6 +13,7 @@
 #include "tandem/eval/mlcm_training.hpp"
 #include "tandem/io/manifest.hpp"
 #include "tandem/io/params_mlcm.hpp"
+#include "tandem/io/params_phase.hpp"
 
 namespace tandem::app {
 
@@ -104,6 +105,10 @@ EvalJobResult run_eval_job(const EvalJob& job) {
   tp.mlcm = io::load_mlcm<double>(mt).params;
   tp.mlcm_name = job.mlcm_template;
   tp.mlcm_hip_def = io::parse_hip_angle_def(job.hip_angle_def, "--hip-angle-def");
+  const io::LoadedPhase<double> phase_template = io::load_phase<double>(resolve_input(job.phase_template));
+  tp.phase = phase_template.params;
+  tp.phase_name = job.phase_template;
+  tp.phase_hip_def = phase_template.info.hip_angle_def;
   std::vector<eval::EvalMethod> standard = eval::standard_methods(tp);
   std::string known;
   for (const auto& m : standard) known += (known.empty() ? "" : ", ") + m.id;

@@ -23,6 +23,7 @@ struct EvalJob {
   std::vector<std::string> params;      ///< fixed parameter files, scored without fitting
   std::string clme_template = "preset:clme/vallery2009_level";
   std::string mlcm_template = "preset:mlcm/lv2024_subject1";
+  std::string phase_template = "preset:phase/schreiber2019";
   std::string report;                   ///< HTML page folder ("": none)
   std::string command;                  ///< shown in the page and the JSON
   bool progress = false;                ///< progress bars on stderr (terminals only)

@@ -11,6 +11,7 @@
 
 #include "tandem/eval/clme_training.hpp"
 #include "tandem/eval/mlcm_training.hpp"
+#include "tandem/eval/phase_training.hpp"
 #include "tandem/eval/replay_trial.hpp"
 #include "tandem/fit/cross_validation.hpp"
 #include "tandem/io/c3d.hpp"
@@ -532,14 +533,27 @@ std::vector<EvalMethod> standard_methods(const MethodTemplates& tp) {
                                          {CommandOutput::kReference});
                }});
 
-  // ---- the phase estimator (method "phase") ---------------------------------------------------
-  // Connect it here when it lands: one entry, e.g.
-  //   m.push_back({"phase", {{"phase", "phase estimator"}}, "<description>", true,
-  //                [](const TrainingFold& f, std::vector<std::string>& notes) {
-  //                  const PhaseParams<double> p = <train on f.inputs()>;
-  //                  return replay_estimator(std::make_unique<PhaseController<double>>(p), <ratio>,
-  //                                          io::HipAngleDef::kThighInclination, {CommandOutput::kReference});
-  //                }});
+  m.push_back({"phase",
+               {{"phase", "phase estimator fitted"}},
+               "The phase estimator (docs/phase.md): a continuous gait phase from the thigh's phase portrait (thigh "
+               "angle against its scaled velocity), a Kalman phase observer aligned by the load cell's heel strikes "
+               "and toe offs, and the knee as a Fourier series of the phase with thigh-dependent coefficients. "
+               "eval::fit_phase on the training trials (thigh input: " +
+                   std::string(io::to_string(tp.phase_hip_def)) +
+                   "; portrait centre and scales, stride period prior, portrait-to-phase maps, event phases and the "
+                   "knee model), every other field from the template " + tp.phase_name +
+                   " (as tandem fit phase); replayed through the PhaseController's step() with the load synthesised "
+                   "from the file's events.",
+               true,
+               [tp](const TrainingFold& f, std::vector<std::string>&) -> std::unique_ptr<FoldEstimator> {
+                 std::vector<ReplayInputs> train;
+                 train.reserve(f.train.size());
+                 for (const EvalTrial* t : f.train) train.push_back(t->inputs_for(tp.phase_hip_def));
+                 const PhaseFit fit = fit_phase(train, tp.phase);
+                 return replay_estimator(std::make_unique<PhaseController<double>>(fit.params),
+                                         fit.params.joint.transmission_ratio, tp.phase_hip_def,
+                                         {CommandOutput::kReference});
+               }});
   return m;
 }
 

@@ -51,7 +51,7 @@ TEST(EvalCli, BundledSubjectsGiveTableJsonAndPage) {
   const CliRun t = run_cli(dir, "eval" + vendored_c3d_args() + " --params " + preset + " --report " + report);
   ASSERT_EQ(t.rc, 0) << t.err;
   for (const char* s : {"leave-one-subject-out over 5 subjects", "20 trial sides", "oracle", "causal", "clme_raw",
-                        "clme_kalman", "mlcm", "lv2024_subject1", "mean", "pooled", "summary", "2014015"})
+                        "clme_kalman", "mlcm", "phase", "lv2024_subject1", "mean", "pooled", "summary", "2014015"})
     EXPECT_NE(t.out.find(s), std::string::npos) << s << "\n" << t.out;
   // the page: every output, the command, the inputs and their hashes, figures when gnuplot is there
   const std::string html = test::slurp(report + "/index.html");
@@ -61,7 +61,7 @@ TEST(EvalCli, BundledSubjectsGiveTableJsonAndPage) {
     EXPECT_TRUE(fs::exists(report + "/fig/per_subject_rmse.png") || fs::exists(report + "/fig/per_subject_rmse.svg"));
     int figures = 0;
     for (const auto& e : fs::directory_iterator(report + "/fig")) figures += fs::file_size(e.path()) > 1000 ? 1 : 0;
-    EXPECT_EQ(figures, 7);  // per subject + oracle, causal, clme_raw, clme_kalman, mlcm, the preset
+    EXPECT_EQ(figures, 8);  // per subject + oracle, causal, clme_raw, clme_kalman, mlcm, phase, the preset
     EXPECT_EQ(html.find("figure not drawn"), std::string::npos);
   }
 
@@ -140,10 +140,15 @@ TEST(EvalCliShared, TenSchreiberSubjectsAllMethods) {
   const nlohmann::json js = nlohmann::json::parse(j.out);
   ASSERT_EQ(js["subjects"].size(), 10u);
   EXPECT_EQ(js["strides"], 40);
-  // measured (docs/evaluation.md): oracle 5.84, causal 16.47, CLME raw 16.17, Kalman 14.65, MLCM 11.14 deg
+  // measured (docs/evaluation.md): oracle 5.84, causal 16.47, CLME raw 16.17, Kalman 14.65, MLCM 11.14,
+  // phase 4.26 deg
   const auto rmse = [&](const char* k) { return js["summary"][k]["mean"]["rmse_deg"].get<double>(); };
   EXPECT_LT(rmse("oracle"), 7.0);
   for (const char* k : {"causal", "clme_raw", "clme_kalman", "mlcm"}) EXPECT_GT(rmse(k), rmse("oracle") + 3) << k;
+  // the goal: the phase estimator <= 5 deg and below CLME, MLCM and the causal baseline
+  EXPECT_LE(rmse("phase"), 5.0);
+  for (const char* k : {"causal", "clme_raw", "clme_kalman", "mlcm"}) EXPECT_LT(rmse("phase"), rmse(k)) << k;
+  EXPECT_NEAR(rmse("phase"), 4.26, 0.02);  // change indicator
 }
 
 }  // namespace

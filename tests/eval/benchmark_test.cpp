@@ -3,7 +3,8 @@
 // counted) and against a second implementation (eval::tracking_error); folds that never contain the
 // held-out subject (a subject whose knee is offset by a constant); the mean-curve baselines against
 // the analytic curve; the replay wiring against run_clme_offline; the MLCM training groups against
-// io::mlcm_groups_from_strides and the Eq. 9 fallback on the vendored Schreiber trials.
+// io::mlcm_groups_from_strides and the Eq. 9 fallback on the vendored Schreiber trials; the phase
+// estimator's row against its own leave-one-subject-out (eval::loso_phase, a second scoring code).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -16,11 +17,13 @@
 #include "tandem/eval/clme_training.hpp"
 #include "tandem/eval/mlcm_training.hpp"
 #include "tandem/eval/offline.hpp"
+#include "tandem/eval/phase_training.hpp"
 #include "tandem/eval/replay_trial.hpp"
 #include "tandem/io/c3d.hpp"
 #include "tandem/io/markers.hpp"
 #include "tandem/io/mlcm_groups.hpp"
 #include "tandem/io/params_mlcm.hpp"
+#include "tandem/io/params_phase.hpp"
 #include "test_util.hpp"
 
 namespace tandem {
@@ -458,27 +461,38 @@ TEST(EvalMlcmTraining, MarkerSetOptionsAndSubjectKeys) {
 
 TEST(EvalBenchmark, StandardMethodsOnTheVendoredSubjectsScoreEveryStride) {
   // 5 subjects x 2 trials x 2 sides; every method scores every stride of every subject; the oracle
-  // bound is below every other method (measured 5.9 deg against 11-16 deg).
+  // bound is below every other method but the phase estimator (measured: oracle 5.9 deg, CLME, MLCM
+  // and causal 11-16 deg, phase 4.9 deg: its knee model depends on the wearer's thigh, the mean
+  // curve does not).
   eval::EvalInputOptions o;
   o.c3d = vendored_c3d();
   const std::vector<EvalTrial> trials = eval::load_eval_trials(o);
   eval::MethodTemplates tp;
   tp.clme = io::load_clme<double>(test::repo_path("params/clme/vallery2009_level.json")).params;
   tp.mlcm = io::load_mlcm<double>(test::repo_path("params/mlcm/lv2024_subject1.json")).params;
+  tp.phase = io::load_phase<double>(test::repo_path("params/phase/schreiber2019.json")).params;
   const eval::BenchmarkResult r = eval::run_benchmark(trials, eval::standard_methods(tp));
   ASSERT_EQ(r.subjects.size(), 5u);
   EXPECT_EQ(r.strides, 20u);
-  ASSERT_EQ(r.outputs.size(), 5u);
+  ASSERT_EQ(r.outputs.size(), 6u);
+  ASSERT_EQ(r.outputs[5].output.key, "phase");
   const double oracle = r.outputs[0].mean.rmse_deg;
   for (const auto& os : r.outputs) {
     EXPECT_EQ(os.subjects_scored, 5) << os.output.key;
     EXPECT_EQ(os.pooled.strides, 20u) << os.output.key;
     EXPECT_GT(os.pooled.samples, 1900u) << os.output.key;
     EXPECT_EQ(os.curves.measured.rows(), static_cast<Eigen::Index>(os.pooled.peak_strides));
-    if (os.output.key != "oracle") {
+    if (os.output.key != "oracle" && os.output.key != "phase") {
       EXPECT_GT(os.mean.rmse_deg, oracle + 2) << os.output.key;
     }
   }
+  const eval::OutputSummary& ph = r.outputs[5];
+  EXPECT_LE(ph.mean.rmse_deg, 5.0);  // the goal, also met on these 5 subjects
+  EXPECT_NEAR(ph.mean.rmse_deg, 4.89, 0.02);  // change indicator (measured)
+  EXPECT_LT(ph.mean.rmse_deg, oracle);
+  // the start-up blend (0.1 s per trial side) is not ready, counted and excluded: 20 x 10-12 samples
+  EXPECT_GE(ph.pooled.not_ready, 200u);
+  EXPECT_LE(ph.pooled.not_ready, 240u);
   EXPECT_GT(oracle, 3.0);
   EXPECT_LT(oracle, 8.0);
   // where a fold's Eq. 9 came out with A0 <= 0 (3 of the 5 folds), MLCM fell back to the template's
@@ -491,6 +505,40 @@ TEST(EvalBenchmark, StandardMethodsOnTheVendoredSubjectsScoreEveryStride) {
       ++fallbacks;
     }
   EXPECT_EQ(fallbacks, 3);
+}
+
+TEST(EvalBenchmark, PhaseRowEqualsTheTrainersOwnLeaveOneSubjectOut) {
+  // The same folds, fits and replays scored by two codes: the benchmark (ScoreAccumulator over the
+  // file's whole strides) and eval::loso_phase (PhaseScores over the phase from the heel strikes).
+  eval::EvalInputOptions o;
+  o.c3d = vendored_c3d();
+  const std::vector<EvalTrial> trials = eval::load_eval_trials(o);
+  eval::MethodTemplates tp;
+  tp.clme = io::load_clme<double>(test::repo_path("params/clme/vallery2009_level.json")).params;
+  tp.mlcm = io::load_mlcm<double>(test::repo_path("params/mlcm/lv2024_subject1.json")).params;
+  tp.phase = io::load_phase<double>(test::repo_path("params/phase/schreiber2019.json")).params;
+  std::vector<eval::EvalMethod> methods;
+  for (const eval::EvalMethod& m : eval::standard_methods(tp))
+    if (m.id == "phase") methods.push_back(m);
+  ASSERT_EQ(methods.size(), 1u);
+  const eval::BenchmarkResult r = eval::run_benchmark(trials, methods);
+  std::vector<eval::ReplayInputs> in;
+  std::vector<std::string> keys;
+  for (const EvalTrial& t : trials) {
+    in.push_back(t.inputs_for(io::HipAngleDef::kThighInclination));
+    keys.push_back(t.subject);
+  }
+  const eval::PhaseLosoResult l = eval::loso_phase(in, keys, tp.phase);
+  ASSERT_EQ(l.subjects.size(), r.per_subject.size());
+  for (std::size_t k = 0; k < l.subjects.size(); ++k) {
+    EXPECT_EQ(l.subjects[k].subject, r.per_subject[k].subject);
+    const eval::Scores& s = r.per_subject[k].outputs[0];
+    EXPECT_EQ(s.samples, l.subjects[k].scores.samples) << l.subjects[k].subject;
+    EXPECT_EQ(s.not_ready, l.subjects[k].scores.samples_not_ready) << l.subjects[k].subject;
+    EXPECT_NEAR(s.rmse_deg, l.subjects[k].scores.rmse_angle_deg, 1e-9) << l.subjects[k].subject;
+    EXPECT_NEAR(s.velocity_rmse_degps, l.subjects[k].scores.rmse_velocity_degps, 1e-9) << l.subjects[k].subject;
+  }
+  EXPECT_NEAR(r.outputs[0].mean.rmse_deg, l.mean_rmse_angle_deg, 1e-9);
 }
 
 }  // namespace

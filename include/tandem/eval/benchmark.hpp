@@ -15,7 +15,8 @@
 // Methods (standard_methods): the training mean knee curve at the gait phase (an oracle bound that
 // knows the scored stride's heel strikes, and the causal version: last heel strike and previous
 // period), CLME (one BLUE fit per fold, eval/clme_training.hpp; outputs Eq. 1 raw and Kalman), MLCM
-// (fit::fit_mlcm on the training strides, eval/mlcm_training.hpp), and fixed parameter files
+// (fit::fit_mlcm on the training strides, eval/mlcm_training.hpp), the phase estimator
+// (eval::fit_phase on the training trials, eval/phase_training.hpp), and fixed parameter files
 // (fixed_params_method) scored on every subject without fitting. A new estimator is one more
 // EvalMethod.
 // Not real-time code: allocates and throws (std::invalid_argument, io::DataError, io::ParamError).
@@ -31,6 +32,7 @@
 
 #include "tandem/core/clme.hpp"
 #include "tandem/core/mlcm.hpp"
+#include "tandem/core/phase.hpp"
 #include "tandem/eval/replay.hpp"
 #include "tandem/fit/gait.hpp"
 #include "tandem/io/markers.hpp"
@@ -200,10 +202,15 @@ struct MethodTemplates {
   std::string mlcm_name;
   io::HipAngleDef mlcm_hip_def = io::HipAngleDef::kThighInclination;
   int mlcm_samples_per_stride = 100;
+  /// untrained fields of the phase estimator (controller, limits, observer constants, load-cell
+  /// detector; eval/phase_training.hpp trains the rest), and the thigh input it takes
+  PhaseParams<double> phase;
+  std::string phase_name;
+  io::HipAngleDef phase_hip_def = io::HipAngleDef::kThighInclination;
 };
 
 /// The standard methods, in table order: mean_curve (outputs "oracle", "causal"), clme
-/// ("clme_raw", "clme_kalman"), mlcm ("mlcm"); the phase estimator joins here.
+/// ("clme_raw", "clme_kalman"), mlcm ("mlcm"), phase ("phase").
 std::vector<EvalMethod> standard_methods(const MethodTemplates& t);
 
 /// A parameter file (any method) scored on every subject without fitting: outputs "<name>" (for
