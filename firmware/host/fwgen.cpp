@@ -5,7 +5,7 @@
 //                [--load-stance K]] [--root DIR] [--samples N] [ctrl.json[+supervisor.json] ...]
 //
 // The parameters are read by the normal loaders (tandem::io::load_clme<float>, load_mlcm, load_fsm,
-// load_supervisor: validated, SI, float, configured) and every field is written as a hex-float
+// load_phase, load_supervisor: validated, SI, float, configured) and every field is written as a hex-float
 // literal (exact), including the fields configure() derives (the target then runs no configure();
 // with TANDEM_FW_CONFIGURE_ON_TARGET=1 it runs configure() instead; docs/firmware.md).
 // "ctrl.json+supervisor.json": the controller behind a SupervisedController (enabled after reset).
@@ -33,6 +33,7 @@
 #include "tandem/io/params.hpp"
 #include "tandem/io/params_fsm.hpp"
 #include "tandem/io/params_mlcm.hpp"
+#include "tandem/io/params_phase.hpp"
 #include "tandem/io/params_supervisor.hpp"
 #include "tandem/io/table.hpp"
 
@@ -98,6 +99,27 @@ void emit_joint(Emit& e, const std::string& lhs, const tandem::JointControllerPa
   e.f(lhs + ".transmission_ratio", j.transmission_ratio);
 }
 #define TANDEM_FW_JOINT(e, path) emit_joint((e), "p." #path, L.params.path)
+// The load cell's heel-strike detector (gait_estimators.hpp) at `lhs` (MLCM's "p.heel", the phase
+// estimator's "p.load.detector").
+void emit_heel(Emit& e, const std::string& lhs, const tandem::HeelStrikeParams<float>& h) {
+  e.f(lhs + ".on_delta", h.on_delta);
+  e.f(lhs + ".off_delta", h.off_delta);
+  e.f(lhs + ".release_time", h.release_time);
+  e.f(lhs + ".min_interval", h.min_interval);
+  e.raw(lhs + ".fz0_mode = tandem::Fz0Mode(" + std::to_string(static_cast<int>(h.fz0_mode)) + ");");
+  e.f(lhs + ".fz0", h.fz0);
+  e.f(lhs + ".calibration_time", h.calibration_time);
+  e.f(lhs + ".calibration_max_spread", h.calibration_max_spread);
+  e.f(lhs + ".calibration_max_abs", h.calibration_max_abs);
+  e.f(lhs + ".fz_min", h.fz_min);
+  e.f(lhs + ".fz_max", h.fz_max);
+  e.f(lhs + ".stuck_time", h.stuck_time);
+}
+// A Fourier series of the phase estimator at `lhs`: its harmonics and every coefficient slot.
+void emit_fourier(Emit& e, const std::string& lhs, const tandem::PhaseFourier<float>& f) {
+  e.i(lhs + ".harmonics", f.harmonics);
+  e.arr(lhs + ".coef", f.coef, tandem::kPhaseMaxCoefficients);
+}
 
 EntryCode emit_clme(const std::string& path, Emit& e) {
   const tandem::io::LoadedClme<float> L = tandem::io::load_clme<float>(path);
@@ -167,18 +189,7 @@ EntryCode emit_mlcm(const std::string& path, Emit& e) {
   TANDEM_FW_F(e, gait.speed_max);
   TANDEM_FW_F(e, gait.leg_length);
   TANDEM_FW_F(e, gait.moving_range);
-  TANDEM_FW_F(e, heel.on_delta);
-  TANDEM_FW_F(e, heel.off_delta);
-  TANDEM_FW_F(e, heel.release_time);
-  TANDEM_FW_F(e, heel.min_interval);
-  e.raw("p.heel.fz0_mode = tandem::Fz0Mode(" + std::to_string(static_cast<int>(L.params.heel.fz0_mode)) + ");");
-  TANDEM_FW_F(e, heel.fz0);
-  TANDEM_FW_F(e, heel.calibration_time);
-  TANDEM_FW_F(e, heel.calibration_max_spread);
-  TANDEM_FW_F(e, heel.calibration_max_abs);
-  TANDEM_FW_F(e, heel.fz_min);
-  TANDEM_FW_F(e, heel.fz_max);
-  TANDEM_FW_F(e, heel.stuck_time);
+  emit_heel(e, "p.heel", L.params.heel);
   TANDEM_FW_F(e, control_rate);
   TANDEM_FW_F(e, rate_headroom);
   TANDEM_FW_F(e, hip_filter_window);
@@ -251,6 +262,64 @@ EntryCode emit_fsm(const std::string& path, Emit& e) {
   return c;
 }
 
+EntryCode emit_phase(const std::string& path, Emit& e) {
+  const tandem::io::LoadedPhase<float> L = tandem::io::load_phase<float>(path);
+  TANDEM_FW_F(e, portrait.thigh_center);
+  TANDEM_FW_F(e, portrait.velocity_scale);
+  TANDEM_FW_F(e, portrait.amplitude);
+  TANDEM_FW_F(e, portrait.velocity_cutoff);
+  TANDEM_FW_F(e, observer.period_prior);
+  TANDEM_FW_F(e, observer.period_prior_sd);
+  TANDEM_FW_F(e, observer.period_min);
+  TANDEM_FW_F(e, observer.period_max);
+  TANDEM_FW_F(e, observer.rate_noise);
+  TANDEM_FW_F(e, observer.correlation_time);
+  TANDEM_FW_F(e, observer.gate);
+  TANDEM_FW_F(e, observer.output_rate_max);
+  emit_fourier(e, "p.observer.offset", L.params.observer.offset);
+  emit_fourier(e, "p.observer.variance", L.params.observer.variance);
+  TANDEM_FW_F(e, observer.variance_floor);
+  e.raw(std::string("p.load.use = ") + (L.params.load.use ? "true;" : "false;"));
+  e.raw(std::string("p.load.use_toe_off = ") + (L.params.load.use_toe_off ? "true;" : "false;"));
+  emit_heel(e, "p.load.detector", L.params.load.detector);
+  TANDEM_FW_F(e, load.heel_strike_phase);
+  TANDEM_FW_F(e, load.heel_strike_sd);
+  TANDEM_FW_F(e, load.toe_off_phase);
+  TANDEM_FW_F(e, load.toe_off_sd);
+  TANDEM_FW_F(e, load.missing_cycles);
+  for (int j = 0; j < tandem::kPhaseKneeTerms; ++j)
+    emit_fourier(e, "p.knee.term[" + std::to_string(j) + "]", L.params.knee.term[j]);
+  TANDEM_FW_F(e, knee.x_min);
+  TANDEM_FW_F(e, knee.x_max);
+  TANDEM_FW_F(e, knee.y_min);
+  TANDEM_FW_F(e, knee.y_max);
+  TANDEM_FW_F(e, control_rate);
+  TANDEM_FW_F(e, walk_on);
+  TANDEM_FW_F(e, walk_off);
+  TANDEM_FW_F(e, walk_time_constant);
+  TANDEM_FW_F(e, thigh_min);
+  TANDEM_FW_F(e, thigh_max);
+  TANDEM_FW_F(e, thigh_rate_max);
+  TANDEM_FW_F(e, max_dt);
+  TANDEM_FW_F(e, hold_time);
+  TANDEM_FW_F(e, safe_angle);
+  TANDEM_FW_F(e, blend_time);
+  TANDEM_FW_F(e, ref_min);
+  TANDEM_FW_F(e, ref_max);
+  TANDEM_FW_F(e, ref_rate_max);
+  TANDEM_FW_JOINT(e, joint);
+  e.derived_begin();  // derived by PhaseParams::configure()
+  TANDEM_FW_F(e, rate_min);
+  TANDEM_FW_F(e, rate_max);
+  TANDEM_FW_F(e, rate_prior);
+  TANDEM_FW_F(e, rate_prior_var);
+  e.derived_end();
+  EntryCode c{"tandem/core/phase.hpp", "tandem::PhaseParams<float>", "tandem::PhaseController<float>",
+              "phase/" + L.info.name, L.params.joint.transmission_ratio, false,
+              static_cast<long>(sizeof(tandem::PhaseParams<float>))};
+  return c;
+}
+
 /// The supervisor block: assignments to `sp` (SupervisorParams) and `fp` (FallbackParams).
 void emit_supervisor(const std::string& path, Emit& e) {
   const tandem::io::LoadedSupervisor<float> L = tandem::io::load_supervisor<float>(path);
@@ -302,6 +371,7 @@ const std::map<std::string, std::function<EntryCode(const std::string&, Emit&)>>
     {"clme", &emit_clme},
     {"mlcm", &emit_mlcm},
     {"fsm", &emit_fsm},
+    {"phase", &emit_phase},
 };
 
 struct Record {
