@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <sys/wait.h>
 
 #include "io/temp_files.hpp"
 #include "tandem/eval/phase_training.hpp"
@@ -25,8 +26,8 @@ struct CliRun {
 
 CliRun run_cli(const test::TempDir& dir, const std::string& args) {
   const std::string o = dir.write("stdout.txt", ""), e = dir.write("stderr.txt", "");
-  const int rc = std::system((std::string(TANDEM_CLI) + " " + args + " >" + o + " 2>" + e).c_str());
-  return {rc, test::slurp(o), test::slurp(e)};
+  const int st = std::system((std::string(TANDEM_CLI) + " " + args + " >" + o + " 2>" + e).c_str());
+  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, test::slurp(o), test::slurp(e)};
 }
 
 int lines(const std::string& s) {
@@ -84,16 +85,21 @@ TEST(FitPhaseCli, ErrorsAreOneLineAndLeaveTheOutputAlone) {
   test::TempDir dir;
   const std::string out = dir.write("keep.json", "old");
   const std::string c3d = bundled_c3d();
-  const std::string cases[] = {
-      "fit phase --output " + out,                                                            // no input
-      "fit phase" + c3d + " --template " + test::repo_path("params/clme/vallery2009_level.json") + " --output " + out,
-      "fit phase --trial " + test::repo_path("data/btk_plugingait/PiG_Motion3_FF.c3d") + " --leg-markers A,B,C --output " + out,
+  // usage errors exit 2, a bad file 1 (--force lets it reach the template, which is refused before
+  // anything is written), an existing output without --force 1
+  const std::pair<std::string, int> cases[] = {
+      {"fit phase --output " + out, 2},  // no input
+      {"fit phase" + c3d + " --template " + test::repo_path("params/clme/vallery2009_level.json") + " --output " + out +
+           " --force",
+       1},
+      {"fit phase --trial " + test::repo_path("data/btk_plugingait/PiG_Motion3_FF.c3d") + " --leg-markers A,B,C --output " + out, 2},
+      {"fit phase" + c3d + " --output " + out, 1},  // exists
   };
-  for (const std::string& args : cases) {
+  for (const auto& [args, rc] : cases) {
     const CliRun r = run_cli(dir, args);
-    EXPECT_NE(r.rc, 0) << args;
+    EXPECT_EQ(r.rc, rc) << args << "\n" << r.err;
     EXPECT_EQ(lines(r.err), 1) << args << "\n" << r.err;
-    EXPECT_EQ(r.err.rfind("tandem: error: ", 0), 0u) << r.err;
+    EXPECT_EQ(r.err.rfind(rc == 2 ? "tandem: usage error: " : "tandem: error: ", 0), 0u) << r.err;
     EXPECT_EQ(test::slurp(out), "old") << args;
   }
   // option values the parser refuses (CLI11 adds a usage hint line)

@@ -490,9 +490,10 @@ TEST(EvalBenchmark, StandardMethodsOnTheVendoredSubjectsScoreEveryStride) {
   EXPECT_LE(ph.mean.rmse_deg, 5.0);  // the goal, also met on these 5 subjects
   EXPECT_NEAR(ph.mean.rmse_deg, 4.89, 0.02);  // change indicator (measured)
   EXPECT_LT(ph.mean.rmse_deg, oracle);
-  // the start-up blend (0.1 s per trial side) is not ready, counted and excluded: 20 x 10-12 samples
-  EXPECT_GE(ph.pooled.not_ready, 200u);
-  EXPECT_LE(ph.pooled.not_ready, 240u);
+  // the start-up blend (0.1 s per trial side) is not ready, counted and excluded where it falls inside
+  // a whole stride (measured: 56 of 2028 samples)
+  EXPECT_GE(ph.pooled.not_ready, 40u);
+  EXPECT_LE(ph.pooled.not_ready, 80u);
   EXPECT_GT(oracle, 3.0);
   EXPECT_LT(oracle, 8.0);
   // where a fold's Eq. 9 came out with A0 <= 0 (3 of the 5 folds), MLCM fell back to the template's

@@ -149,17 +149,18 @@ INSTANTIATE_TEST_SUITE_P(
         Bad{"/units/time", "\"ms\"", "field units.time: unknown unit \"ms\""},
         Bad{"/units/speed", "\"m/s\"", "field units.speed: unknown field"},
         Bad{"/control_rate", nullptr, "field control_rate: missing"},
-        Bad{"/portrait/velocity_scale", "-2", "field portrait.velocity_scale: expected a number > 0, got -2"},
+        Bad{"/portrait/velocity_scale", "-2", "field portrait.velocity_scale: expected a number in (0, 100] 1/s, got -2"},
         Bad{"/portrait/tigh_center", "1", "field portrait.tigh_center: unknown field"},
-        Bad{"/portrait/thigh_center", "100", "portrait.thigh_center: expected a finite value in (-90, 90) deg"},
+        Bad{"/portrait/thigh_center", "100", "field portrait.thigh_center: expected a number in [-90, 90] deg, got 100"},
         Bad{"/observer/period_range", "[2, 1]", "field observer.period_range: expected [min, max] with min < max"},
         Bad{"/observer/period_prior", "3", "observer.period_prior: expected a value inside observer.period_range"},
         Bad{"/observer/offset/coef", "[1, 2]", "field observer.offset.coef: expected an array of 9 numbers"},
         Bad{"/observer/offset/harmonics", "9", "field observer.offset.harmonics: expected an integer in 0..8"},
-        Bad{"/observer/variance/floor", "0", "field observer.variance.floor: expected a number > 0"},
+        Bad{"/observer/variance/floor", "0", "field observer.variance.floor: expected a number in (0, 1] cycles^2, got 0"},
         Bad{"/observer/rate_noise", "\"x\"", "field observer.rate_noise: expected a number"},
         Bad{"/load_cell/use", "\"yes\"", "field load_cell.use: expected true or false"},
-        Bad{"/load_cell/toe_off_phase", "1.5", "load_cell.toe_off_phase: expected a value in (0, 1) cycles"},
+        Bad{"/load_cell/toe_off_phase", "1.5", "field load_cell.toe_off_phase: expected a number in [-1, 1] cycles, got 1.5"},
+        Bad{"/load_cell/toe_off_phase", "-0.5", "load_cell.toe_off_phase: expected a value in (0, 1) cycles"},
         Bad{"/load_cell/detector/fz0_mode", "\"auto\"", "field load_cell.detector.fz0_mode: expected \"fixed\" or \"startup\""},
         Bad{"/load_cell/detector/off_delta", "80", "field load_cell.detector.off_delta: expected a number < on_delta"},
         Bad{"/knee/coef", "[[1], [2]]", "field knee.coef: expected 3 rows"},
@@ -167,11 +168,12 @@ INSTANTIATE_TEST_SUITE_P(
         Bad{"/knee/harmonics", "-1", "field knee.harmonics: expected an integer in 0..8"},
         Bad{"/knee/thigh_range", "[10, -10]", "field knee.thigh_range: expected [min, max] with min < max"},
         Bad{"/walking/radius", "[0.5, 0.25]", "field walking.radius: expected [min, max] with min < max"},
-        Bad{"/limits/knee_reference_rate_max", "-1", "field limits.knee_reference_rate_max: expected a number > 0"},
+        Bad{"/limits/knee_reference_rate_max", "-1", "field limits.knee_reference_rate_max: expected a number in (0, 100000] deg/s, got -1"},
         Bad{"/limits/max_dt", nullptr, "field limits.max_dt: missing"},
-        Bad{"/safe/angle", "200", "safe.angle: expected a value inside limits.knee_reference"},
+        Bad{"/safe/angle", "200", "field safe.angle: expected a number in [-180, 180] deg, got 200"},
+        Bad{"/safe/angle", "120", "safe.angle: expected a value inside limits.knee_reference"},
         Bad{"/controller/transmission_ratio", "0", "field controller.transmission_ratio: expected a non-zero number"},
-        Bad{"/controller/torque_limit", "0", "field controller.torque_limit: expected a number > 0"}));
+        Bad{"/controller/torque_limit", "0", "field controller.torque_limit: expected a number in (0, 500] N m, got 0"}));
 
 }  // namespace
 }  // namespace tandem
