@@ -1,7 +1,6 @@
 #include "tandem/io/mlcm_groups.hpp"
 
 #include <algorithm>
-#include <filesystem>
 #include <cmath>
 #include <map>
 #include <numeric>
@@ -81,46 +80,6 @@ std::vector<fit::MlcmGroup> read_mlcm_groups(const std::string& path, const Mlcm
     }
     out.push_back(std::move(g));
     ++gi;
-  }
-  return out;
-}
-
-}  // namespace tandem::io
-
-namespace tandem::io {
-
-std::vector<fit::MlcmGroup> mlcm_groups_from_strides(const SagittalKinematics& k, const MlcmStrideOptions& o,
-                                                    std::vector<std::string>* rejected) {
-  const Trial& t = k.trial;
-  if (o.hip != Joint::kThigh && o.hip != Joint::kHip)
-    throw DataError(t.source + ": the MLCM hip input is the thigh inclination or the hip joint angle");
-  if (o.samples_per_cycle < 10) throw DataError(t.source + ": at least 10 samples per stride are needed");
-  std::string stem = std::filesystem::path(t.source).stem().string();
-  std::vector<fit::MlcmGroup> out;
-  const double t_first = t.time(0), t_last = t.time(t.time.size() - 1);
-  for (Side side : {Side::kLeft, Side::kRight}) {
-    const Channel& hip = t.get(o.hip, side);
-    const Channel& knee = t.get(Joint::kKnee, side);
-    int n_side = 0;
-    for (const fit::GaitCycle& c : fit::gait_cycles(t.events, side, o.limits, rejected)) {
-      const std::string label = stem + ":" + (side == Side::kLeft ? "L" : "R") + std::to_string(++n_side);
-      if (c.start < t_first || c.end > t_last) {
-        if (rejected)
-          rejected->push_back(label + ": stride " + fmt(c.start) + "-" + fmt(c.end) + " s is not inside the marker record " +
-                              fmt(t_first) + "-" + fmt(t_last) + " s");
-        continue;
-      }
-      const int n = o.samples_per_cycle;
-      Eigen::VectorXd tq(n);
-      for (int i = 0; i < n; ++i) tq(i) = c.start + c.duration() * i / n;
-      fit::MlcmGroup g;
-      g.label = label;
-      g.period_s = c.duration();
-      g.speed_ms = progression_speed(k, c.start, c.end);
-      g.hip_rad = fit::interpolate(t.time, hip.values, tq);
-      g.knee_rad = fit::interpolate(t.time, knee.values, tq);
-      out.push_back(std::move(g));
-    }
   }
   return out;
 }

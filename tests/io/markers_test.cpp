@@ -1,152 +1,66 @@
-// Sagittal angles from markers (io/markers.hpp) and MLCM stride groups from them (io/mlcm_groups.hpp):
-// a synthetic planar leg with known angles is recovered exactly; on the vendored Schreiber 2019 trial
-// the marker angles are checked against the OpenSim IK of the same trial (an independent method) and
-// the speed against the IK pelvis progression; every refusal names the file, marker and frame.
+// Reading the sagittal marker set out of a C3D file (io/markers.hpp): the named markers, their unit,
+// the frames where all are valid and the events; the angles themselves are fit's
+// (tests/fit/markers_test.cpp). Every refusal names the file, the marker and the frame.
 #include "tandem/io/markers.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstdlib>
-#include <filesystem>
-#include <fstream>
-#include <sstream>
 
-#include "tandem/fit/cross_validation.hpp"
-#include "tandem/fit/mlcm_fit.hpp"
+#include "fit/synthetic_leg.hpp"
+#include "io/temp_files.hpp"
+#include "tandem/fit/markers.hpp"
+#include "tandem/fit/mlcm_strides.hpp"
 #include "tandem/io/mlcm_groups.hpp"
-#include "tandem/io/opensim.hpp"
-#include "tandem/io/params_mlcm.hpp"
-#include "temp_files.hpp"
 #include "test_util.hpp"
 
 namespace tandem::io {
 namespace {
 
-constexpr double kPiD = 3.14159265358979323846;
+using test::SyntheticLeg;
 
-// A planar two-leg walker drawn with the Schreiber 2019 marker names, in mm, progressing along -X
-// with Z up (the layout of the real files), at speed v. Thigh inclination, knee flexion and pelvis
-// tilt are known functions of time.
-struct SyntheticLeg {
-  double rate = 100, v = 1.25, period = 1.0;
-  long frames = 250;
-  double thigh(int side, double t) const { return 0.35 * std::sin(2 * kPiD * t / period + side * kPiD) + 0.05; }
-  double knee(int side, double t) const {
-    return 0.55 + 0.5 * std::sin(2 * kPiD * t / period + side * kPiD + 1.3);  // 0.05..1.05 rad
+void expect_same(const fit::SagittalKinematics& a, const fit::SagittalKinematics& b) {
+  ASSERT_EQ(a.trial.channels.size(), b.trial.channels.size());
+  EXPECT_EQ(a.trial.time, b.trial.time);
+  for (std::size_t c = 0; c < a.trial.channels.size(); ++c) {
+    EXPECT_EQ(a.trial.channels[c].joint, b.trial.channels[c].joint);
+    EXPECT_EQ(a.trial.channels[c].side, b.trial.channels[c].side);
+    EXPECT_EQ(a.trial.channels[c].source, b.trial.channels[c].source);
+    EXPECT_EQ(a.trial.channels[c].values, b.trial.channels[c].values);  // bit for bit
   }
-  double tilt(double t) const { return -0.17 + 0.03 * std::sin(4 * kPiD * t / period); }
-
-  C3dFile make() const {
-    C3dFile f;
-    f.path = "synthetic.c3d";
-    f.point_rate = rate;
-    f.first_frame = 1;
-    f.frames = frames;
-    f.point_labels = {"L_IAS", "R_IAS", "L_IPS", "R_IPS", "L_FTC", "L_FLE", "L_FAL", "R_FTC", "R_FLE", "R_FAL"};
-    C3dParameter units;
-    units.group = "POINT";
-    units.name = "UNITS";
-    units.type = -1;
-    units.strings = {"mm"};
-    f.parameters["POINT:UNITS"] = units;
-    f.points.setZero(frames, 3 * static_cast<Eigen::Index>(f.point_labels.size()));
-    const Eigen::Vector3d fwd(-1, 0, 0), up(0, 0, 1);
-    for (long i = 0; i < frames; ++i) {
-      const double t = f.frame_time(i);
-      const Eigen::Vector3d hip_c(3000 - 1000 * v * t, 0, 900 + 20 * std::sin(4 * kPiD * t / period));
-      auto put = [&](const std::string& label, const Eigen::Vector3d& p) {
-        f.points.block<1, 3>(i, 3 * f.point_index(label)) = p.transpose();
-      };
-      const double a = tilt(t);
-      const Eigen::Vector3d half = 70 * (fwd * std::cos(a) + up * std::sin(a));  // ASIS - PSIS = 140 mm
-      for (int s = 0; s < 2; ++s) {
-        const Eigen::Vector3d lat(0, s == 0 ? 120 : -120, 0);
-        put(s == 0 ? "L_IAS" : "R_IAS", hip_c + half + 0.9 * lat + Eigen::Vector3d(0, 0, 80));
-        put(s == 0 ? "L_IPS" : "R_IPS", hip_c - half + 0.4 * lat + Eigen::Vector3d(0, 0, 80));
-        const double th = thigh(s, t), sh = thigh(s, t) - knee(s, t);
-        const Eigen::Vector3d h = hip_c + lat;
-        const Eigen::Vector3d k = h + 420 * (fwd * std::sin(th) - up * std::cos(th));
-        const Eigen::Vector3d an = k + 410 * (fwd * std::sin(sh) - up * std::cos(sh));
-        const std::string p = s == 0 ? "L_" : "R_";
-        put(p + "FTC", h);
-        put(p + "FLE", k);
-        put(p + "FAL", an);
-      }
-    }
-    // strides: right 0.20 -> 1.20 -> 2.20 s, left 0.70 -> 1.70 s, one toe off inside each
-    for (double ts : {0.20, 1.20, 2.20}) f.events.push_back({ts, Side::kRight, "Foot Strike1"});
-    for (double ts : {0.80, 1.80}) f.events.push_back({ts, Side::kRight, "Foot Off"});
-    for (double ts : {0.70, 1.70}) f.events.push_back({ts, Side::kLeft, "Foot Strike2"});
-    f.events.push_back({1.30, Side::kLeft, "Foot Off"});
-    sort_events(f.events);
-    return f;
-  }
-};
-
-TEST(SagittalMarkers, SyntheticLegAnglesAndSpeedAreRecoveredExactly) {
-  const SyntheticLeg leg;
-  const SagittalKinematics k = sagittal_from_markers(leg.make());
-  EXPECT_NEAR(k.up.z(), 1.0, 0.0);
-  EXPECT_NEAR(k.forward.x(), -1.0, 1e-12);
-  ASSERT_EQ(k.trial.time.size(), leg.frames);
-  double worst = 0;
-  for (int s = 0; s < 2; ++s) {
-    const Side side = s == 0 ? Side::kLeft : Side::kRight;
-    const auto& th = k.trial.get(Joint::kThigh, side).values;
-    const auto& kn = k.trial.get(Joint::kKnee, side).values;
-    const auto& hp = k.trial.get(Joint::kHip, side).values;
-    for (Eigen::Index i = 0; i < th.size(); ++i) {
-      const double t = k.trial.time(i);
-      worst = std::max({worst, std::abs(th(i) - leg.thigh(s, t)), std::abs(kn(i) - leg.knee(s, t)),
-                        std::abs(hp(i) - (leg.thigh(s, t) - leg.tilt(t)))});
-    }
-  }
-  const auto& tilt = k.trial.get(Joint::kPelvisTilt, Side::kNone).values;
-  for (Eigen::Index i = 0; i < tilt.size(); ++i) worst = std::max(worst, std::abs(tilt(i) - leg.tilt(k.trial.time(i))));
-  EXPECT_LT(worst, 1e-12);
-  EXPECT_NEAR(progression_speed(k, 0.2, 1.2), leg.v, 1e-12);
-  EXPECT_NEAR(k.progression_m(100) - k.progression_m(0), leg.v * 1.0, 1e-12);  // m, 100 frames = 1 s
-  EXPECT_EQ(k.trial.events_of(kFootStrike).size(), 5u);                      // numbered labels made canonical
+  EXPECT_EQ(a.progression_m, b.progression_m);
+  EXPECT_EQ(a.up, b.up);
+  EXPECT_EQ(a.forward, b.forward);
 }
 
-TEST(SagittalMarkers, StrideGroupsHaveTheEventPeriodTheSpeedAndTheResampledAngles) {
+TEST(SagittalMarkersReading, TheC3dGivesTheMarkerArraysTheirUnitAndTheEvents) {
   const SyntheticLeg leg;
-  const SagittalKinematics k = sagittal_from_markers(leg.make());
-  MlcmStrideOptions o;
-  o.samples_per_cycle = 100;  // = frames per stride: the resampled points fall on frames
-  std::vector<std::string> rejected;
-  const auto groups = mlcm_groups_from_strides(k, o, &rejected);
-  ASSERT_EQ(groups.size(), 3u) << (rejected.empty() ? "" : rejected[0]);  // L 0.7-1.7; R 0.2-1.2, 1.2-2.2
-  EXPECT_TRUE(rejected.empty());
-  EXPECT_EQ(groups[0].label, "synthetic:L1");
-  EXPECT_EQ(groups[1].label, "synthetic:R1");
-  EXPECT_EQ(groups[2].label, "synthetic:R2");
-  const double starts[3] = {0.7, 0.2, 1.2};
-  for (int g = 0; g < 3; ++g) {
-    EXPECT_NEAR(groups[g].period_s, 1.0, 1e-12);
-    EXPECT_NEAR(groups[g].speed_ms, leg.v, 1e-12);
-    ASSERT_EQ(groups[g].hip_rad.size(), 100);
-    const int s = g == 0 ? 0 : 1;
-    for (int i = 0; i < 100; i += 7) {
-      EXPECT_NEAR(groups[g].hip_rad(i), leg.thigh(s, starts[g] + i * 0.01), 1e-9);
-      EXPECT_NEAR(groups[g].knee_rad(i), leg.knee(s, starts[g] + i * 0.01), 1e-9);
-    }
-  }
-  // hip joint angle instead of the thigh inclination
-  o.hip = Joint::kHip;
-  const auto hj = mlcm_groups_from_strides(k, o);
-  EXPECT_NEAR(hj[1].hip_rad(10), leg.thigh(1, 0.3) - leg.tilt(0.3), 1e-9);
-  // a stride that ends after the markers is reported, not silently dropped
-  C3dFile f = leg.make();
-  f.events.push_back({2.45, Side::kLeft, "Foot Off"});
-  f.events.push_back({2.70, Side::kLeft, kFootStrike});
-  sort_events(f.events);
-  rejected.clear();
-  EXPECT_EQ(mlcm_groups_from_strides(sagittal_from_markers(f), {}, &rejected).size(), 3u);
-  ASSERT_EQ(rejected.size(), 1u);
-  EXPECT_NE(rejected[0].find("synthetic:L2: stride 1.7-2.7 s is not inside the marker record"), std::string::npos)
-      << rejected[0];
+  const C3dFile f = leg.make();
+  long a = -1, b = -1;
+  const fit::SagittalMarkers m = read_sagittal_markers(f, {}, &a, &b);
+  EXPECT_EQ(a, 0);
+  EXPECT_EQ(b, 0);
+  EXPECT_EQ(m.source, "synthetic.c3d");
+  EXPECT_EQ(m.unit_m, 1e-3);
+  const fit::SagittalMarkers drawn = leg.markers();
+  EXPECT_EQ(m.time, drawn.time);
+  EXPECT_EQ(m.knee[1].label, "R_FLE");
+  EXPECT_EQ(m.knee[1].position, drawn.knee[1].position);
+  EXPECT_EQ(m.pelvis_posterior[0].label, "L_IPS");
+  EXPECT_EQ(m.pelvis_posterior[0].position, drawn.pelvis_posterior[0].position);
+  // the wrapper = the reading, fit's computation, the events made canonical and the trim counts
+  const SagittalKinematics k = sagittal_from_markers(f);
+  expect_same(k, fit::sagittal_from_markers(drawn));
+  EXPECT_EQ(k.trial.events_of(kFootStrike).size(), 5u);  // "Foot Strike1" / "Foot Strike2"
+  EXPECT_EQ(k.trial.metadata.at("marker_frames_trimmed_start"), 0.0);
+  // the names other code uses are the fit ones
+  const std::vector<fit::MlcmGroup> g = mlcm_groups_from_strides(k);
+  EXPECT_EQ(g.size(), 3u);
+  EXPECT_EQ(progression_speed(k, 0.2, 1.2), fit::progression_speed(k, 0.2, 1.2));
+  // cm and m scale the positions
+  C3dFile cm = f;
+  cm.parameters["POINT:UNITS"].strings = {"cm"};
+  EXPECT_EQ(read_sagittal_markers(cm).unit_m, 1e-2);
 }
 
 TEST(SagittalMarkers, GapsUnitsLabelsAndStandingAreClearErrors) {
@@ -169,6 +83,12 @@ TEST(SagittalMarkers, GapsUnitsLabelsAndStandingAreClearErrors) {
                             {"synthetic.c3d", "marker \"L_FAL\" is missing in frame 121"});
   }
   {
+    C3dFile f = leg.make();  // two gaps in one frame: the pelvis marker is named first, as before
+    f.points(130, 3 * f.point_index("L_FAL")) = std::nan("");
+    f.points(130, 3 * f.point_index("R_IPS")) = std::nan("");
+    expect_error<DataError>([&] { (void)sagittal_from_markers(f); }, {"marker \"R_IPS\" is missing in frame 131"});
+  }
+  {
     C3dFile f = leg.make();
     f.parameters["POINT:UNITS"].strings = {"in"};
     expect_error<DataError>([&] { (void)sagittal_from_markers(f); }, {"synthetic.c3d", "POINT:UNITS is \"in\""});
@@ -178,143 +98,21 @@ TEST(SagittalMarkers, GapsUnitsLabelsAndStandingAreClearErrors) {
     SagittalMarkerSet m;
     m.knee = "KNE";
     expect_error<DataError>([&] { (void)sagittal_from_markers(f, m); }, {"synthetic.c3d", "no marker \"L_KNE\""});
+    m = {};
+    m.pelvis_anterior.clear();
+    expect_error<DataError>([&] { (void)sagittal_from_markers(f, m); }, {"synthetic.c3d", "anterior and posterior"});
+  }
+  {
+    C3dFile f = leg.make();  // fewer than 3 frames with every marker
+    f.points.block(2, 3 * f.point_index("L_FTC"), leg.frames - 2, 3).setConstant(std::nan(""));
+    expect_error<DataError>([&] { (void)sagittal_from_markers(f); }, {"synthetic.c3d", "fewer than 3 frames"});
   }
   {
     SyntheticLeg still = leg;
-    still.v = 0.05;  // 0.125 m over 2.5 s: standing or a treadmill
+    still.v = 0.05;  // 0.125 m over 2.5 s: standing or a treadmill (fit's check, the file named)
     expect_error<DataError>([&] { (void)sagittal_from_markers(still.make()); }, {"synthetic.c3d", "overground walking"});
   }
 }
-
-// ---- the vendored Schreiber & Moissenet 2019 trial against its OpenSim IK ---------------------
-
-double rms(const Eigen::VectorXd& e) { return std::sqrt(e.squaredNorm() / static_cast<double>(e.size())); }
-double corr(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
-  const Eigen::VectorXd x = a.array() - a.mean(), y = b.array() - b.mean();
-  return x.dot(y) / std::sqrt(x.squaredNorm() * y.squaredNorm());
-}
-
-TEST(SagittalMarkersSchreiber, MarkerAnglesAgreeWithTheOpenSimIkOfTheSameTrial) {
-  const SagittalKinematics k = sagittal_from_markers(read_c3d(test::repo_path("data/schreiber2019_subset/2014001_C4_05.c3d")));
-  const StorageFile ik = read_storage(test::repo_path("data/schreiber2019_subset/2014001_C4_05_ik.mot"));
-  const Eigen::VectorXd t = ik.table.column("time");
-  const double d2r = kPiD / 180;
-  const double i0 = std::round(t(0) * 100);  // IK rows are marker frames at 100 Hz (same clock as the events)
-  ASSERT_NEAR(k.trial.time(static_cast<Eigen::Index>(i0)), t(0), 1e-9);
-  const Eigen::Index n = t.size();
-  Eigen::VectorXd mk_knee(n), mk_thigh(n), ik_knee(n), ik_thigh(n);
-  for (const char* side : {"r", "l"}) {
-    const Side s = side[0] == 'r' ? Side::kRight : Side::kLeft;
-    const Eigen::VectorXd kn = ik.table.column(std::string("knee_angle_") + side) * d2r;
-    const Eigen::VectorXd th = (ik.table.column(std::string("hip_flexion_") + side) + ik.table.column("pelvis_tilt")) * d2r;
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const Eigen::Index j = static_cast<Eigen::Index>(i0) + i;
-      mk_knee(i) = k.trial.get(Joint::kKnee, s).values(j);
-      mk_thigh(i) = k.trial.get(Joint::kThigh, s).values(j);
-    }
-    ik_knee = kn;
-    ik_thigh = th;
-    // Measured (this test prints them): knee r 0.9986 / 0.9997, RMS 1.8 / 3.2 deg; thigh r 0.9994 /
-    // 0.9989, RMS 1.7 / 2.7 deg (right / left). Marker lines are not the model's bone axes.
-    const double rk = corr(mk_knee, ik_knee), rt = corr(mk_thigh, ik_thigh);
-    const double ek = rms(mk_knee - ik_knee) / d2r, et = rms(mk_thigh - ik_thigh) / d2r;
-    std::printf("side %s (%ld IK rows): knee r %.4f RMS %.2f deg; thigh r %.4f RMS %.2f deg\n", side, static_cast<long>(n),
-                rk, ek, rt, et);
-    EXPECT_GT(rk, 0.99) << side;
-    EXPECT_GT(rt, 0.99) << side;
-    EXPECT_LT(ek, 4.5) << side;
-    EXPECT_LT(et, 4.5) << side;
-  }
-  // Speed: the marker pelvis against the model's pelvis_tx over the IK window (least-squares slopes).
-  const Eigen::VectorXd tx = ik.table.column("pelvis_tx");
-  const double tm = t.mean();
-  const double slope_ik = ((t.array() - tm) * (tx.array() - tx.mean())).sum() / (t.array() - tm).square().sum();
-  const double v = progression_speed(k, t(0), t(n - 1));
-  std::printf("speed over the IK window: markers %.4f m/s, IK pelvis_tx %.4f m/s\n", v, std::abs(slope_ik));
-  EXPECT_NEAR(v, std::abs(slope_ik), 0.02);
-}
-
-TEST(SagittalMarkersSchreiber, StrideGroupsOfTheVendoredTrialsHaveTheEventPeriods) {
-  // 2014001_C4_05 events (PROVENANCE.md): right strikes 0.05 and 1.01 s, left 0.53 and 1.50 s.
-  const SagittalKinematics k = sagittal_from_markers(read_c3d(test::repo_path("data/schreiber2019_subset/2014001_C4_05.c3d")));
-  std::vector<std::string> rejected;
-  const auto g = mlcm_groups_from_strides(k, {}, &rejected);
-  ASSERT_EQ(g.size(), 2u);
-  EXPECT_NEAR(g[0].period_s, 1.50 - 0.53, 1e-6);
-  EXPECT_NEAR(g[1].period_s, 1.01 - 0.05, 1e-6);
-  for (const auto& x : g) {
-    EXPECT_GT(x.speed_ms, 1.3);  // C4 of this subject: 1.38 m/s by the IK pelvis (previous test)
-    EXPECT_LT(x.speed_ms, 1.5);
-    const fit::MlcmLagSearch s = fit::search_lag(x, fit::MlcmRanges{});
-    const double pct = 100 * s.lag_s / x.period_s;
-    EXPECT_GT(pct, 15) << x.label;  // Moissenet's normative cycles: 20-23 % (docs/training.md)
-    EXPECT_LT(pct, 30) << x.label;
-    EXPECT_GT(s.correlation, 0.95) << x.label;
-  }
-}
-
-TEST(SagittalMarkersSchreiberShared, AllTwentyTrialsFitWithLeaveOneSubjectOutKneeErrorUnderTenPointFiveDegrees) {
-  TANDEM_REQUIRE_SHARED(root, "schreiber2019_subset");
-  std::vector<fit::MlcmGroup> groups;
-  std::vector<std::string> subjects;  // fold keys: leave one subject (its 4 strides) out
-  for (const auto& subject : std::filesystem::directory_iterator(root)) {
-    if (!subject.is_directory()) continue;
-    for (const auto& f : std::filesystem::directory_iterator(subject.path() / "dynamic")) {
-      if (f.path().extension() != ".c3d") continue;
-      std::vector<std::string> rejected;
-      auto g = mlcm_groups_from_strides(sagittal_from_markers(read_c3d(f.path().string())), {}, &rejected);
-      EXPECT_TRUE(rejected.empty()) << f.path() << ": " << rejected.front();
-      groups.insert(groups.end(), g.begin(), g.end());
-      subjects.insert(subjects.end(), g.size(), subject.path().filename().string());
-    }
-  }
-  ASSERT_EQ(groups.size(), 40u);  // 10 subjects x (C4, C5) x (left, right), one stride each
-  const fit::MlcmFitResult r = fit::fit_mlcm(groups, fit::MlcmRanges{});
-  for (const auto& g : r.groups) {
-    const double pct = 100 * g.search.lag_s / g.period_s;
-    EXPECT_GT(pct, 18) << g.label;  // measured 20-25 %
-    EXPECT_LT(pct, 27) << g.label;
-    EXPECT_GT(g.search.correlation, 0.94) << g.label;
-  }
-  const fit::MlcmCvResult cv = fit::cross_validate_mlcm(groups, fit::MlcmRanges{}, {}, &subjects);
-  std::printf("40 strides: in-sample knee RMSE %.2f deg, leave-one-subject-out %.2f deg; Eq. 9 RMSE %.4f s\n",
-              r.rmse_deg, cv.rmse_deg, r.lag_rmse_s);
-  EXPECT_LT(r.rmse_deg, 9.5);   // measured 8.62
-  EXPECT_GE(cv.rmse_deg, r.rmse_deg);
-  EXPECT_LT(cv.rmse_deg, 10.5);  // measured 9.76
-}
-
-#ifdef TANDEM_CLI
-TEST(SagittalMarkersSchreiber, FitMlcmFromThreeVendoredC3dFiles) {
-  test::TempDir dir;
-  const std::string d = test::repo_path("data/schreiber2019_subset/");
-  const std::string files = " --c3d " + d + "2014001_C4_05.c3d --c3d " + d + "2014001_C5_01.c3d --c3d " + d + "2014004_C4_02.c3d";
-  const std::string out = dir.path("fit.json"), stdout_path = dir.path("stdout.json");
-  const std::string cmd = std::string(TANDEM_CLI) + " fit mlcm" + files +
-                          " --hip-angle-def thigh_inclination --no-lag-model --json --output " + out + " > " + stdout_path;
-  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
-  const std::string js = test::slurp(stdout_path);
-  EXPECT_NE(js.find("\"2014001_C5_01:R1\""), std::string::npos) << js;
-  EXPECT_NE(js.find("\"2014004_C4_02:L1\""), std::string::npos) << js;
-  const LoadedMlcm<double> m = load_mlcm<double>(out);
-  EXPECT_EQ(m.info.hip_angle_def, HipAngleDef::kThighInclination);
-  // errors: --c3d without --hip-angle-def, with a CSV column option, and together with --input
-  auto fails = [&](const std::string& args) {
-    return std::system((std::string(TANDEM_CLI) + " fit mlcm" + args + " >/dev/null 2>&1").c_str()) != 0;
-  };
-  EXPECT_TRUE(fails(files));
-  EXPECT_TRUE(fails(files + " --hip-angle-def thigh_inclination --hip-column hip"));
-  EXPECT_TRUE(fails(files + " --hip-angle-def thigh_inclination --input " + d + "manifest.json"));
-  EXPECT_TRUE(fails(" --c3d " + d + "2014001_C4_05.c3d --hip-angle-def thigh_inclination"));  // 2 groups < 3
-  // another marker set: the Plug-in-Gait trial has no L_FTC, but LTHI/LKNE/LANK and L/RASI, L/RPSI
-  const std::string pig = " --c3d " + test::repo_path("data/btk_plugingait/PiG_Motion3_FF.c3d") +
-                          " --hip-angle-def thigh_inclination";
-  EXPECT_TRUE(fails(pig));
-  EXPECT_FALSE(fails(pig + " --leg-markers THI,KNE,ANK --side-prefixes L,R --pelvis-markers LASI,RASI,LPSI,RPSI"));
-  EXPECT_TRUE(fails(pig + " --leg-markers THI,KNE --side-prefixes L,R"));  // three names expected
-  EXPECT_TRUE(fails(" --input " + d + "manifest.json --leg-markers THI,KNE,ANK"));  // marker options need --c3d
-}
-#endif
 
 }  // namespace
 }  // namespace tandem::io

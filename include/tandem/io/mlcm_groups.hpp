@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "tandem/fit/mlcm_fit.hpp"
-#include "tandem/fit/gait.hpp"
+#include "tandem/fit/mlcm_strides.hpp"
 #include "tandem/io/errors.hpp"
 #include "tandem/io/markers.hpp"
 
@@ -33,18 +33,9 @@ struct MlcmGroupColumns {
 /// Groups in ascending order of the group value; labels are the group column's values.
 std::vector<fit::MlcmGroup> read_mlcm_groups(const std::string& path, const MlcmGroupColumns& c);
 
-struct MlcmStrideOptions {
-  Joint hip = Joint::kThigh;       ///< kThigh (thigh inclination) or kHip (hip joint angle)
-  int samples_per_cycle = 100;     ///< uniform samples per stride, heel strike included, next one not
-  fit::CycleLimits limits{};       ///< which strides count (duration, one toe off)
-};
-
-/// One MLCM group per complete stride of either side in marker kinematics (sagittal_from_markers):
-/// from a Foot Strike to the next Foot Strike of the same side (the file's events), both inside the
-/// marker record; period = that duration, speed = progression_speed over it, hip and knee resampled
-/// to `samples_per_cycle` points (linear interpolation). Labels "<file stem>:<L|R><n>". Strides
-/// refused by the limits or not covered by the markers are described in `rejected` (if given).
-std::vector<fit::MlcmGroup> mlcm_groups_from_strides(const SagittalKinematics& k, const MlcmStrideOptions& o = {},
-                                                    std::vector<std::string>* rejected = nullptr);
+/// Stride groups from marker kinematics are computed by tandem::fit (fit/mlcm_strides.hpp); these
+/// names keep io code working.
+using fit::MlcmStrideOptions;
+using fit::mlcm_groups_from_strides;
 
 }  // namespace tandem::io
