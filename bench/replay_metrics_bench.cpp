@@ -77,30 +77,25 @@ std::vector<std::pair<double, double>> cycles_of(const tandem::io::RunRecord& r)
   return tandem::eval::gait_cycles(tandem::eval::gait_events(r), 'L');  // prosthetic side: left
 }
 
-void BM_ReplayMetricsPerCycleTracking(benchmark::State& state) {
+/// One per-cycle metric on its own: `metric(t, estimate, measured, cycles)` returns its mean.
+template <typename Metric>
+void BM_ReplayMetricsPerCycle(benchmark::State& state, Metric metric) {
   const tandem::io::RunRecord& r = long_run();
   const Eigen::VectorXd t = r.column("t_s"), e = r.column("ref_angle_deg"), x = r.column("knee_measured_deg");
   const auto cycles = cycles_of(r);
-  for (auto _ : state) {
-    auto ct = tandem::eval::per_cycle_tracking(t, e, x, cycles);
-    benchmark::DoNotOptimize(ct.rmse_mean);
-  }
+  for (auto _ : state) benchmark::DoNotOptimize(metric(t, e, x, cycles));
   state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) * t.size());
   state.SetLabel(label(r));
 }
-BENCHMARK(BM_ReplayMetricsPerCycleTracking)->Unit(benchmark::kMillisecond);
-
-void BM_ReplayMetricsPeakFlexionError(benchmark::State& state) {
-  const tandem::io::RunRecord& r = long_run();
-  const Eigen::VectorXd t = r.column("t_s"), e = r.column("ref_angle_deg"), x = r.column("knee_measured_deg");
-  const auto cycles = cycles_of(r);
-  for (auto _ : state) {
-    auto pf = tandem::eval::peak_flexion_error(t, e, x, cycles);
-    benchmark::DoNotOptimize(pf.mean_peak_error);
-  }
-  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) * t.size());
-  state.SetLabel(label(r));
-}
-BENCHMARK(BM_ReplayMetricsPeakFlexionError)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_ReplayMetricsPerCycle, per_cycle_tracking,
+                  [](const auto& t, const auto& e, const auto& x, const auto& c) {
+                    return tandem::eval::per_cycle_tracking(t, e, x, c).rmse_mean;
+                  })
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_ReplayMetricsPerCycle, peak_flexion_error,
+                  [](const auto& t, const auto& e, const auto& x, const auto& c) {
+                    return tandem::eval::peak_flexion_error(t, e, x, c).mean_peak_error;
+                  })
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -25,6 +25,15 @@ double sd(const std::vector<double>& v) {
 void check_time(const Eigen::VectorXd& t) {
   for (Eigen::Index i = 1; i < t.size(); ++i) require(t(i) > t(i - 1), "metrics: time not increasing");
 }
+/// The samples of one cycle, t0 <= t(i) <= t1, as [first, end): one contiguous run of the increasing
+/// time vector found by bisection (a NaN bound excludes nothing, as the comparisons it replaces).
+std::pair<Eigen::Index, Eigen::Index> cycle_samples(const Eigen::VectorXd& t, double t0, double t1) {
+  const double* b = t.data();
+  const double* e = b + t.size();
+  const double* first = std::partition_point(b, e, [t0](double x) { return x < t0; });
+  const double* end = std::partition_point(first, e, [t1](double x) { return !(x > t1); });
+  return {first - b, end - b};
+}
 }  // namespace
 
 TrackingError tracking_error(const Eigen::VectorXd& e, const Eigen::VectorXd& m) {
@@ -67,9 +76,9 @@ PeakFlexionError peak_flexion_error(const Eigen::VectorXd& t, const Eigen::Vecto
   check_time(t);
   PeakFlexionError r;
   for (const auto& [t0, t1] : cycles) {
+    const auto [first, end] = cycle_samples(t, t0, t1);
     Eigen::Index ie = -1, im = -1;
-    for (Eigen::Index i = 0; i < t.size(); ++i) {
-      if (t(i) < t0 || t(i) > t1) continue;
+    for (Eigen::Index i = first; i < end; ++i) {
       if (ie < 0 || est(i) > est(ie)) ie = i;
       if (im < 0 || meas(i) > meas(im)) im = i;
     }
@@ -147,13 +156,9 @@ CycleTracking per_cycle_tracking(const Eigen::VectorXd& t, const Eigen::VectorXd
   check_time(t);
   CycleTracking r;
   for (const auto& [t0, t1] : cycles) {
-    Eigen::Index a = -1, b = -1;
-    for (Eigen::Index i = 0; i < t.size(); ++i) {
-      if (t(i) < t0 || t(i) > t1) continue;
-      if (a < 0) a = i;
-      b = i;
-    }
-    if (a < 0 || b - a + 1 < 2) continue;
+    const auto [a, end] = cycle_samples(t, t0, t1);
+    const Eigen::Index b = end - 1;
+    if (b - a + 1 < 2) continue;
     const TrackingError te = tracking_error(est.segment(a, b - a + 1), meas.segment(a, b - a + 1));
     r.rmse.push_back(te.rmse);
     r.correlation.push_back(te.correlation);

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "tandem/io/csv_reader.hpp"
 #include "test_util.hpp"
 
 namespace tandem::eval {
@@ -74,6 +75,71 @@ TEST(Metrics, SpeedEstimationErrorAsTableIII) {
   EXPECT_NEAR(r.sd_abs, std::sqrt((2 * std::pow(0.2 - 0.4 / 3, 2) + std::pow(0.4 / 3, 2)) / 2), 1e-12);
   EXPECT_NEAR(r.mean_signed, 0.0, 1e-12);
   EXPECT_THROW(speed_error({std::nan("")}, 1.0), std::invalid_argument);
+}
+
+// per_cycle_tracking and peak_flexion_error find each cycle's samples by bisection; here they are
+// compared with the definition computed the plain way (every sample tested against every cycle) on
+// the bundled Plug-in-Gait trial repeated 20 times (measured left knee; the right knee as the
+// "estimate"), with cycles from its events plus ones that end outside the data, are empty, reversed,
+// overlap, fall exactly on sample times or have a NaN bound. Bit for bit: the same samples in the
+// same order.
+TEST(Metrics, PerCycleMetricsEqualTheScanOfEverySampleOnARealTrial) {
+  const io::ColumnMap map = io::load_column_map(test::repo_path("data/btk_plugingait/angles_map.json"));
+  const io::Trial one = io::read_csv(test::repo_path("data/btk_plugingait/PiG_Motion3_FF_angles.csv"), map);
+  const std::vector<io::Event> ev = io::read_events_csv(test::repo_path("data/btk_plugingait/PiG_Motion3_FF_events.csv"));
+  const Eigen::Index n = one.time.size();
+  const double span = one.time(n - 1) - one.time(0) + 0.01;
+  const int tiles = 20;
+  Eigen::VectorXd t(n * tiles), est(n * tiles), meas(n * tiles);
+  std::vector<GaitEvent> events;
+  for (int k = 0; k < tiles; ++k) {
+    t.segment(k * n, n) = one.time.array() + k * span;
+    est.segment(k * n, n) = one.get(io::Joint::kKnee, io::Side::kRight).values;
+    meas.segment(k * n, n) = one.get(io::Joint::kKnee, io::Side::kLeft).values;
+    for (const io::Event& e : ev)
+      if (e.label == io::kFootStrike && e.side == io::Side::kLeft) events.push_back({e.time + k * span, 'L'});
+  }
+  std::vector<std::pair<double, double>> cycles = gait_cycles(events, 'L');
+  ASSERT_GE(cycles.size(), 40u);
+  const double nan = std::nan("");
+  cycles.insert(cycles.end(), {{t(0) - 1, t(5)}, {t(t.size() - 3), t(t.size() - 1) + 1}, {t(10), t(10)}, {t(40), t(20)},
+                               {t(100) + 1e-4, t(100) + 2e-4}, {t(30), t(90)}, {t(60), t(150)}, {nan, t(50)},
+                               {t(t.size() - 50), nan}, {nan, nan}, {t(0) - 2, t(0) - 1}});
+  // the definitions, scanning every sample for every cycle
+  std::vector<double> rmse, corr, peak, timing;
+  for (const auto& [t0, t1] : cycles) {
+    Eigen::Index a = -1, b = -1, ie = -1, im = -1;
+    for (Eigen::Index i = 0; i < t.size(); ++i) {
+      if (t(i) < t0 || t(i) > t1) continue;
+      if (a < 0) a = i;
+      b = i;
+      if (ie < 0 || est(i) > est(ie)) ie = i;
+      if (im < 0 || meas(i) > meas(im)) im = i;
+    }
+    if (ie >= 0) {
+      peak.push_back(est(ie) - meas(im));
+      timing.push_back(100.0 * (t(ie) - t(im)) / (t1 - t0));
+    }
+    if (a >= 0 && b - a + 1 >= 2) {
+      const TrackingError te = tracking_error(est.segment(a, b - a + 1), meas.segment(a, b - a + 1));
+      rmse.push_back(te.rmse);
+      corr.push_back(te.correlation);
+    }
+  }
+  const CycleTracking ct = per_cycle_tracking(t, est, meas, cycles);
+  const PeakFlexionError pf = peak_flexion_error(t, est, meas, cycles);
+  ASSERT_EQ(ct.rmse.size(), rmse.size());
+  ASSERT_EQ(pf.peak_error.size(), peak.size());
+  EXPECT_GT(rmse.size(), cycles.size() - 11);  // the real cycles all count
+  for (std::size_t c = 0; c < rmse.size(); ++c) {
+    EXPECT_EQ(ct.rmse[c], rmse[c]) << c;
+    EXPECT_EQ(ct.correlation[c], corr[c]) << c;
+  }
+  for (std::size_t c = 0; c < peak.size(); ++c) {
+    EXPECT_EQ(pf.peak_error[c], peak[c]) << c;
+    if (std::isnan(timing[c])) EXPECT_TRUE(std::isnan(pf.timing_error[c])) << c;  // a NaN bound
+    else EXPECT_EQ(pf.timing_error[c], timing[c]) << c;
+  }
 }
 
 }  // namespace

@@ -28,7 +28,8 @@ struct GaitEvent {
 std::vector<std::pair<double, double>> gait_cycles(const std::vector<GaitEvent>& events, char side);
 
 /// Per-cycle peak swing flexion: the maximum of the knee angle within each cycle, its value and its
-/// timing in % of the cycle; the error of an estimate against the measured knee.
+/// timing in % of the cycle; the error of an estimate against the measured knee. Each cycle's samples
+/// (t0 <= t <= t1) are found by bisection: O(cycles log n + the samples inside the cycles).
 struct PeakFlexionError {
   int cycles = 0;
   double mean_peak_error = 0;      ///< rad, estimate peak - measured peak, mean over cycles
@@ -70,8 +71,9 @@ struct SpeedError {
 };
 SpeedError speed_error(const std::vector<double>& estimated, double actual);
 
-/// Tracking error of an estimate within each cycle (the samples with t0 <= t <= t1); cycles without
-/// at least 2 samples are skipped. Mean and sample sd over cycles.
+/// Tracking error of an estimate within each cycle (the samples with t0 <= t <= t1, found by
+/// bisection as for peak_flexion_error); cycles without at least 2 samples are skipped. Mean and
+/// sample sd over cycles.
 struct CycleTracking {
   int cycles = 0;
   double rmse_mean = 0, rmse_sd = 0;
