@@ -4,6 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "tandem/fit/signal.hpp"
+
 namespace tandem::eval {
 
 namespace {
@@ -24,15 +26,6 @@ double sd(const std::vector<double>& v) {
 }
 void check_time(const Eigen::VectorXd& t) {
   for (Eigen::Index i = 1; i < t.size(); ++i) require(t(i) > t(i - 1), "metrics: time not increasing");
-}
-/// The samples of one cycle, t0 <= t(i) <= t1, as [first, end): one contiguous run of the increasing
-/// time vector found by bisection (a NaN bound excludes nothing, as the comparisons it replaces).
-std::pair<Eigen::Index, Eigen::Index> cycle_samples(const Eigen::VectorXd& t, double t0, double t1) {
-  const double* b = t.data();
-  const double* e = b + t.size();
-  const double* first = std::partition_point(b, e, [t0](double x) { return x < t0; });
-  const double* end = std::partition_point(first, e, [t1](double x) { return !(x > t1); });
-  return {first - b, end - b};
 }
 }  // namespace
 
@@ -76,7 +69,7 @@ PeakFlexionError peak_flexion_error(const Eigen::VectorXd& t, const Eigen::Vecto
   check_time(t);
   PeakFlexionError r;
   for (const auto& [t0, t1] : cycles) {
-    const auto [first, end] = cycle_samples(t, t0, t1);
+    const auto [first, end] = fit::samples_within(t, t0, t1);
     Eigen::Index ie = -1, im = -1;
     for (Eigen::Index i = first; i < end; ++i) {
       if (ie < 0 || est(i) > est(ie)) ie = i;
@@ -156,7 +149,7 @@ CycleTracking per_cycle_tracking(const Eigen::VectorXd& t, const Eigen::VectorXd
   check_time(t);
   CycleTracking r;
   for (const auto& [t0, t1] : cycles) {
-    const auto [a, end] = cycle_samples(t, t0, t1);
+    const auto [a, end] = fit::samples_within(t, t0, t1);
     const Eigen::Index b = end - 1;
     if (b - a + 1 < 2) continue;
     const TrackingError te = tracking_error(est.segment(a, b - a + 1), meas.segment(a, b - a + 1));

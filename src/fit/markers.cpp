@@ -4,6 +4,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "tandem/fit/signal.hpp"
+
 namespace tandem::fit {
 
 namespace {
@@ -105,10 +107,11 @@ SagittalKinematics sagittal_from_markers(const SagittalMarkers& m) {
 
 double progression_speed(const SagittalKinematics& k, double t0, double t1) {
   const Eigen::VectorXd& t = k.trial.time;
+  // The samples with t0 - 1e-9 <= t <= t1 + 1e-9: one run of the increasing time, by bisection.
+  const auto [first, end] = samples_within(t, t0 - 1e-9, t1 + 1e-9);
   double st = 0, sp = 0, stt = 0, stp = 0;
   int m = 0;
-  for (Eigen::Index i = 0; i < t.size(); ++i) {
-    if (t(i) < t0 - 1e-9 || t(i) > t1 + 1e-9) continue;
+  for (Eigen::Index i = first; i < end; ++i) {
     const double x = t(i) - t0, y = k.progression_m(i);
     st += x;
     sp += y;

@@ -1,5 +1,6 @@
 #include "tandem/fit/signal.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -29,6 +30,14 @@ double correlation(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
   if (a.size() != b.size() || a.size() < 2) throw std::invalid_argument("correlation: sizes differ or < 2");
   const Eigen::VectorXd ac = a.array() - a.mean(), bc = b.array() - b.mean();
   return ac.dot(bc) / std::sqrt(ac.squaredNorm() * bc.squaredNorm());
+}
+
+std::pair<Eigen::Index, Eigen::Index> samples_within(const Eigen::VectorXd& t, double t0, double t1) {
+  const double* b = t.data();
+  const double* e = b + t.size();
+  const double* first = std::partition_point(b, e, [t0](double x) { return x < t0; });
+  const double* end = std::partition_point(first, e, [t1](double x) { return !(x > t1); });
+  return {first - b, end - b};
 }
 
 }  // namespace tandem::fit

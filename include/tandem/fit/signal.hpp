@@ -2,6 +2,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <utility>
 
 namespace tandem::fit {
 
@@ -10,6 +11,11 @@ namespace tandem::fit {
 /// gain sin(w dt)/(w dt) is 0.9 at 25 % and 0.64 at 50 % of the Nyquist frequency (docs/gait_tools.md).
 /// Throws std::invalid_argument on fewer than 2 samples, size mismatch or non-increasing time.
 Eigen::VectorXd derivative(const Eigen::VectorXd& t, const Eigen::VectorXd& x);
+
+/// The samples of an increasing time vector with t0 <= t(i) <= t1, as the index range [first, end)
+/// (one contiguous run), by bisection: O(log n). A NaN bound excludes nothing, like the comparisons
+/// `t(i) < t0 || t(i) > t1` it replaces (first == end: no sample).
+std::pair<Eigen::Index, Eigen::Index> samples_within(const Eigen::VectorXd& t, double t0, double t1);
 
 /// Root-mean-square of a - b.
 double rmse(const Eigen::VectorXd& a, const Eigen::VectorXd& b);
