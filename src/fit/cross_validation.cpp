@@ -135,54 +135,94 @@ MlcmCvResult cross_validate_mlcm(const std::vector<MlcmGroup>& groups, const Mlc
     fail("cross-validation: " + std::to_string(fold_keys->size()) + " fold keys for " + std::to_string(groups.size()) +
          " groups");
   auto key = [&](std::size_t i) { return fold_keys ? (*fold_keys)[i] : std::to_string(i); };
-  std::map<std::string, MlcmFitResult> fits;  // one training fit per fold
+  // The folds in order of first appearance, each with its groups.
+  std::vector<std::vector<std::size_t>> folds;
+  {
+    std::map<std::string, std::size_t> fold_of;
+    for (std::size_t i = 0; i < groups.size(); ++i) {
+      const auto [it, added] = fold_of.try_emplace(key(i), folds.size());
+      if (added) folds.emplace_back();
+      folds[it->second].push_back(i);
+    }
+  }
+  const std::size_t total = groups.size() + folds.size();
+  std::size_t done = 0;
+  // Step 1 of every training fit, the lag search, depends on one group (and the ranges and the lag
+  // step) only: it runs once per group here and every fold that trains on the group reuses it, so
+  // the folds only re-solve Phi and Eq. 9 (identical results: the same searches, the same fits).
+  std::vector<MlcmLagSearch> searches(groups.size());
+  for (std::size_t i = 0; i < groups.size(); ++i) {
+    try {
+      searches[i] = search_lag(groups[i], ranges, options.lag_subdivisions);
+    } catch (const std::invalid_argument& e) {
+      fail("cross-validation, lag search of group '" + (groups[i].label.empty() ? std::to_string(i) : groups[i].label) +
+           "': " + e.what());
+    }
+    if (options.progress) options.progress(++done, total);
+  }
   double vmin = groups[0].speed_ms, vmax = groups[0].speed_ms;
   for (const MlcmGroup& g : groups) {
     vmin = std::min(vmin, g.speed_ms);
     vmax = std::max(vmax, g.speed_ms);
   }
-  MlcmFitOptions fo = options;
-  fo.progress = nullptr;
   MlcmCvResult r;
+  r.groups.resize(groups.size());
+  std::vector<double> se_of(groups.size());
+  for (const std::vector<std::size_t>& held : folds) {
+    std::vector<MlcmGroup> train;
+    std::vector<MlcmLagSearch> train_searches;
+    std::size_t next = 0;  // held is ascending
+    for (std::size_t j = 0; j < groups.size(); ++j) {
+      if (next < held.size() && held[next] == j) {
+        ++next;
+        continue;
+      }
+      train.push_back(groups[j]);
+      train_searches.push_back(searches[j]);
+    }
+    MlcmFitOptions fo = options;
+    fo.progress = nullptr;
+    fo.lag_searches = &train_searches;
+    MlcmFitResult f;  // only this fold's fit is held (its residuals are not kept)
+    try {
+      f = fit_mlcm(train, ranges, fo);
+    } catch (const std::invalid_argument& e) {
+      const MlcmGroup& g = groups[held.front()];
+      fail(std::string(fold_keys ? "leave-one-fold-out, fold without '" + key(held.front()) + "'"
+                                 : "leave-one-group-out, fold without group '" + g.label + "'") +
+           ": " + e.what());
+    }
+    for (std::size_t gi : held) {
+      const MlcmGroup& g = groups[gi];
+      MlcmHeldOutGroup& h = r.groups[gi];
+      h.label = g.label;
+      h.speed_ms = g.speed_ms;
+      h.period_s = g.period_s;
+      h.phi = f.phi;
+      h.lag = f.lag;
+      h.lag_s = mlcm_lag(f.lag, g.speed_ms, g.period_s);
+      h.predicted_knee_rad = mlcm_predict_knee(f.mapping, f.lag, g);
+      const Eigen::VectorXd e = h.predicted_knee_rad - g.knee_rad;
+      h.rmse_deg = rad2deg(std::sqrt(e.squaredNorm() / static_cast<double>(e.size())));
+      const Eigen::VectorXd a = h.predicted_knee_rad.array() - h.predicted_knee_rad.mean();
+      const Eigen::VectorXd b = g.knee_rad.array() - g.knee_rad.mean();
+      const double d = std::sqrt(a.squaredNorm() * b.squaredNorm());
+      h.correlation = d > 0 ? a.dot(b) / d : 0.0;
+      se_of[gi] = e.squaredNorm();
+    }
+    if (options.progress) options.progress(++done, total);
+  }
+  // Pooled in input order (the sums of the per-group loop this replaces, bit for bit).
   double se = 0, se_in = 0;
   std::size_t n = 0, n_in = 0;
   for (std::size_t gi = 0; gi < groups.size(); ++gi) {
     const MlcmGroup& g = groups[gi];
-    const std::string k = key(gi);
-    if (fits.find(k) == fits.end()) {
-      std::vector<MlcmGroup> train;
-      for (std::size_t j = 0; j < groups.size(); ++j)
-        if (key(j) != k) train.push_back(groups[j]);
-      try {
-        fits[k] = fit_mlcm(train, ranges, fo);
-      } catch (const std::invalid_argument& e) {
-        fail(std::string(fold_keys ? "leave-one-fold-out, fold without '" + k + "'" : "leave-one-group-out, fold without group '" + g.label + "'") +
-             ": " + e.what());
-      }
-    }
-    const MlcmFitResult& f = fits[k];
-    MlcmHeldOutGroup h;
-    h.label = g.label;
-    h.speed_ms = g.speed_ms;
-    h.period_s = g.period_s;
-    h.phi = f.phi;
-    h.lag = f.lag;
-    h.lag_s = mlcm_lag(f.lag, g.speed_ms, g.period_s);
-    h.predicted_knee_rad = mlcm_predict_knee(f.mapping, f.lag, g);
-    const Eigen::VectorXd e = h.predicted_knee_rad - g.knee_rad;
-    h.rmse_deg = rad2deg(std::sqrt(e.squaredNorm() / static_cast<double>(e.size())));
-    const Eigen::VectorXd a = h.predicted_knee_rad.array() - h.predicted_knee_rad.mean();
-    const Eigen::VectorXd b = g.knee_rad.array() - g.knee_rad.mean();
-    const double d = std::sqrt(a.squaredNorm() * b.squaredNorm());
-    h.correlation = d > 0 ? a.dot(b) / d : 0.0;
-    se += e.squaredNorm();
-    n += static_cast<std::size_t>(e.size());
+    se += se_of[gi];
+    n += static_cast<std::size_t>(g.knee_rad.size());
     if (g.speed_ms > vmin && g.speed_ms < vmax) {
-      se_in += e.squaredNorm();
-      n_in += static_cast<std::size_t>(e.size());
+      se_in += se_of[gi];
+      n_in += static_cast<std::size_t>(g.knee_rad.size());
     }
-    r.groups.push_back(std::move(h));
-    if (options.progress) options.progress(gi + 1, groups.size());
   }
   r.rmse_deg = rad2deg(std::sqrt(se / static_cast<double>(n)));
   r.rmse_deg_interior = n_in > 0 ? rad2deg(std::sqrt(se_in / static_cast<double>(n_in))) : 0.0;

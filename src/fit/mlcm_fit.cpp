@@ -82,6 +82,16 @@ MlcmLagSearch search_checked(const MlcmGroup& g, const MlcmRanges& r, int sub) {
   return out;
 }
 
+/// options.lag_searches' entry for group i, checked against the group and the lag step.
+const MlcmLagSearch& given_search(const MlcmFitOptions& o, const MlcmGroup& g, std::size_t i) {
+  const MlcmLagSearch& s = (*o.lag_searches)[i];
+  const Eigen::Index candidates = g.hip_rad.size() / g.cycles * o.lag_subdivisions;
+  if (s.correlation_curve.size() != candidates)
+    fail(name_of(g, i) + ": the given lag search has " + std::to_string(s.correlation_curve.size()) +
+         " candidate lags, expected " + std::to_string(candidates) + " (search_lag with the same lag_subdivisions)");
+  return s;
+}
+
 }  // namespace
 
 Eigen::VectorXd lagged_cyclic(const Eigen::VectorXd& hip, double lag_samples) {
@@ -123,6 +133,8 @@ MlcmFitResult fit_mlcm(const std::vector<MlcmGroup>& groups, const MlcmRanges& r
     if (std::abs(groups[i].speed_ms - groups[0].speed_ms) > 1e-9) two_speeds = true;
   }
   if (!two_speeds) fail("all groups have the same speed: B_1m of Eq. 1 cannot be identified (need >= 2 speeds)");
+  if (o.lag_searches && o.lag_searches->size() != groups.size())
+    fail(std::to_string(o.lag_searches->size()) + " lag searches for " + std::to_string(groups.size()) + " groups");
 
   MlcmFitResult res;
   res.groups.resize(groups.size());
@@ -137,7 +149,7 @@ MlcmFitResult fit_mlcm(const std::vector<MlcmGroup>& groups, const MlcmRanges& r
     gr.speed_ms = g.speed_ms;
     gr.period_s = g.period_s;
     gr.samples = g.hip_rad.size();
-    gr.search = search_checked(g, ranges, o.lag_subdivisions);
+    gr.search = o.lag_searches ? given_search(o, g, i) : search_checked(g, ranges, o.lag_subdivisions);
     if (o.progress) o.progress(i + 1, groups.size());
     const Eigen::VectorXd h = lagged_cyclic(normalise(g.hip_rad, ranges.hip_min, ranges.hip_max), gr.search.lag_samples);
     const Eigen::Index n = h.size();

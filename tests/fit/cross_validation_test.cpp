@@ -242,6 +242,65 @@ TEST(MlcmCrossValidation, FoldKeysHoldOutAllGroupsOfAKeyTogether) {
                                             {"13 fold keys for 14 groups"});
 }
 
+// Cross-validation searches each group's lag once and gives the searches to every fold's fit; each
+// fold equals, bit for bit, the plain way: fit_mlcm from scratch on the training groups (its own lag
+// searches), then the held-out prediction. Leave-one-group-out and by key, lag step dt/4.
+TEST(MlcmCrossValidation, ReusedLagSearchesGiveTheFoldsOfFitsFromScratch) {
+  auto gs = paper_groups(60);
+  std::mt19937 rng(3);
+  std::normal_distribution<double> nd(0.0, deg2rad(1.0));
+  for (auto& g : gs)
+    for (Eigen::Index i = 0; i < g.knee_rad.size(); ++i) g.knee_rad(i) += nd(rng);
+  MlcmFitOptions o;
+  o.lag_subdivisions = 4;
+  std::vector<std::string> keys;
+  for (std::size_t i = 0; i < gs.size(); ++i) keys.push_back("s" + std::to_string((i * 5) % 7));  // interleaved
+  const std::vector<std::string>* none = nullptr;
+  for (const std::vector<std::string>* k : {none, static_cast<const std::vector<std::string>*>(&keys)}) {
+    std::vector<std::size_t> progress;
+    o.progress = [&](std::size_t done, std::size_t total) { progress.push_back(total - done); };
+    const MlcmCvResult r = cross_validate_mlcm(gs, MlcmRanges{}, o, k);
+    const std::size_t folds = k ? 7 : gs.size();
+    ASSERT_EQ(progress.size(), gs.size() + folds);
+    EXPECT_EQ(progress.back(), 0u);
+    double se = 0;
+    std::size_t n = 0;
+    for (std::size_t held = 0; held < gs.size(); ++held) {
+      std::vector<MlcmGroup> train;
+      for (std::size_t j = 0; j < gs.size(); ++j)
+        if (k ? keys[j] != keys[held] : j != held) train.push_back(gs[j]);
+      MlcmFitOptions plain = o;
+      plain.progress = nullptr;
+      const MlcmFitResult f = fit_mlcm(train, MlcmRanges{}, plain);
+      const MlcmHeldOutGroup& h = r.groups[held];
+      EXPECT_EQ(h.label, gs[held].label);
+      EXPECT_EQ(h.phi, f.phi) << held;
+      EXPECT_EQ(h.lag.a0, f.lag.a0) << held;
+      EXPECT_EQ(h.lag.a1, f.lag.a1) << held;
+      EXPECT_EQ(h.lag_s, mlcm_lag(f.lag, gs[held].speed_ms, gs[held].period_s)) << held;
+      EXPECT_EQ(h.predicted_knee_rad, mlcm_predict_knee(f.mapping, f.lag, gs[held])) << held;
+      se += (h.predicted_knee_rad - gs[held].knee_rad).squaredNorm();
+      n += static_cast<std::size_t>(gs[held].knee_rad.size());
+    }
+    EXPECT_EQ(r.rmse_deg, rad2deg(std::sqrt(se / static_cast<double>(n))));
+  }
+}
+
+TEST(MlcmCrossValidation, GivenLagSearchesMustMatchTheGroups) {
+  const auto gs = paper_groups();
+  std::vector<MlcmLagSearch> s;
+  for (const auto& g : gs) s.push_back(search_lag(g, MlcmRanges{}));
+  MlcmFitOptions o;
+  o.lag_searches = &s;
+  const MlcmFitResult given = fit_mlcm(gs, MlcmRanges{}, o);
+  EXPECT_EQ(given.phi, fit_mlcm(gs, MlcmRanges{}).phi);
+  s.pop_back();
+  test::expect_error<std::invalid_argument>([&] { fit_mlcm(gs, MlcmRanges{}, o); }, {"13 lag searches for 14 groups"});
+  s.push_back(search_lag(gs.back(), MlcmRanges{}, 2));
+  test::expect_error<std::invalid_argument>([&] { fit_mlcm(gs, MlcmRanges{}, o); },
+                                            {"group '13'", "lag search", "200 candidate lags", "100"});
+}
+
 TEST(MlcmCrossValidation, RejectsTooFewGroups) {
   auto gs = paper_groups();
   gs.resize(3);

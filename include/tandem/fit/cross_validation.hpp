@@ -102,9 +102,12 @@ struct MlcmCvResult {
 };
 
 /// Leave-one-group-out. At least 4 groups (each training set needs 3, with 2 speeds, and, to fit
-/// Eq. 9, 2 periods); `options` as for fit_mlcm (its progress callback is called per fold).
-/// With `fold_keys` (one per group), all groups sharing a key are held out together, e.g. the
-/// subject, for leave-one-subject-out; each distinct key is one fit.
+/// Eq. 9, 2 periods); `options` as for fit_mlcm. With `fold_keys` (one per group), all groups
+/// sharing a key are held out together, e.g. the subject, for leave-one-subject-out; each distinct
+/// key is one fit. Each group's lag is searched once and every fold that trains on the group reuses
+/// the search (MlcmFitOptions::lag_searches), so a fold re-solves Phi and Eq. 9 only; only one
+/// fold's fit is held at a time. The progress callback is called after each group's lag search and
+/// after each fold: (done, groups + folds).
 MlcmCvResult cross_validate_mlcm(const std::vector<MlcmGroup>& groups, const MlcmRanges& ranges,
                                  const MlcmFitOptions& options = {}, const std::vector<std::string>* fold_keys = nullptr);
 

@@ -47,6 +47,8 @@ struct MlcmRanges {
   double knee_min = deg2rad(-5.0), knee_max = deg2rad(65.0);
 };
 
+struct MlcmLagSearch;
+
 struct MlcmFitOptions {
   /// Candidate lags per sample interval: 1 = every sample (the paper), k > 1 = steps of dt / k with
   /// linear interpolation of the hip angle between samples. 1..100.
@@ -57,6 +59,11 @@ struct MlcmFitOptions {
   MlcmLagParams<double> lag_template{};
   /// Called after each group's lag search with (groups done, groups total); may be empty.
   std::function<void(std::size_t, std::size_t)> progress;
+  /// Step 1 already done: one search_lag() result per group, in the groups' order, made with the
+  /// same ranges and lag_subdivisions; the fit uses them instead of searching again (a group's lag
+  /// depends on that group only, so cross_validate_mlcm searches each group once for all its folds).
+  /// Null: search. A count or a curve length that does not fit the groups is std::invalid_argument.
+  const std::vector<MlcmLagSearch>* lag_searches = nullptr;
 };
 
 /// The lag search on one group (step 1).
