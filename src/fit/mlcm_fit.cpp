@@ -1,6 +1,7 @@
 #include "tandem/fit/mlcm_fit.hpp"
 
 #include <Eigen/QR>
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -52,13 +53,27 @@ Eigen::VectorXd normalise(const Eigen::VectorXd& x, double lo, double hi) {
   return ((x.array() - lo) * (2.0 / (hi - lo)) - 1.0).matrix();
 }
 
-MlcmLagSearch search_checked(const MlcmGroup& g, const MlcmRanges& r, int sub) {
-  const Eigen::Index n = g.hip_rad.size();
-  const Eigen::Index per_cycle = n / g.cycles;
-  const double dt = g.period_s / static_cast<double>(per_cycle);
-  const Eigen::VectorXd h = normalise(g.hip_rad, r.hip_min, r.hip_max);
-  const Eigen::VectorXd y = normalise(g.knee_rad, r.knee_min, r.knee_max);
-  const Eigen::Index candidates = per_cycle * sub;  // lags 0 .. T - dt/sub (T itself equals lag 0)
+/// What both lag searches start from: the normalised hip and knee (Eq. 2, 3), the samples per cycle
+/// and the sample interval; candidate lags 0 .. T - dt/sub (T itself equals lag 0).
+struct LagInput {
+  Eigen::Index n, per_cycle, candidates;
+  double dt;
+  Eigen::VectorXd h, y;
+  LagInput(const MlcmGroup& g, const MlcmRanges& r, int sub)
+      : n(g.hip_rad.size()),
+        per_cycle(n / g.cycles),
+        candidates(per_cycle * sub),
+        dt(g.period_s / static_cast<double>(per_cycle)),
+        h(normalise(g.hip_rad, r.hip_min, r.hip_max)),
+        y(normalise(g.knee_rad, r.knee_min, r.knee_max)) {}
+};
+
+/// Step 1 by Householder QR of (1, h, h^2) per candidate lag: the reference of search_checked.
+MlcmLagSearch search_checked_qr(const MlcmGroup& g, const MlcmRanges& r, int sub) {
+  const LagInput in(g, r, sub);
+  const Eigen::Index n = in.n, candidates = in.candidates;
+  const Eigen::VectorXd& h = in.h;
+  const Eigen::VectorXd& y = in.y;
   MlcmLagSearch out;
   out.correlation_curve.resize(candidates);
   out.correlation = -2;
@@ -78,8 +93,101 @@ MlcmLagSearch search_checked(const MlcmGroup& g, const MlcmRanges& r, int sub) {
       out.coeffs = {coef(0), coef(1), coef(2)};
     }
   }
-  out.lag_s = out.lag_samples * dt;
+  out.lag_s = out.lag_samples * in.dt;
   return out;
+}
+
+/// The group's quadratic on one candidate lag from running sums. For the candidate lag q + j / sub
+/// samples the lagged hip is the record g_j = (1 - j/sub) h(i) + (j/sub) h(i - 1) shifted cyclically
+/// by q samples, so the means of g_j and g_j^2 and the Gram matrix of the centred columns
+/// u = g_j - mean, w = g_j^2 - mean are the same for every q; only the cross terms with the centred
+/// knee yc change. The least squares of yc on (u, w) (the intercept absorbs the means):
+///   [Suu Suw; Suw Sww] (c1 c2)' = (a b)',  a = sum u(i-q) yc(i),  b = sum w(i-q) yc(i)
+/// and, with an intercept, r(fitted, knee) = sqrt(ESS / TSS), ESS = c1 a + c2 b, TSS = sum yc^2.
+/// (Exact arithmetic gives the QR solution; tests/fit/mlcm_fit_test.cpp compares the two.)
+struct ShiftFit {
+  double c1 = 0, c2 = 0, r = 0;
+};
+
+struct ShiftedRecord {
+  Eigen::VectorXd u, w;        // centred g_j and g_j^2
+  double g_mean = 0, g2_mean = 0;
+  double suu = 0, suw = 0, sww = 0, det = 0;
+
+  void set(const Eigen::VectorXd& h, double f) {
+    const Eigen::Index n = h.size();
+    u.resize(n);
+    w.resize(n);
+    for (Eigen::Index i = 0; i < n; ++i) u(i) = f == 0 ? h(i) : (1 - f) * h(i) + f * h(i == 0 ? n - 1 : i - 1);
+    w = u.array().square().matrix();
+    g_mean = u.mean();
+    g2_mean = w.mean();
+    u.array() -= g_mean;
+    w.array() -= g2_mean;
+    suu = u.squaredNorm();
+    suw = u.dot(w);
+    sww = w.squaredNorm();
+    det = suu * sww - suw * suw;
+  }
+
+  /// sum x(i - q) yc(i), cyclic, without a modulo per sample.
+  static double shifted_dot(const Eigen::VectorXd& x, const Eigen::VectorXd& yc, Eigen::Index q) {
+    const Eigen::Index n = x.size();
+    return x.head(n - q).dot(yc.tail(n - q)) + (q > 0 ? x.tail(q).dot(yc.head(q)) : 0.0);
+  }
+
+  ShiftFit fit(const Eigen::VectorXd& yc, double tss, Eigen::Index q) const {
+    ShiftFit s;
+    const double a = shifted_dot(u, yc, q), b = shifted_dot(w, yc, q);
+    if (!(suu > 0)) return s;  // the lagged hip is constant: nothing to fit
+    if (det > 1e-14 * suu * sww) {
+      s.c1 = (sww * a - suw * b) / det;
+      s.c2 = (suu * b - suw * a) / det;
+    } else {  // g^2 is affine in g (two distinct values): the line alone
+      s.c1 = a / suu;
+    }
+    const double ess = s.c1 * a + s.c2 * b;
+    s.r = ess > 0 ? std::sqrt(std::min(1.0, ess / tss)) : 0.0;
+    return s;
+  }
+};
+
+MlcmLagSearch search_checked(const MlcmGroup& g, const MlcmRanges& r, int sub) {
+  const LagInput in(g, r, sub);
+  const Eigen::Index per_cycle = in.per_cycle, candidates = in.candidates;
+  const Eigen::VectorXd& h = in.h;
+  const Eigen::VectorXd& y = in.y;
+  const double y_mean = y.mean();
+  const Eigen::VectorXd yc = (y.array() - y_mean).matrix();
+  const double tss = yc.squaredNorm();
+  MlcmLagSearch out;
+  out.correlation_curve.resize(candidates);
+  ShiftedRecord rec;
+  for (int j = 0; j < sub; ++j) {
+    rec.set(h, static_cast<double>(j) / static_cast<double>(sub));
+    for (Eigen::Index q = 0; q < per_cycle; ++q) out.correlation_curve(q * sub + j) = rec.fit(yc, tss, q).r;
+  }
+  // The first best candidate in lag order (as the QR search keeps it), then its coefficients.
+  Eigen::Index best = 0;
+  for (Eigen::Index c = 1; c < candidates; ++c)
+    if (out.correlation_curve(c) > out.correlation_curve(best)) best = c;
+  const int j = static_cast<int>(best % sub);
+  const Eigen::Index q = best / sub;
+  rec.set(h, static_cast<double>(j) / static_cast<double>(sub));
+  const ShiftFit s = rec.fit(yc, tss, q);
+  out.correlation = s.r;
+  out.lag_samples = static_cast<double>(best) / static_cast<double>(sub);
+  out.lag_s = out.lag_samples * in.dt;
+  out.coeffs = {y_mean - s.c1 * rec.g_mean - s.c2 * rec.g2_mean, s.c1, s.c2};
+  return out;
+}
+
+/// The arguments of search_lag / search_lag_qr.
+void check_search(const MlcmGroup& g, const MlcmRanges& ranges, int lag_subdivisions) {
+  check_ranges(ranges);
+  check_group(g, 0);
+  if (lag_subdivisions < 1 || lag_subdivisions > 100)
+    fail("lag_subdivisions: expected 1..100, got " + std::to_string(lag_subdivisions));
 }
 
 /// options.lag_searches' entry for group i, checked against the group and the lag step.
@@ -113,11 +221,13 @@ Eigen::VectorXd lagged_cyclic(const Eigen::VectorXd& hip, double lag_samples) {
 }
 
 MlcmLagSearch search_lag(const MlcmGroup& g, const MlcmRanges& ranges, int lag_subdivisions) {
-  check_ranges(ranges);
-  check_group(g, 0);
-  if (lag_subdivisions < 1 || lag_subdivisions > 100)
-    fail("lag_subdivisions: expected 1..100, got " + std::to_string(lag_subdivisions));
+  check_search(g, ranges, lag_subdivisions);
   return search_checked(g, ranges, lag_subdivisions);
+}
+
+MlcmLagSearch search_lag_qr(const MlcmGroup& g, const MlcmRanges& ranges, int lag_subdivisions) {
+  check_search(g, ranges, lag_subdivisions);
+  return search_checked_qr(g, ranges, lag_subdivisions);
 }
 
 MlcmFitResult fit_mlcm(const std::vector<MlcmGroup>& groups, const MlcmRanges& ranges, const MlcmFitOptions& o) {

@@ -12,6 +12,9 @@
 #include <filesystem>
 #include <random>
 
+#include "tandem/fit/mlcm_strides.hpp"
+#include "tandem/io/c3d.hpp"
+#include "tandem/io/markers.hpp"
 #include "tandem/io/mlcm_groups.hpp"
 #include "tandem/io/params_mlcm.hpp"
 #include "mlcm_paper_groups.hpp"
@@ -117,6 +120,68 @@ TEST(MlcmFit, LagSearchFindsKnownShift) {
   s = fit::search_lag(g, fit::MlcmRanges{}, 4);
   EXPECT_DOUBLE_EQ(s.lag_samples, 27.25);
   EXPECT_NEAR(s.correlation, 1.0, 1e-12);
+}
+
+// The lag search solves each candidate's quadratic from running sums (the Gram matrix of (1, h, h^2)
+// does not change under cyclic shifts); search_lag_qr keeps the Householder QR per candidate. On the
+// real marker strides of the three bundled Schreiber C3D files (6 strides, thigh inclination and hip
+// joint angle), on the paper's generated groups and on a two-cycle record, at lag steps dt, dt/4 and
+// dt/10: the same lag, the correlation curve within 1e-13, the coefficients within 1e-12 (measured:
+// 1.0e-15 and 2.7e-15).
+TEST(MlcmFit, LagSearchBySumsEqualsTheQrSearchOnRealStrides) {
+  std::vector<MlcmGroup> gs;
+  const std::string d = test::repo_path("data/schreiber2019_subset/");
+  for (const char* f : {"2014001_C4_05.c3d", "2014001_C5_01.c3d", "2014004_C4_02.c3d"})
+    for (io::Joint hip : {io::Joint::kThigh, io::Joint::kHip}) {
+      fit::MlcmStrideOptions o;
+      o.hip = hip;
+      const auto g = fit::mlcm_groups_from_strides(io::sagittal_from_markers(io::read_c3d(d + f)), o);
+      gs.insert(gs.end(), g.begin(), g.end());
+    }
+  ASSERT_EQ(gs.size(), 12u);
+  const std::vector<MlcmGroup> paper = paper_groups(nullptr, 100);
+  gs.insert(gs.end(), paper.begin(), paper.begin() + 4);
+  MlcmGroup two = gs[0];  // two cycles of a stride, noise on the second
+  two.cycles = 2;
+  two.hip_rad.resize(200);
+  two.knee_rad.resize(200);
+  two.hip_rad << gs[0].hip_rad, (gs[0].hip_rad.array() + 0.01 * Eigen::ArrayXd::LinSpaced(100, -1, 1).sin()).matrix();
+  two.knee_rad << gs[0].knee_rad, gs[0].knee_rad;
+  gs.push_back(two);
+  double worst_r = 0, worst_c = 0;
+  for (int sub : {1, 4, 10})
+    for (const MlcmGroup& g : gs) {
+      const fit::MlcmLagSearch a = fit::search_lag(g, fit::MlcmRanges{}, sub);
+      const fit::MlcmLagSearch b = fit::search_lag_qr(g, fit::MlcmRanges{}, sub);
+      EXPECT_EQ(a.lag_samples, b.lag_samples) << g.label << " dt/" << sub;
+      EXPECT_EQ(a.lag_s, b.lag_s) << g.label;
+      ASSERT_EQ(a.correlation_curve.size(), b.correlation_curve.size());
+      worst_r = std::max({worst_r, (a.correlation_curve - b.correlation_curve).cwiseAbs().maxCoeff(),
+                          std::abs(a.correlation - b.correlation)});
+      for (int k = 0; k < 3; ++k) worst_c = std::max(worst_c, std::abs(a.coeffs[k] - b.coeffs[k]));
+    }
+  std::printf("[ lag search ] sums vs QR over %zu groups x 3 lag steps: |dr| <= %.2g, |dc| <= %.2g\n", gs.size(),
+              worst_r, worst_c);
+  EXPECT_LT(worst_r, 1e-13);
+  EXPECT_LT(worst_c, 1e-12);
+}
+
+TEST(MlcmFit, LagSearchOfAHipWithTwoValuesIsTheLinearFit) {
+  // h takes two values: h^2 is affine in h and the 3x3 normal equations are singular; the sums
+  // search fits the line (the same fitted knee), r = |r(h, knee)| at each lag.
+  const int n = 40;
+  const Eigen::ArrayXd i = Eigen::ArrayXd::LinSpaced(n, 0, n - 1);
+  MlcmGroup g;
+  g.speed_ms = g.period_s = 1.0;
+  g.hip_rad = (i < 15).select(Eigen::ArrayXd::Constant(n, deg2rad(20.0)), deg2rad(-5.0)).matrix();
+  g.knee_rad = (deg2rad(30.0) + deg2rad(25.0) * (2 * kPiD * (i - 6) / n).sin()).matrix();
+  const fit::MlcmLagSearch s = fit::search_lag(g, fit::MlcmRanges{});
+  for (Eigen::Index c = 0; c < n; ++c) {
+    const Eigen::VectorXd h = fit::lagged_cyclic(g.hip_rad, static_cast<double>(c));
+    const Eigen::VectorXd hc = h.array() - h.mean(), kc = g.knee_rad.array() - g.knee_rad.mean();
+    EXPECT_NEAR(s.correlation_curve(c), std::abs(hc.dot(kc)) / std::sqrt(hc.squaredNorm() * kc.squaredNorm()), 1e-12) << c;
+  }
+  EXPECT_TRUE(std::isfinite(s.coeffs[0]) && std::isfinite(s.coeffs[1]) && s.coeffs[2] == 0);
 }
 
 TEST(MlcmFit, LaggedCyclicWrapsAndInterpolates) {

@@ -4,8 +4,12 @@
 //  1. Per group (one speed, one stride mode): the motion lag. The hip angle is shifted backward
 //     cyclically by each candidate lag from 0 to one gait period (step: the sample interval, or a
 //     fraction of it with linear interpolation); the group's own quadratic knee(h) = c0 + c1 h + c2 h^2
-//     (Eq. 1 at fixed v) is fitted by least squares (Householder QR); the lag whose mapped knee
-//     correlates best with the measured knee is kept (Fig. 4).
+//     (Eq. 1 at fixed v) is fitted by least squares; the lag whose mapped knee correlates best with
+//     the measured knee is kept (Fig. 4). The Gram matrix of (1, h, h^2) does not change under a
+//     cyclic shift of h, only its cross terms with the knee do, so each candidate is solved from
+//     running sums in O(n) without allocation (search_lag_qr keeps a Householder QR per candidate as
+//     the reference; the two give the same lag and agree to 1e-13 in r and 1e-12 in the coefficients,
+//     tests/fit/mlcm_fit_test.cpp).
 //  2. Over all groups: Phi = (B00 B10 B01 B11 B02 B12) of Eq. 6 from y = x Phi (Eq. 7) by a
 //     column-pivoting Householder QR solve (no explicit inverse as in Eq. 8), with the rows of x
 //     (1, v, h, v h, h^2, v h^2), h the normalised lagged hip angle (Eq. 2), y the normalised knee
@@ -96,8 +100,11 @@ struct MlcmFitResult {
   double lag_rmse_s = 0;             ///< RMSE of Eq. 9 against the searched lags, s
 };
 
-/// Step 1 on one group (validates the group like fit_mlcm).
+/// Step 1 on one group (validates the group like fit_mlcm). O(candidates x n).
 MlcmLagSearch search_lag(const MlcmGroup& g, const MlcmRanges& ranges, int lag_subdivisions = 1);
+/// The same search with a Householder QR of (1, h, h^2) per candidate lag: the reference of
+/// search_lag (allocates per candidate, several times slower).
+MlcmLagSearch search_lag_qr(const MlcmGroup& g, const MlcmRanges& ranges, int lag_subdivisions = 1);
 
 /// Steps 1-3. At least 3 groups, at least 2 distinct speeds.
 MlcmFitResult fit_mlcm(const std::vector<MlcmGroup>& groups, const MlcmRanges& ranges,
