@@ -1,6 +1,11 @@
 #include "tandem/io/csv_reader.hpp"
 
+#include <cerrno>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <random>
 
 #include "io/temp_files.hpp"
 #include "test_util.hpp"
@@ -126,6 +131,98 @@ TEST(CsvReader, MalformedFilesGiveFileLineAndProblem) {
     expect_error<DataError>([&] { read_csv(d.write("one.csv", head + "0,1,2,3,4\n"), m); }, {"one.csv", "need at least 2"});
     expect_error<DataError>([&] { read_csv("/nonexistent/x.csv", m); }, {"/nonexistent/x.csv", "cannot open"});
   }
+}
+
+// The table reader parses cells in place (std::from_chars, strtod for the rest); a cell must read as
+// strtod reads the whole (trimmed) cell, with ERANGE refused. Checked cell by cell against strtod
+// itself, bit for bit, on edge cases and 5,000 random cells (decimal, fixed, hex, and random text).
+TEST(Table, CellsReadAsStrtodReadsTheWholeTrimmedCell) {
+  auto expected = [](const std::string& raw, double& v) {  // the cell rule, from strtod
+    std::size_t b = 0, e = raw.size();
+    auto pad = [](char c) { return c == ' ' || c == '\t' || c == '\r' || c == '"'; };
+    while (b < e && pad(raw[b])) ++b;
+    while (e > b && pad(raw[e - 1])) --e;
+    const std::string s = raw.substr(b, e - b);
+    if (s.empty() || s == "nan" || s == "NaN" || s == "NAN" || s == "-nan") {
+      v = std::nan("");
+      return true;
+    }
+    char* end = nullptr;
+    errno = 0;
+    v = std::strtod(s.c_str(), &end);
+    return end != s.c_str() && *end == '\0' && errno != ERANGE;
+  };
+  std::vector<std::string> cells = {"+1.5", "0x10", " 2.5 ", "\"3\"", "1e5", "-0", ".5", "5.", "1e-310", "1e400", "-1e-400",
+                                    "inf", "-Infinity", "nan(12)", "Nan", "1e", "--1", "+-1", "\f1", "1\v", "1_0", "00012",
+                                    "2.2250738585072014e-308", "2.2250738585072011e-308", "4.9e-324", "0x1p-1074",
+                                    "0e999", "1.7976931348623157e308", "1.7976931348623159e308", "12345678901234567890123"};
+  std::mt19937 rng(7);
+  const std::string alpha = "0123456789.-+eE xnaifNIp\"\t\r;";
+  char buf[64];
+  for (int k = 0; k < 5000; ++k) {
+    const double x = std::ldexp(static_cast<double>(rng()) / 4294967296.0 - 0.5, static_cast<int>(rng() % 2200) - 1100);
+    switch (k % 4) {
+      case 0: std::snprintf(buf, sizeof buf, "%.17g", x); break;
+      case 1: std::snprintf(buf, sizeof buf, "%.*f", static_cast<int>(rng() % 8), x * 1e-300); break;
+      case 2: std::snprintf(buf, sizeof buf, "%a", x); break;
+      default: {
+        const int len = static_cast<int>(rng() % 8);
+        for (int i = 0; i < len; ++i) buf[i] = alpha[rng() % alpha.size()];
+        buf[len] = '\0';
+      }
+    }
+    cells.emplace_back(buf);
+  }
+  TableOptions o;
+  o.allow_non_finite = true;
+  int numbers = 0;
+  for (const std::string& c : cells) {
+    double want = 0;
+    const bool ok = expected(c, want);
+    try {
+      const Table t = parse_table("x,a\n0," + c + "\n", "cells.csv", o);
+      ASSERT_TRUE(ok) << "\"" << c << "\" read as " << t.data(0, 1);
+      const double got = t.data(0, 1);
+      EXPECT_EQ(std::memcmp(&got, &want, sizeof got), 0) << "\"" << c << "\": " << got << " vs strtod " << want;
+      ++numbers;
+    } catch (const DataError& e) {
+      EXPECT_FALSE(ok) << "\"" << c << "\": " << e.what();
+      EXPECT_NE(std::string(e.what()).find("cells.csv:2: column \"a\": not a number: \""), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_GT(numbers, 3000);
+}
+
+TEST(Table, EveryProblemNamesTheFileTheLineAndTheColumn) {
+  auto message = [](const std::string& text, TableOptions o = {}) -> std::string {
+    try {
+      (void)parse_table(text, "t.csv", o);
+    } catch (const DataError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_EQ(message(""), "t.csv: empty file (no header line)");
+  EXPECT_EQ(message("\n \r\n"), "t.csv: empty file (no header line)");
+  TableOptions skip;
+  skip.skip_lines = 3;
+  EXPECT_EQ(message("a\nb\n", skip), "t.csv: file ends before its header (line 3)");
+  EXPECT_EQ(message("a,,b\n1,2,3\n"), "t.csv:1: empty column name in header (column 2)");
+  EXPECT_EQ(message("a,b\n"), "t.csv: header but no data rows");
+  EXPECT_EQ(message("a,b\n1,2\n\n1,2,3\n"), "t.csv:4: expected 2 cells, got 3");
+  EXPECT_EQ(message("a,b\n1,2\n 3 ,x y\n"), "t.csv:3: column \"b\": not a number: \"x y\"");
+  EXPECT_EQ(message("a;b\n1;inf\n"), "t.csv:2: column \"b\": non-finite value \"inf\"");
+  EXPECT_EQ(message("a\tb\n1\t\n"), "t.csv:2: column \"b\": non-finite value \"\"");
+  TableOptions nl;
+  nl.require_final_newline = true;
+  EXPECT_EQ(message("a,b\n1,2\n3,4", nl),
+            "t.csv:3: last line has no line end: the file may be truncated (cut in the middle of a row)");
+  // what reads: blank lines skipped (line numbers kept), CRLF, quotes and padding trimmed
+  const Table t = parse_table("\n\"a\" , b\r\n\r\n 1 ,\"2\"\r\n\n-3.5,4e1\r\n", "t.csv");
+  ASSERT_EQ(t.names, (std::vector<std::string>{"a", "b"}));
+  EXPECT_EQ(t.lines, (std::vector<std::size_t>{4, 6}));
+  EXPECT_EQ(t.data(1, 0), -3.5);
+  EXPECT_EQ(t.data(1, 1), 40.0);
 }
 
 TEST(CsvReader, EventsCsvOfPlugInGaitTrial) {
