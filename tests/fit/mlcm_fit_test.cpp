@@ -184,6 +184,20 @@ TEST(MlcmFit, LagSearchOfAHipWithTwoValuesIsTheLinearFit) {
   EXPECT_TRUE(std::isfinite(s.coeffs[0]) && std::isfinite(s.coeffs[1]) && s.coeffs[2] == 0);
 }
 
+TEST(MlcmFit, LagSearchAllocatesPerGroupNotPerCandidateLag) {
+  const MlcmGroup g = paper_groups(nullptr, 100).front();
+  auto allocations = [&](auto search, int sub) {
+    test::AllocationCounter c;
+    (void)search(g, fit::MlcmRanges{}, sub);
+    return c.count();
+  };
+  // 100 vs 1,000 candidate lags: the same allocations (the records of the group and the curve)
+  EXPECT_EQ(allocations(fit::search_lag, 1), allocations(fit::search_lag, 10));
+#if !defined(TANDEM_TEST_SANITIZED)  // under ASan only operator new is counted, not Eigen's malloc
+  EXPECT_GT(allocations(fit::search_lag_qr, 10), allocations(fit::search_lag_qr, 1) + 900);  // the QR: per candidate
+#endif
+}
+
 TEST(MlcmFit, LaggedCyclicWrapsAndInterpolates) {
   Eigen::VectorXd x(5);
   x << 0, 1, 2, 3, 4;
