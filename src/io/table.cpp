@@ -7,9 +7,9 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
-#include <filesystem>
-#include <fstream>
 #include <string>
+
+#include "tandem/io/files.hpp"
 
 namespace tandem::io {
 
@@ -170,18 +170,7 @@ Table parse_table(const std::string& text, const std::string& path, const TableO
 }
 
 Table read_table(const std::string& path, const TableOptions& opt) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw DataError(path + ": cannot open file");
-  std::string text;
-  std::error_code ec;  // the size of a regular file, to read it into one allocation (else: grow as it comes)
-  if (std::filesystem::is_regular_file(path, ec)) {
-    const std::uintmax_t size = std::filesystem::file_size(path, ec);
-    if (!ec) text.reserve(static_cast<std::size_t>(size));
-  }
-  char buf[1 << 16];
-  while (f.read(buf, sizeof buf) || f.gcount() > 0) text.append(buf, static_cast<std::size_t>(f.gcount()));
-  if (f.bad()) throw DataError(path + ": read error");
-  return parse_table(text, path, opt);
+  return parse_table(read_file(path, kMaxTextTableBytes, "a text table (CSV, TSV)"), path, opt);
 }
 
 }  // namespace tandem::io

@@ -42,6 +42,7 @@ TYPED_TEST(SupervisorFileTyped, VendoredKneeFileGivesThePaperHardwareInSi) {
   EXPECT_EQ(l.params.estop_action, EstopAction::kZeroTorque);
   EXPECT_TRUE(l.fallback.hot_standby);
   EXPECT_NEAR(double(l.fallback.fallback_time), 0.1, 1e-7);
+  EXPECT_EQ(double(l.params.stale_periods), 2.5);  // a gap of more than 2.5 control periods is stale
   EXPECT_TRUE(l.params.validate().ok());
 }
 
@@ -91,9 +92,9 @@ TEST(SupervisorFile, MalformedFieldsNameTheFieldAndWhatWasExpected) {
       {R"([1, 2])", "expected a JSON object at the top level"},
       {R"({"supervisor": 3})", "field supervisor: expected an object, got 3"},
       {R"({"supervisor": {"torque_limit_nm": "110"}})", "field supervisor.torque_limit_nm: expected a number, got \"110\""},
-      {R"({"supervisor": {"torque_limit_nm": -1}})", "field supervisor.torque_limit_nm: expected a number > 0, got -1"},
+      {R"({"supervisor": {"torque_limit_nm": -1}})", "field supervisor.torque_limit_nm: expected a number in (0, 500] N m, got -1"},
       {R"({"supervisor": {"torque_limit_nm": null}})", "field supervisor.torque_limit_nm: expected a number, got null"},
-      {R"({"supervisor": {"soft_zone_deg": 0}})", "field supervisor.soft_zone_deg: expected a number > 0"},
+      {R"({"supervisor": {"soft_zone_deg": 0}})", "field supervisor.soft_zone_deg: expected a number in (0, 90] deg"},
       {R"({"supervisor": {"torque_limit": 110}})", "field supervisor.torque_limit: unknown field"},
       {R"({"supervisor": {"safe_state": "brake"}})",
        "field supervisor.safe_state: expected \"damping\", \"zero_torque\" or \"hold\", got \"brake\""},
@@ -107,8 +108,12 @@ TEST(SupervisorFile, MalformedFieldsNameTheFieldAndWhatWasExpected) {
        "field supervisor.fallback.input_faults[0]: expected a fault name"},
       {R"({"supervisor": {"fallback": {"input_faults": []}}})", "field supervisor.fallback.input_faults: expected at least one"},
       {R"({"supervisor": {"fallback": {"transition_rate_nm_s": 0}}})",
-       "field supervisor.fallback.transition_rate_nm_s: expected a number > 0"},
+       "field supervisor.fallback.transition_rate_nm_s: expected a number in (0, 1000000] N m/s"},
       {R"({"supervisor": {"fallback": {"fallback_time": 1}}})", "field supervisor.fallback.fallback_time: unknown field"},
+      {R"({"supervisor": {"stale_periods": 1}})", "stale_periods: expected a finite value in [1.5, 100] control periods"},
+      {R"({"supervisor": {"stale_periods": -3}})", "field supervisor.stale_periods: expected a number > 0"},
+      {R"({"supervisor": {"max_dt_s": 0.05}})", "field supervisor.max_dt_s: unknown field"},
+      {R"({"supervisor": {"nominal_dt_s": 1}})", "nominal_dt: expected a control period of 1e-4 .. 0.1 s"},
       {R"({"supervisor": {"torque_limit_nm": 1e999}})", "not valid JSON"},
       {R"({"supervisor": )", "t.json: not valid JSON"},
   };
