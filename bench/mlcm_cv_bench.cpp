@@ -20,7 +20,7 @@
 #include "tandem/fit/cross_validation.hpp"
 #include "tandem/io/c3d.hpp"
 #include "tandem/io/markers.hpp"
-#include "tandem/io/mlcm_groups.hpp"
+#include "tandem/fit/mlcm_strides.hpp"
 
 namespace {
 
@@ -29,7 +29,7 @@ const std::vector<tandem::fit::MlcmGroup>& real_strides() {
     const std::string d = std::string(TANDEM_SOURCE_DIR) + "/data/schreiber2019_subset/";
     std::vector<tandem::fit::MlcmGroup> out;
     for (const char* f : {"2014001_C4_05.c3d", "2014001_C5_01.c3d", "2014004_C4_02.c3d"}) {
-      auto s = tandem::io::mlcm_groups_from_strides(tandem::io::sagittal_from_markers(tandem::io::read_c3d(d + f)));
+      auto s = tandem::fit::mlcm_groups_from_strides(tandem::io::sagittal_from_markers(tandem::io::read_c3d(d + f)));
       out.insert(out.end(), s.begin(), s.end());
     }
     return out;

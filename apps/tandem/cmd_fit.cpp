@@ -19,6 +19,7 @@
 #include "tandem/eval/clme_training.hpp"
 #include "tandem/fit/cross_validation.hpp"
 #include "tandem/fit/mlcm_fit.hpp"
+#include "tandem/fit/mlcm_strides.hpp"
 #include "tandem/io/c3d.hpp"
 #include "tandem/io/manifest.hpp"
 #include "tandem/io/markers.hpp"
@@ -137,7 +138,7 @@ int run_fit_mlcm(const MlcmOptions& o) {
   for (const std::string& f : c3d) provenance_text += "; " + provenance("c3d", f);
   if (!o.c3d.empty()) {
     // Whole strides from marker trajectories (io/markers.hpp): one group per stride and side.
-    io::MlcmStrideOptions so;
+    fit::MlcmStrideOptions so;
     so.hip = o.hip_angle_def == "hip_joint" ? io::Joint::kHip : io::Joint::kThigh;
     so.samples_per_cycle = o.samples_per_stride;
     io::SagittalMarkerSet ms;
@@ -155,13 +156,13 @@ int run_fit_mlcm(const MlcmOptions& o) {
       ms.pelvis_posterior = {o.pelvis_markers.at(2), o.pelvis_markers.at(3)};
     }
     for (const std::string& file : c3d) {
-      const io::SagittalKinematics k = io::sagittal_from_markers(io::read_c3d(file), ms);
+      const fit::SagittalKinematics k = io::sagittal_from_markers(io::read_c3d(file), ms);
       const double a = k.trial.metadata.at("marker_frames_trimmed_start"), b = k.trial.metadata.at("marker_frames_trimmed_end");
       if (a > 0 || b > 0)
         notes.push_back(file + ": " + std::to_string(static_cast<int>(a)) + " leading and " +
                         std::to_string(static_cast<int>(b)) + " trailing frames without every marker left out");
       std::vector<std::string> rejected;
-      std::vector<fit::MlcmGroup> g = io::mlcm_groups_from_strides(k, so, &rejected);
+      std::vector<fit::MlcmGroup> g = fit::mlcm_groups_from_strides(k, so, &rejected);
       for (auto& r : rejected) notes.push_back(file + ": " + r);
       const std::string stem = std::filesystem::path(file).stem().string();
       for (const auto& x : g)

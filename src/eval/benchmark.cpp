@@ -211,7 +211,7 @@ std::vector<EvalTrial> load_eval_trials(const EvalInputOptions& o) {
   }
   const std::vector<char> c3d_sides = prosthetic_sides(o.prosthetic_side.empty() ? "both" : o.prosthetic_side);
   for (const std::string& file : o.c3d) {
-    const io::SagittalKinematics k = io::sagittal_from_markers(io::read_c3d(file), o.markers);
+    const fit::SagittalKinematics k = io::sagittal_from_markers(io::read_c3d(file), o.markers);
     std::vector<std::string> notes;
     const auto trim = [&](const char* key) {
       auto it = k.trial.metadata.find(key);

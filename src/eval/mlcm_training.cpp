@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "tandem/eval/replay_trial.hpp"
+#include "tandem/fit/signal.hpp"
 
 namespace tandem::eval {
 
@@ -102,14 +103,8 @@ std::vector<fit::MlcmGroup> mlcm_groups_from_inputs(const ReplayInputs& in, cons
     g.period_s = c.duration();
     double v = std::nan("");
     if (have_progression) {
-      // least-squares slope over the samples inside the stride (io::progression_speed's definition)
-      Eigen::Index a = -1, b = -1;
-      for (Eigen::Index i = 0; i < in.t.size(); ++i)
-        if (in.t(i) >= c.start - 1e-9 && in.t(i) <= c.end + 1e-9) {
-          if (a < 0) a = i;
-          b = i;
-        }
-      if (a >= 0 && b - a + 1 >= 3) v = std::abs(slope(in.t.segment(a, b - a + 1), in.progression.segment(a, b - a + 1)));
+      // the least-squares slope over the samples inside the stride, as fit::progression_speed
+      v = std::abs(fit::slope_within(in.t, in.progression, c.start, c.end));
     } else if (std::isfinite(in.reference_speed)) {
       v = in.reference_speed;
     }

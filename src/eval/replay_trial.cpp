@@ -248,7 +248,7 @@ ReplayInputs replay_inputs_from_trial(const io::Trial& tr, const ReplayTrialOpti
   return build_inputs(tr, o, ev, ev.empty() ? "" : tr.source, "", "", progression, "given with the trial");
 }
 
-ReplayInputs replay_inputs_from_markers(const io::SagittalKinematics& k, const ReplayTrialOptions& o) {
+ReplayInputs replay_inputs_from_markers(const fit::SagittalKinematics& k, const ReplayTrialOptions& o) {
   ReplayInputs in = build_inputs(k.trial, o, k.trial.events, k.trial.events.empty() ? "" : k.trial.source, "", "",
                                  k.progression_m, "pelvis centre from the ASIS/PSIS markers");
   in.notes.insert(in.notes.begin(), "angles: computed from the leg and pelvis markers (thigh FTC-FLE, shank FLE-FAL "

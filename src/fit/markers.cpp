@@ -106,24 +106,11 @@ SagittalKinematics sagittal_from_markers(const SagittalMarkers& m) {
 }
 
 double progression_speed(const SagittalKinematics& k, double t0, double t1) {
-  const Eigen::VectorXd& t = k.trial.time;
-  // The samples with t0 - 1e-9 <= t <= t1 + 1e-9: one run of the increasing time, by bisection.
-  const auto [first, end] = samples_within(t, t0 - 1e-9, t1 + 1e-9);
-  double st = 0, sp = 0, stt = 0, stp = 0;
-  int m = 0;
-  for (Eigen::Index i = first; i < end; ++i) {
-    const double x = t(i) - t0, y = k.progression_m(i);
-    st += x;
-    sp += y;
-    stt += x * x;
-    stp += x * y;
-    ++m;
-  }
-  if (m < 3)
+  const double v = slope_within(k.trial.time, k.progression_m, t0, t1);
+  if (std::isnan(v))
     throw io::DataError(k.trial.source + ": fewer than 3 marker frames in [" + std::to_string(t0) + ", " +
                         std::to_string(t1) + "] s for a speed");
-  const double den = m * stt - st * st;
-  return (m * stp - st * sp) / den;
+  return v;
 }
 
 }  // namespace tandem::fit

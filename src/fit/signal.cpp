@@ -40,4 +40,20 @@ std::pair<Eigen::Index, Eigen::Index> samples_within(const Eigen::VectorXd& t, d
   return {first - b, end - b};
 }
 
+double slope_within(const Eigen::VectorXd& t, const Eigen::VectorXd& x, double t0, double t1) {
+  const auto [first, end] = samples_within(t, t0 - 1e-9, t1 + 1e-9);
+  double st = 0, sx = 0, stt = 0, stx = 0;
+  int m = 0;
+  for (Eigen::Index i = first; i < end; ++i) {
+    const double u = t(i) - t0, y = x(i);
+    st += u;
+    sx += y;
+    stt += u * u;
+    stx += u * y;
+    ++m;
+  }
+  if (m < 3) return std::nan("");
+  return (m * stx - st * sx) / (m * stt - st * st);
+}
+
 }  // namespace tandem::fit

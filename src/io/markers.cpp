@@ -76,9 +76,9 @@ fit::SagittalMarkers read_sagittal_markers(const C3dFile& f, const SagittalMarke
   return m;
 }
 
-SagittalKinematics sagittal_from_markers(const C3dFile& f, const SagittalMarkerSet& set) {
+fit::SagittalKinematics sagittal_from_markers(const C3dFile& f, const SagittalMarkerSet& set) {
   long a = 0, b = 0;
-  SagittalKinematics out = fit::sagittal_from_markers(read_sagittal_markers(f, set, &a, &b));
+  fit::SagittalKinematics out = fit::sagittal_from_markers(read_sagittal_markers(f, set, &a, &b));
   Trial& t = out.trial;
   t.events = f.events;
   canonical_event_labels(t.events);

@@ -3,7 +3,7 @@
 // counted) and against a second implementation (eval::tracking_error); folds that never contain the
 // held-out subject (a subject whose knee is offset by a constant); the mean-curve baselines against
 // the analytic curve; the replay wiring against run_clme_offline; the MLCM training groups against
-// io::mlcm_groups_from_strides and the Eq. 9 fallback on the vendored Schreiber trials.
+// fit::mlcm_groups_from_strides and the Eq. 9 fallback on the vendored Schreiber trials.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -18,8 +18,8 @@
 #include "tandem/eval/offline.hpp"
 #include "tandem/eval/replay_trial.hpp"
 #include "tandem/io/c3d.hpp"
+#include "tandem/fit/mlcm_strides.hpp"
 #include "tandem/io/markers.hpp"
-#include "tandem/io/mlcm_groups.hpp"
 #include "tandem/io/params_mlcm.hpp"
 #include "test_util.hpp"
 
@@ -388,10 +388,10 @@ TEST(EvalReplay, ParameterFileEstimatesAreTheEstimatorsOwnOutputs) {
 }
 
 TEST(EvalMlcmTraining, GroupsFromReplayInputsEqualTheMarkerStrideGroups) {
-  // mlcm_groups_from_inputs (any trial) against io::mlcm_groups_from_strides (fit mlcm --c3d).
+  // mlcm_groups_from_inputs (any trial) against fit::mlcm_groups_from_strides (fit mlcm --c3d).
   for (const std::string& file : {vendored_c3d()[0], vendored_c3d()[5]}) {
-    const io::SagittalKinematics k = io::sagittal_from_markers(io::read_c3d(file));
-    const std::vector<fit::MlcmGroup> ref = io::mlcm_groups_from_strides(k, {});
+    const fit::SagittalKinematics k = io::sagittal_from_markers(io::read_c3d(file));
+    const std::vector<fit::MlcmGroup> ref = fit::mlcm_groups_from_strides(k, {});
     for (char pros : {'L', 'R'}) {
       eval::ReplayTrialOptions o;
       o.sound_side = pros == 'L' ? 'R' : 'L';
@@ -405,7 +405,7 @@ TEST(EvalMlcmTraining, GroupsFromReplayInputsEqualTheMarkerStrideGroups) {
         if (x.label == g[0].label) r = &x;
       ASSERT_NE(r, nullptr) << g[0].label;
       EXPECT_EQ(g[0].period_s, r->period_s);
-      EXPECT_NEAR(g[0].speed_ms, r->speed_ms, 1e-12);
+      EXPECT_EQ(g[0].speed_ms, r->speed_ms);  // one definition: fit::slope_within
       EXPECT_EQ(g[0].hip_rad, r->hip_rad);
       EXPECT_EQ(g[0].knee_rad, r->knee_rad);
     }

@@ -235,7 +235,7 @@ TEST(ReplayEngine, SchreiberTrialUsesGrfLoadAndPelvisSpeed) {
 // knee agrees with the OpenSim IK of the same trial (an independent computation) over its window.
 TEST(ReplayEngine, MarkerOnlyC3dUsesTheMarkerAngles) {
   const std::string c3d = test::repo_path("data/schreiber2019_subset/2014001_C4_05.c3d");
-  const io::SagittalKinematics k = io::sagittal_from_markers(io::read_c3d(c3d));
+  const fit::SagittalKinematics k = io::sagittal_from_markers(io::read_c3d(c3d));
   for (const auto def : {io::HipAngleDef::kThighInclination, io::HipAngleDef::kHipJoint}) {
     eval::ReplayTrialOptions o;
     o.trial = c3d;

@@ -49,14 +49,11 @@ TEST(SagittalMarkersReading, TheC3dGivesTheMarkerArraysTheirUnitAndTheEvents) {
   EXPECT_EQ(m.pelvis_posterior[0].label, "L_IPS");
   EXPECT_EQ(m.pelvis_posterior[0].position, drawn.pelvis_posterior[0].position);
   // the wrapper = the reading, fit's computation, the events made canonical and the trim counts
-  const SagittalKinematics k = sagittal_from_markers(f);
+  const fit::SagittalKinematics k = sagittal_from_markers(f);
   expect_same(k, fit::sagittal_from_markers(drawn));
   EXPECT_EQ(k.trial.events_of(kFootStrike).size(), 5u);  // "Foot Strike1" / "Foot Strike2"
   EXPECT_EQ(k.trial.metadata.at("marker_frames_trimmed_start"), 0.0);
-  // the names other code uses are the fit ones
-  const std::vector<fit::MlcmGroup> g = mlcm_groups_from_strides(k);
-  EXPECT_EQ(g.size(), 3u);
-  EXPECT_EQ(progression_speed(k, 0.2, 1.2), fit::progression_speed(k, 0.2, 1.2));
+  EXPECT_EQ(fit::mlcm_groups_from_strides(k).size(), 3u);  // the canonical events delimit the strides
   // cm and m scale the positions
   C3dFile cm = f;
   cm.parameters["POINT:UNITS"].strings = {"cm"};
@@ -70,7 +67,7 @@ TEST(SagittalMarkers, GapsUnitsLabelsAndStandingAreClearErrors) {
     C3dFile f = leg.make();  // leading and trailing gaps: trimmed and counted
     f.points.block<3, 3>(0, 3 * f.point_index("R_FLE")).setConstant(std::nan(""));
     f.points.block<2, 3>(leg.frames - 2, 3 * f.point_index("L_IPS")).setConstant(std::nan(""));
-    const SagittalKinematics k = sagittal_from_markers(f);
+    const fit::SagittalKinematics k = sagittal_from_markers(f);
     EXPECT_EQ(k.trial.time.size(), leg.frames - 5);
     EXPECT_EQ(k.trial.metadata.at("marker_frames_trimmed_start"), 3.0);
     EXPECT_EQ(k.trial.metadata.at("marker_frames_trimmed_end"), 2.0);

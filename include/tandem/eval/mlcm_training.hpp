@@ -1,6 +1,6 @@
 // The MLCM training pipeline as a library (docs/training.md, docs/evaluation.md), so that `tandem
 // eval` trains exactly what `tandem fit mlcm` writes:
-//   whole strides (marker trials: io::mlcm_groups_from_strides; any replay inputs:
+//   whole strides (marker trials: fit::mlcm_groups_from_strides; any replay inputs:
 //   mlcm_groups_from_inputs) -> fit::fit_mlcm (lag search, Phi, Eq. 9) with the normalisation
 //   ranges of a template -> the template's parameters with the fitted mapping and lag (configured).
 // Not real-time code: allocates and throws (std::invalid_argument, io::DataError).
@@ -42,7 +42,7 @@ std::vector<fit::GaitCycle> whole_strides(const ReplayInputs& in, const fit::Cyc
 /// hip input of the inputs' hip_angle_def), knee = in.knee, both resampled to `samples_per_stride`
 /// points from the heel strike up to (not including) the next; period = the stride's duration;
 /// speed = the least-squares slope of in.progression over the stride's samples (as
-/// io::mlcm_groups_from_strides), else in.reference_speed. A stride without a speed is refused (in
+/// fit::mlcm_groups_from_strides), else in.reference_speed. A stride without a speed is refused (in
 /// `rejected`). Labels "<label>:<L|R><n>".
 std::vector<fit::MlcmGroup> mlcm_groups_from_inputs(const ReplayInputs& in, const std::vector<fit::GaitCycle>& strides,
                                                     const std::string& label, int samples_per_stride = 100,

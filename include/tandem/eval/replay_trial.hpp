@@ -52,7 +52,7 @@ ReplayInputs replay_inputs_from_trial(const io::Trial& tr, const ReplayTrialOpti
 
 /// The inputs of a marker trial (io::sagittal_from_markers): thigh inclination, knee and hip joint
 /// angles of both legs, the pelvis progression, the file's events.
-ReplayInputs replay_inputs_from_markers(const io::SagittalKinematics& k, const ReplayTrialOptions& o);
+ReplayInputs replay_inputs_from_markers(const fit::SagittalKinematics& k, const ReplayTrialOptions& o);
 
 /// Reads the trial (and its events / GRF) and prepares the inputs: angles in rad, velocities by
 /// fit::angular_velocity, accelerations by differentiating those, the load, the progression, the

@@ -17,6 +17,11 @@ Eigen::VectorXd derivative(const Eigen::VectorXd& t, const Eigen::VectorXd& x);
 /// `t(i) < t0 || t(i) > t1` it replaces (first == end: no sample).
 std::pair<Eigen::Index, Eigen::Index> samples_within(const Eigen::VectorXd& t, double t0, double t1);
 
+/// The least-squares slope of x against t over the samples with t0 - 1e-9 <= t(i) <= t1 + 1e-9
+/// (samples_within; times measured from t0), or NaN when fewer than 3 samples are inside. t increasing,
+/// x of the same size.
+double slope_within(const Eigen::VectorXd& t, const Eigen::VectorXd& x, double t0, double t1);
+
 /// Root-mean-square of a - b.
 double rmse(const Eigen::VectorXd& a, const Eigen::VectorXd& b);
 /// Pearson correlation of a and b.

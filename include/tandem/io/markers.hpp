@@ -13,11 +13,6 @@
 
 namespace tandem::io {
 
-/// The result type and the progression speed are tandem::fit's (fit/markers.hpp); these names keep io
-/// code working.
-using fit::progression_speed;
-using fit::SagittalKinematics;
-
 struct SagittalMarkerSet {
   std::string left_prefix = "L_", right_prefix = "R_";  ///< side prefix of the leg markers
   std::string hip = "FTC";    ///< greater trochanter (ISB / Schreiber 2019 names)
@@ -39,6 +34,6 @@ fit::SagittalMarkers read_sagittal_markers(const C3dFile& f, const SagittalMarke
 /// read_sagittal_markers, then fit::sagittal_from_markers, plus the file's events (numbered labels
 /// such as "Foot Strike1" made canonical by canonical_event_labels) and the metadata
 /// "marker_frames_trimmed_start" / "_end" (which the caller must report); the trial is validated.
-SagittalKinematics sagittal_from_markers(const C3dFile& f, const SagittalMarkerSet& m = {});
+fit::SagittalKinematics sagittal_from_markers(const C3dFile& f, const SagittalMarkerSet& m = {});
 
 }  // namespace tandem::io

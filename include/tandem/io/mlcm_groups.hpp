@@ -10,9 +10,7 @@
 #include <vector>
 
 #include "tandem/fit/mlcm_fit.hpp"
-#include "tandem/fit/mlcm_strides.hpp"
 #include "tandem/io/errors.hpp"
-#include "tandem/io/markers.hpp"
 
 namespace tandem::io {
 
@@ -32,10 +30,5 @@ struct MlcmGroupColumns {
 
 /// Groups in ascending order of the group value; labels are the group column's values.
 std::vector<fit::MlcmGroup> read_mlcm_groups(const std::string& path, const MlcmGroupColumns& c);
-
-/// Stride groups from marker kinematics are computed by tandem::fit (fit/mlcm_strides.hpp); these
-/// names keep io code working.
-using fit::MlcmStrideOptions;
-using fit::mlcm_groups_from_strides;
 
 }  // namespace tandem::io
