@@ -57,8 +57,9 @@ constexpr const char* kEvalTrials[] = {"2014001_C4_05", "2014001_C5_01", "201400
 
 void run_evaluation(const DemoOptions& o, nlohmann::json& out) {
   EvalJob job;
-  for (const char* t : kEvalTrials) job.c3d.push_back(std::string("data/schreiber2019_subset/") + t + ".c3d");
+  for (const char* t : kEvalTrials) job.c3d.push_back(std::string("data:schreiber2019_subset/") + t + ".c3d");
   job.report = (std::filesystem::path(o.out) / "eval").string();
+  job.force = o.force;
   job.command = "tandem eval --c3d data/schreiber2019_subset/<10 trials>.c3d --report " + job.report + " (run by tandem demo)";
   const EvalJobResult r = run_eval_job(job);
   out["evaluation"] = r.to_json();

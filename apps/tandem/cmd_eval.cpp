@@ -92,7 +92,8 @@ const RegisterCommand reg("eval", [](CLI::App& app) -> std::function<int()> {
   s->add_option("--mlcm-template", o->job.mlcm_template,
                 "MLCM file giving the untrained fields, ranges and lag template of the fitted MLCM")
       ->capture_default_str();
-  s->add_option("--report", o->job.report, "Folder of the HTML page (index.html, fig/, data/)");
+  s->add_option("--report", o->job.report, "Folder of the HTML page (index.html, fig/, data/); refused if it exists, unless --force");
+  s->add_flag("--force", o->job.force, kForceHelp);
   s->add_flag("--json", o->json, "Machine-readable output");
   return [o]() -> int { return run_eval_cmd(*o); };
 });

@@ -10,6 +10,7 @@
 #include "command.hpp"
 #include "progress.hpp"
 #include "tandem/eval/benchmark_report.hpp"
+#include "tandem/io/files.hpp"
 #include "tandem/eval/mlcm_training.hpp"
 #include "tandem/io/manifest.hpp"
 #include "tandem/io/params_mlcm.hpp"
@@ -91,14 +92,14 @@ EvalJobResult run_eval_job(const EvalJob& job) {
   const auto t0 = std::chrono::steady_clock::now();
   if (job.manifests.empty() && job.c3d.empty()) throw std::invalid_argument("eval: give --manifest or --c3d trials");
   if ((!job.leg_markers.empty() || !job.side_prefixes.empty() || !job.pelvis_markers.empty()) && job.c3d.empty())
-    throw std::invalid_argument("eval: --leg-markers, --side-prefixes and --pelvis-markers belong to --c3d");
-  if (!(job.velocity_cutoff_hz >= 0)) throw std::invalid_argument("eval: --velocity-cutoff: expected >= 0 Hz");
+    throw UsageError("eval: --leg-markers, --side-prefixes and --pelvis-markers belong to --c3d");
+  if (!(job.velocity_cutoff_hz >= 0)) throw UsageError("eval: --velocity-cutoff: expected >= 0 Hz");
   const std::set<std::string> chosen(job.methods.begin(), job.methods.end());
-  if (chosen.count("")) throw std::invalid_argument("eval: --methods: empty method name");
+  if (chosen.count("")) throw UsageError("eval: --methods: empty method name");
 
   // Methods: the standard ones chosen (eval::standard_methods, in its order), then the fixed files.
   eval::MethodTemplates tp;
-  const std::string ct = resource_path(job.clme_template), mt = resource_path(job.mlcm_template);
+  const std::string ct = resolve_input(job.clme_template), mt = resolve_input(job.mlcm_template);
   tp.clme = io::load_clme<double>(ct).params;
   tp.clme_name = job.clme_template;
   tp.mlcm = io::load_mlcm<double>(mt).params;
@@ -109,18 +110,29 @@ EvalJobResult run_eval_job(const EvalJob& job) {
   for (const auto& m : standard) known += (known.empty() ? "" : ", ") + m.id;
   for (const auto& c : chosen)
     if (std::none_of(standard.begin(), standard.end(), [&](const eval::EvalMethod& m) { return m.id == c; }))
-      throw std::invalid_argument("eval: --methods: unknown method \"" + c + "\" (expected " + known + ")");
+      throw UsageError("eval: --methods: unknown method \"" + c + "\" (expected " + known + ")");
   std::vector<eval::EvalMethod> fixed;
   std::vector<std::string> fixed_paths;
   for (const auto& p : job.params) {
-    fixed_paths.push_back(resource_path(p));
+    fixed_paths.push_back(resolve_input(p));
     fixed.push_back(eval::fixed_params_method(fixed_paths.back()));
+  }
+
+  // the page's folder: refused when it exists (unless --force) or names an input, before the work
+  const io::Overwrite ow = job.force ? io::Overwrite::kReplace : io::Overwrite::kRefuse;
+  if (!job.report.empty()) {
+    std::vector<std::pair<std::string, std::string>> ins{{"--clme-template", ct}, {"--mlcm-template", mt}};
+    for (const auto& m : job.manifests) ins.emplace_back("--manifest", resolve_input(m));
+    for (const auto& c : job.c3d) ins.emplace_back("--c3d", resolve_input(c));
+    for (const auto& p : fixed_paths) ins.emplace_back("--params", p);
+    refuse_output_is_input("--report", job.report, ins);
+    io::check_output_free(job.report, ow);
   }
 
   EvalJobResult res;
   eval::EvalInputOptions io_opt;
-  for (const auto& m : job.manifests) io_opt.manifests.push_back(resource_path(m));
-  for (const auto& c : job.c3d) io_opt.c3d.push_back(resource_path(c));
+  for (const auto& m : job.manifests) io_opt.manifests.push_back(resolve_input(m));
+  for (const auto& c : job.c3d) io_opt.c3d.push_back(resolve_input(c));
   io_opt.markers = eval::sagittal_marker_set(job.leg_markers, job.side_prefixes, job.pelvis_markers);
   io_opt.prosthetic_side = job.prosthetic_side;
   io_opt.hip_angle_def = io::parse_hip_angle_def(job.hip_angle_def, "--hip-angle-def");
@@ -154,13 +166,15 @@ EvalJobResult run_eval_job(const EvalJob& job) {
   res.result = eval::run_benchmark(res.trials, res.methods, bo);
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!job.report.empty()) {
+    io::StagedDirectory staged(job.report, ow, "index.html");
     eval::BenchmarkReportOptions ro;
-    ro.out_dir = job.report;
+    ro.out_dir = staged.path();
     ro.command = job.command;
     ro.seconds = res.seconds;
     ro.inputs = res.inputs;
     const eval::ReportResult rr = eval::write_benchmark_report(res.result, res.methods, res.trials, ro);
-    res.report_html = rr.html;
+    staged.commit();
+    res.report_html = (std::filesystem::path(staged.target()) / "index.html").string();
     res.report_warnings = rr.warnings;
     res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
