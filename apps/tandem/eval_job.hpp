@@ -25,6 +25,7 @@ struct EvalJob {
   std::string mlcm_template = "preset:mlcm/lv2024_subject1";
   std::string phase_template = "preset:phase/schreiber2019";
   std::string report;                   ///< HTML page folder ("": none)
+  bool force = false;                   ///< replace an existing page folder
   std::string command;                  ///< shown in the page and the JSON
   bool progress = false;                ///< progress bars on stderr (terminals only)
 };

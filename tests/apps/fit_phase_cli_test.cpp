@@ -60,7 +60,7 @@ TEST(FitPhaseCli, CrossValidatesWritesAFileThatLoadsAndMatchesTheLibrary) {
   std::vector<eval::ReplayInputs> trials;
   std::vector<std::string> keys;
   for (const char* f : {"2014001_C4_05.c3d", "2014001_C5_01.c3d", "2014004_C4_02.c3d"}) {
-    const io::SagittalKinematics k =
+    const fit::SagittalKinematics k =
         io::sagittal_from_markers(io::read_c3d(test::repo_path(std::string("data/schreiber2019_subset/") + f)));
     for (char ps : {'L', 'R'}) {
       eval::ReplayTrialOptions o;

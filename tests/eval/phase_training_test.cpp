@@ -20,7 +20,7 @@ namespace {
 void marker_trials(const std::vector<std::string>& files, std::vector<eval::ReplayInputs>& trials,
                    std::vector<std::string>& keys) {
   for (const std::string& f : files) {
-    const io::SagittalKinematics k = io::sagittal_from_markers(io::read_c3d(f));
+    const fit::SagittalKinematics k = io::sagittal_from_markers(io::read_c3d(f));
     const std::string stem = std::filesystem::path(f).stem().string();
     for (char sound : {'R', 'L'}) {
       eval::ReplayTrialOptions o;
