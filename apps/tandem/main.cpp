@@ -64,8 +64,10 @@ int main(int argc, char** argv) {
     set_data_dir(data_dir);
     for (auto& [name, sub] : subs)
       if (sub->parsed()) {
+        // 0 ok, 1 error, 2 usage error; a command may return its own documented code (tandem run on a
+        // CAN motor that faulted: 5); anything else becomes 1
         const int rc = actions[name]();
-        return rc == 0 ? 0 : 1;
+        return rc == 0 || rc == 1 || rc == 5 ? rc : 1;
       }
   } catch (const UsageError& e) {
     std::fprintf(stderr, "tandem: usage error: %s\n", one_line(e.what()).c_str());

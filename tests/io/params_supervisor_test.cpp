@@ -110,10 +110,10 @@ TEST(SupervisorFile, MalformedFieldsNameTheFieldAndWhatWasExpected) {
       {R"({"supervisor": {"fallback": {"transition_rate_nm_s": 0}}})",
        "field supervisor.fallback.transition_rate_nm_s: expected a number in (0, 1000000] N m/s"},
       {R"({"supervisor": {"fallback": {"fallback_time": 1}}})", "field supervisor.fallback.fallback_time: unknown field"},
-      {R"({"supervisor": {"stale_periods": 1}})", "stale_periods: expected a finite value in [1.5, 100] control periods"},
-      {R"({"supervisor": {"stale_periods": -3}})", "field supervisor.stale_periods: expected a number > 0"},
+      {R"({"supervisor": {"stale_periods": 1}})", "field supervisor.stale_periods: expected a number in [1.5, 100], got 1"},
+      {R"({"supervisor": {"stale_periods": -3}})", "field supervisor.stale_periods: expected a number in [1.5, 100], got -3"},
       {R"({"supervisor": {"max_dt_s": 0.05}})", "field supervisor.max_dt_s: unknown field"},
-      {R"({"supervisor": {"nominal_dt_s": 1}})", "nominal_dt: expected a control period of 1e-4 .. 0.1 s"},
+      {R"({"supervisor": {"nominal_dt_s": 1}})", "field supervisor.nominal_dt_s: expected a number in [5e-05, 0.1] s, got 1"},
       {R"({"supervisor": {"torque_limit_nm": 1e999}})", "not valid JSON"},
       {R"({"supervisor": )", "t.json: not valid JSON"},
   };
