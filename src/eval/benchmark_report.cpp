@@ -126,7 +126,7 @@ ReportResult write_benchmark_report(const BenchmarkResult& r, const std::vector<
        << (static_cast<double>(r.per_subject.size()) - 0.5) << "]\nset title "
        << gp_quote("knee angle RMSE of each held-out subject, per method") << "\nplot ";
     for (std::size_t k = 0; k < r.outputs.size(); ++k)
-      gp << (k ? ", " : "") << gp_quote(dat) << " u 1:" << (k + 3) << (k == 0 ? ":xtic(2)" : "") << " w lp lw 2 pt "
+      gp << (k ? ", " : "") << pl.file(dat) << " u 1:" << (k + 3) << (k == 0 ? ":xtic(2)" : "") << " w lp lw 2 pt "
          << (5 + static_cast<int>(k) % 8) << " ps 1.2 lc rgb '" << kColours[k % kColours.size()] << "' t "
          << gp_quote(r.outputs[k].output.key);
     gp << "\n";
@@ -183,12 +183,12 @@ ReportResult write_benchmark_report(const BenchmarkResult& r, const std::vector<
     gp << "set multiplot layout 1,2 title " << gp_quote(os.output.label + ": " + std::to_string(c.measured.rows()) +
                                                         " strides of " + std::to_string(subj.size()) + " held-out subjects")
        << "\nset grid\nset xlabel 'gait cycle (%)'\nset xrange [0:100]\nset style fill transparent solid 0.2 noborder\n"
-       << "set key top left\nset ylabel 'knee angle (deg)'\nset yrange [*<-10:80<*]\nplot " << gp_quote(dat)
-       << " u 1:($2-$3):($2+$3) w filledcurves lc rgb '#555555' notitle, " << gp_quote(dat)
-       << " u 1:2 w l lw 2 lc rgb '#000000' t 'measured', " << gp_quote(dat) << " u 1:($4-$5):($4+$5) w filledcurves lc rgb '"
-       << col << "' notitle, " << gp_quote(dat) << " u 1:4 w l lw 2 lc rgb '" << col << "' t 'estimated'\n"
-       << "set ylabel 'estimate - measured (deg)'\nset yrange [*<-30:30<*]\nset key top right\nplot " << gp_quote(dat)
-       << " u 1:($6-$7):($6+$7) w filledcurves lc rgb '" << col << "' notitle, " << gp_quote(dat) << " u 1:6 w l lw 2 lc rgb '"
+       << "set key top left\nset ylabel 'knee angle (deg)'\nset yrange [*<-10:80<*]\nplot " << pl.file(dat)
+       << " u 1:($2-$3):($2+$3) w filledcurves lc rgb '#555555' notitle, " << pl.file(dat)
+       << " u 1:2 w l lw 2 lc rgb '#000000' t 'measured', " << pl.file(dat) << " u 1:($4-$5):($4+$5) w filledcurves lc rgb '"
+       << col << "' notitle, " << pl.file(dat) << " u 1:4 w l lw 2 lc rgb '" << col << "' t 'estimated'\n"
+       << "set ylabel 'estimate - measured (deg)'\nset yrange [*<-30:30<*]\nset key top right\nplot " << pl.file(dat)
+       << " u 1:($6-$7):($6+$7) w filledcurves lc rgb '" << col << "' notitle, " << pl.file(dat) << " u 1:6 w l lw 2 lc rgb '"
        << col << "' t 'error', 0 w l lc rgb '#000000' dt 2 notitle\nunset multiplot\n";
     h << figure_html(pl.run(name, gp.str(), 1100, 380), os.output.label)
       << "<p class=\"cap\">Knee RMSE " << mean_sd(os, &Scores::rmse_deg, 2) << " deg over the subjects (pooled "

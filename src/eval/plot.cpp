@@ -85,6 +85,22 @@ std::string Plotter::term_line(int w, int h) const {
   return "set terminal png size " + std::to_string(w) + "," + std::to_string(h);
 }
 
+std::string Plotter::file(const std::string& path) const {
+  std::error_code ec;
+  const fs::path p = fs::absolute(path, ec), d = fs::absolute(data_dir, ec);
+  if (p.parent_path().lexically_normal() == d.lexically_normal()) return "(here." + gp_quote(p.filename().string()) + ")";
+  return gp_quote(p.string());
+}
+
+namespace {
+/// The first lines of every script: `here` = the script's folder ("" when run without a path).
+const char* kHerePreamble =
+    "# Paths are relative to this script's folder: `gnuplot path/to/this.gp` works from any directory.\n"
+    "here = exists(\"ARG0\") ? ARG0 : \"\"\n"
+    "here_i = strlen(here); while (here_i > 0 && here[here_i:here_i] ne \"/\") { here_i = here_i - 1 }\n"
+    "here = here_i > 0 ? here[1:here_i] : \"\"\n";
+}  // namespace
+
 std::string Plotter::run(const std::string& name, const std::string& body, int w, int h) {
   const std::string image = (fs::path(fig_dir) / (name + ext)).string();
   const std::string script = (fs::path(data_dir) / (name + ".gp")).string();
@@ -92,11 +108,14 @@ std::string Plotter::run(const std::string& name, const std::string& body, int w
     if (warnings) warnings->push_back(name + ": not drawn (gnuplot not available)");
     return "";
   }
-  write_text(script, term_line(w, h) + "\nset termoption noenhanced\nset output " + gp_quote(image) + "\n" + body + "\nunset output\n");
+  std::error_code ec;
+  const fs::path rel_img = fs::absolute(image, ec).lexically_normal().lexically_relative(fs::absolute(data_dir, ec).lexically_normal());
+  const std::string out_expr = rel_img.empty() ? gp_quote(fs::absolute(image, ec).string()) : "here." + gp_quote(rel_img.string());
+  write_text(script, std::string(kHerePreamble) + term_line(w, h) + "\nset termoption noenhanced\nset output " + out_expr +
+                         "\n" + body + "\nunset output\n");
   const std::string log = script + ".log";
   const std::string cmd = shell_quote(gnuplot) + " " + shell_quote(script) + " > " + shell_quote(log) + " 2>&1";
   const int rc = std::system(cmd.c_str());
-  std::error_code ec;
   if (rc != 0 || !fs::exists(image, ec) || fs::file_size(image, ec) == 0) {
     if (warnings) warnings->push_back(name + ": gnuplot failed (see " + log + ")");
     return "";

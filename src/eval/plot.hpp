@@ -27,7 +27,10 @@ std::string caption_block(const std::string& text);                        ///< 
 std::string figure_html(const std::string& rel, const std::string& alt);   ///< <img>, or a warning when rel is ""
 
 /// Runs gnuplot scripts into fig_dir (scripts and logs in data_dir). A figure that cannot be drawn
-/// (no gnuplot, a failed script) becomes a warning, never an exception.
+/// (no gnuplot, a failed script) becomes a warning, never an exception. Every script starts by setting
+/// `here` to its own folder (from ARG0), and names its data files (`file()`) and its image relative to
+/// it, so `gnuplot DIR/data/x.gp` redraws fig/x.* from any working directory and after the report
+/// folder was moved.
 struct Plotter {
   std::string gnuplot, terminal, ext, fig_dir, data_dir;
   std::string fig_prefix = "fig/";             ///< how the page refers to fig_dir
@@ -35,6 +38,9 @@ struct Plotter {
   std::vector<std::string>* warnings = nullptr;  ///< figures not drawn and why (may be null)
 
   std::string term_line(int w, int h) const;
+  /// The gnuplot expression naming a data file: `(here.'name')` for a file in data_dir (script-
+  /// relative), else the absolute path quoted.
+  std::string file(const std::string& path) const;
   /// Writes `<data_dir>/<name>.gp` (terminal, output, body) and runs it; returns the image's path
   /// relative to the page (fig_prefix + name + ext), or "" when it was not drawn.
   std::string run(const std::string& name, const std::string& body, int w, int h);
