@@ -1,17 +1,15 @@
 // `tandem report` (docs/replay.md, "Reports"): an HTML page with figures made by gnuplot from one or
-// more run directories (io::RunRecord, written by `tandem replay` or `tandem sim`). Generic over the
-// columns a run has; per run:
-//   - time series: one panel per quantity group present (knee angles, knee velocities, inputs, torque,
-//     load, speed, times, FSM phase), heel strikes of the prosthetic side as dashed lines;
-//   - gait-cycle-normalised mean +- sd of the knee angles and velocities (CLME Fig. 2 for a CLME run:
-//     measured knee vs raw regression vs Kalman estimate);
-//   - for a run with thigh_deg and knee_measured_deg (MLCM), MLCM Fig. 4 computed by the report from
-//     the series: correlation of the best quadratic knee(hip) as a function of the candidate motion
-//     lag (fit::search_lag on the cycle-normalised cycles) and the hip-knee diagrams without and with
-//     the lag;
-//   - the metrics table (all runs side by side), a Table III style speed-error table, the parameter
-//     file's name and hash, the command, and the run's notes; each figure says which data it used and
-//     how they differ from the paper's setting.
+// more run directories (io::RunRecord, written by `tandem replay` or `tandem sim`):
+//   - the runs; a controller comparison per shared recording (the recorded knee and every controller's
+//     knee and torque, over time and over the gait cycle); a summary per controller across the runs;
+//     the metrics grouped (tracking, gait, torque and joint, faults) with names, units and formats; a
+//     fault table by the core's fault names; a Table III style speed table when an MLCM run is present;
+//   - per run: time series with one panel per quantity the controller has (named legends with units,
+//     identical curves merged, injected fault windows shaded, the fault-free run overlaid, the fault
+//     bits over time); gait-cycle mean +- sd of knee angle, velocity and torque (CLME Fig. 2 for CLME);
+//     estimate vs recorded knee with the identity line and the angle-torque loop; MLCM Fig. 4 (lag
+//     curve, thigh-knee diagrams, the fitted quadratic) for MLCM runs only.
+// Each figure's gnuplot script and data are kept in data/ and redraw the figure from any directory.
 // Not real-time code: writes files, runs gnuplot, throws io::DataError on a failed write.
 #pragma once
 
