@@ -4,6 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "tandem/fit/signal.hpp"
+
 namespace tandem::eval {
 
 namespace {
@@ -67,9 +69,9 @@ PeakFlexionError peak_flexion_error(const Eigen::VectorXd& t, const Eigen::Vecto
   check_time(t);
   PeakFlexionError r;
   for (const auto& [t0, t1] : cycles) {
+    const auto [first, end] = fit::samples_within(t, t0, t1);
     Eigen::Index ie = -1, im = -1;
-    for (Eigen::Index i = 0; i < t.size(); ++i) {
-      if (t(i) < t0 || t(i) > t1) continue;
+    for (Eigen::Index i = first; i < end; ++i) {
       if (ie < 0 || est(i) > est(ie)) ie = i;
       if (im < 0 || meas(i) > meas(im)) im = i;
     }
@@ -147,13 +149,9 @@ CycleTracking per_cycle_tracking(const Eigen::VectorXd& t, const Eigen::VectorXd
   check_time(t);
   CycleTracking r;
   for (const auto& [t0, t1] : cycles) {
-    Eigen::Index a = -1, b = -1;
-    for (Eigen::Index i = 0; i < t.size(); ++i) {
-      if (t(i) < t0 || t(i) > t1) continue;
-      if (a < 0) a = i;
-      b = i;
-    }
-    if (a < 0 || b - a + 1 < 2) continue;
+    const auto [a, end] = fit::samples_within(t, t0, t1);
+    const Eigen::Index b = end - 1;
+    if (b - a + 1 < 2) continue;
     const TrackingError te = tracking_error(est.segment(a, b - a + 1), meas.segment(a, b - a + 1));
     r.rmse.push_back(te.rmse);
     r.correlation.push_back(te.correlation);
