@@ -125,7 +125,8 @@ std::string default_params(const std::string& controller) {
   if (controller == "clme") return "preset:clme/vallery2009_level";
   if (controller == "mlcm") return "preset:mlcm/lv2024_subject1";
   if (controller == "fsm") return "preset:fsm/default_knee";
-  throw UsageError("unknown controller '" + controller + "' (expected clme, mlcm or fsm)");
+  if (controller == "phase") return "preset:phase/schreiber2019";
+  throw UsageError("unknown controller '" + controller + "' (expected clme, mlcm, fsm or phase)");
 }
 
 nlohmann::json SimJobResult::to_json() const {

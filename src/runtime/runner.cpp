@@ -11,6 +11,7 @@
 #include "tandem/io/files.hpp"
 #include "tandem/io/params_fsm.hpp"
 #include "tandem/io/params_mlcm.hpp"
+#include "tandem/io/params_phase.hpp"
 #include "tandem/io/params_supervisor.hpp"
 #include "tandem/runtime/control_tick.hpp"
 
@@ -46,6 +47,11 @@ std::unique_ptr<ControllerStack> make_controller_stack(const std::string& params
   }
   if (st->info.method == "fsm") {
     const JointControllerParams<double> j = io::load_fsm<double>(params_path).params.joint;
+    st->transmission_ratio = j.transmission_ratio;
+    controller_limit = j.torque_limit;
+  }
+  if (st->info.method == "phase") {
+    const JointControllerParams<double> j = io::load_phase<double>(params_path).params.joint;
     st->transmission_ratio = j.transmission_ratio;
     controller_limit = j.torque_limit;
   }

@@ -76,8 +76,8 @@ GrfSource grf_from_c3d_plates(const io::C3dFile& f, const ReplayTrialOptions& o)
 
 /// The inputs of a marker trial (io::sagittal_from_markers): thigh inclination, knee and hip joint
 /// angles of both legs, the pelvis progression, the file's events; the load from `grf` when present.
-ReplayInputs replay_inputs_from_markers(const io::SagittalKinematics& k, const ReplayTrialOptions& o);
-ReplayInputs replay_inputs_from_markers(const io::SagittalKinematics& k, const ReplayTrialOptions& o, const GrfSource& grf);
+ReplayInputs replay_inputs_from_markers(const fit::SagittalKinematics& k, const ReplayTrialOptions& o);
+ReplayInputs replay_inputs_from_markers(const fit::SagittalKinematics& k, const ReplayTrialOptions& o, const GrfSource& grf);
 
 /// Reads the trial (and its events / GRF) and prepares the inputs: angles in rad, velocities by
 /// fit::angular_velocity, accelerations by differentiating those, the load, the progression, the
