@@ -13,7 +13,9 @@ set(TANDEM_FW_PARAMS
     params/mlcm/lv2024_subject4.json
     params/fsm/default_knee.json
     params/mlcm/lv2024_subject1.json+params/supervisor/lv2024_knee.json
-    params/clme/vallery2009_level.json+params/supervisor/vallery2009_knee.json)
+    params/clme/vallery2009_level.json+params/supervisor/vallery2009_knee.json
+    params/phase/schreiber2019.json
+    params/phase/schreiber2019.json+params/supervisor/lv2024_knee.json)
 # One-controller images for the size report (tandem_fw_<variant>.elf): one preset per method (the four
 # MLCM presets differ only in their numbers), and MLCM and CLME with their supervisors.
 set(TANDEM_FW_SIZE_VARIANTS
@@ -21,7 +23,8 @@ set(TANDEM_FW_SIZE_VARIANTS
     params/mlcm/lv2024_subject1.json
     params/fsm/default_knee.json
     params/mlcm/lv2024_subject1.json+params/supervisor/lv2024_knee.json
-    params/clme/vallery2009_level.json+params/supervisor/vallery2009_knee.json)
+    params/clme/vallery2009_level.json+params/supervisor/vallery2009_knee.json
+    params/phase/schreiber2019.json)
 set(TANDEM_FW_INPUT data/btk_plugingait/PiG_Motion3_FF_angles.csv)
 set(TANDEM_FW_EVENTS data/btk_plugingait/PiG_Motion3_FF_events.csv)
 set(TANDEM_FW_LOAD_PROFILE data/fukuchi2018/WBDS04walkT05_Fy1.txt)

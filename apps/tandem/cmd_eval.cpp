@@ -52,12 +52,10 @@ const RegisterCommand reg("eval", [](CLI::App& app) -> std::function<int()> {
               "estimator, parameter files): fit on the other subjects, replay the held-out one through step(), score whole strides "
               "(docs/evaluation.md)");
   s->add_option("--manifest", o->job.manifests,
-                "Trial manifest (JSON: subject, file, map per trial; as tandem fit clme), repeatable")
-      ->check(CLI::ExistingFile);
+                "Trial manifest (JSON: subject, file, map per trial; as tandem fit clme; or data:<path>), repeatable");
   s->add_option("--c3d", o->job.c3d,
                 "C3D marker trial with Foot Strike / Foot Off events, repeatable; subject = file name up to its first "
-                "'_' (as fit mlcm --cv-by subject)")
-      ->check(CLI::ExistingFile);
+                "'_' (as fit mlcm --cv-by subject); a path or data:<path>");
   s->add_option("--leg-markers", o->job.leg_markers,
                 "With --c3d: hip (greater trochanter), knee (lateral epicondyle), ankle (lateral malleolus) marker names "
                 "without the side prefix (default FTC,FLE,FAL)")
@@ -85,8 +83,7 @@ const RegisterCommand reg("eval", [](CLI::App& app) -> std::function<int()> {
   s->add_option("--methods", o->job.methods, "Standard methods to run, comma separated: mean_curve,clme,mlcm,phase (default all)")
       ->delimiter(',');
   s->add_option("--params", o->job.params,
-                "A parameter file (any method) scored on every subject without fitting, e.g. a paper preset; repeatable")
-      ->check(CLI::ExistingFile);
+                "A parameter file (any method) scored on every subject without fitting, e.g. preset:clme/vallery2009_level; repeatable");
   s->add_option("--clme-template", o->job.clme_template, "CLME file giving the untrained fields of the fitted CLME")
       ->capture_default_str();
   s->add_option("--mlcm-template", o->job.mlcm_template,
