@@ -6,7 +6,13 @@
  * the prosthetic knee encoder following a slower sinusoid) and prints one line per step:
  *   step torque_Nm ref_angle_rad faults supervisor_mode
  * with %.17g so the output can be compared bit-exactly with the C++ controller
- * (tests/runtime/capi_test.cpp does exactly that). */
+ * (tests/runtime/capi_test.cpp does exactly that). At the end it names, on stderr, every fault bit
+ * raised during the run and the final supervisor mode (tandem_fault_name, tandem_mode_name).
+ *
+ * Against an installed tandem (nothing from the source tree; PREFIX as given to cmake --install):
+ *   cc PREFIX/share/tandem/examples/capi/example.c -IPREFIX/include -LPREFIX/lib -ltandem_capi -lm \
+ *      -Wl,-rpath,PREFIX/lib -o example
+ *   ./example PREFIX/share/tandem/params/clme/vallery2009_level.json */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -46,9 +52,11 @@ int main(int argc, char** argv) {
     return 1;
   }
   tandem_enable(c);
+  uint32_t seen = 0; /* every fault bit raised in the run */
+  int32_t mode = 0;
+  tandem_sample s;   /* one sample and one command for the whole loop: no allocation per step */
+  tandem_command cmd;
   for (unsigned k = 0; k < steps; ++k) {
-    tandem_sample s;
-    tandem_command cmd;
     make_sample(k, &s);
     if (tandem_step(c, &s, &cmd) != 0) {
       fprintf(stderr, "error: %s\n", tandem_last_error());
@@ -56,7 +64,13 @@ int main(int argc, char** argv) {
       return 1;
     }
     printf("%u %.17g %.17g %u %d\n", k, cmd.torque, cmd.ref_angle, (unsigned)cmd.faults, (int)cmd.supervisor_mode);
+    seen |= cmd.faults;
+    mode = cmd.supervisor_mode;
   }
+  fprintf(stderr, "faults raised:");
+  for (unsigned b = 0; b < 32; ++b)
+    if (seen & (1u << b)) fprintf(stderr, " %s", tandem_fault_name(1u << b) ? tandem_fault_name(1u << b) : "(unknown bit)");
+  fprintf(stderr, "%s\nfinal supervisor mode: %s\n", seen ? "" : " none", tandem_mode_name(mode) ? tandem_mode_name(mode) : "?");
   tandem_destroy(c);
   return 0;
 }

@@ -100,4 +100,16 @@ void tandem_destroy(tandem_controller* c) { delete c; }
 
 const char* tandem_last_error(void) { return g_error.c_str(); }
 
+const char* tandem_fault_name(uint32_t bit) {
+  if (bit == 0 || (bit & (bit - 1)) != 0 || bit >= (1u << tandem::kFaultBitCount)) return nullptr;
+  return tandem::fault_name(bit);
+}
+
+const char* tandem_mode_name(int32_t mode) {
+  if (mode < static_cast<int32_t>(tandem::SupervisorMode::kDisabled) ||
+      mode > static_cast<int32_t>(tandem::SupervisorMode::kEstop))
+    return nullptr;
+  return tandem::to_string(static_cast<tandem::SupervisorMode>(mode));
+}
+
 }  // extern "C"

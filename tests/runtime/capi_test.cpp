@@ -96,5 +96,28 @@ TEST(CApi, InProcessCallsHandleErrorsWithoutCrashing) {
   tandem_destroy(nullptr);
 }
 
+TEST(CApi, FaultAndModeNamesAreTheCoreNamesAndNullOtherwise) {
+  for (int b = 0; b < kFaultBitCount; ++b) {
+    const char* n = tandem_fault_name(1u << b);
+    ASSERT_NE(n, nullptr) << "bit " << b;
+    EXPECT_STREQ(n, fault_name(1u << b)) << "bit " << b;
+    EXPECT_STRNE(n, "unknown") << "bit " << b;
+  }
+  EXPECT_STREQ(tandem_fault_name(1u << 3), "stale_input");
+  EXPECT_STREQ(tandem_fault_name(kFaultNotReady), "not_ready");
+  EXPECT_EQ(tandem_fault_name(0), nullptr);
+  EXPECT_EQ(tandem_fault_name(kFaultStaleInput | kFaultEstop), nullptr);  // a mask, not one bit
+  for (int b = kFaultBitCount; b < 32; ++b) EXPECT_EQ(tandem_fault_name(1u << b), nullptr) << "bit " << b;
+
+  const char* modes[] = {"disabled", "soft_start", "active", "fade_out", "faulted", "estop"};
+  for (int m = 0; m < 6; ++m) {
+    ASSERT_NE(tandem_mode_name(m), nullptr) << m;
+    EXPECT_STREQ(tandem_mode_name(m), modes[m]);
+    EXPECT_STREQ(tandem_mode_name(m), to_string(static_cast<SupervisorMode>(m)));
+  }
+  EXPECT_EQ(tandem_mode_name(-1), nullptr);
+  EXPECT_EQ(tandem_mode_name(6), nullptr);
+}
+
 }  // namespace
 }  // namespace tandem::runtime

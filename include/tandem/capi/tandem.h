@@ -86,6 +86,13 @@ TANDEM_API void tandem_destroy(tandem_controller* c);
 /* The message of the last failed call on this thread ("" if none). Valid until the next call. */
 TANDEM_API const char* tandem_last_error(void);
 
+/* Names (static strings, as in parameter files and logs) of one fault bit of tandem_command.faults,
+ * e.g. tandem_fault_name(1u << 3) == "stale_input", and of a tandem_command.supervisor_mode, e.g.
+ * tandem_mode_name(2) == "active". NULL for anything else (0, several bits, an unknown bit or mode),
+ * so `for (b = 0; b < 32; ++b) if (mask & (1u << b)) puts(tandem_fault_name(1u << b));` names a mask. */
+TANDEM_API const char* tandem_fault_name(uint32_t bit);
+TANDEM_API const char* tandem_mode_name(int32_t mode);
+
 #ifdef __cplusplus
 }
 #endif
