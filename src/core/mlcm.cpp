@@ -167,11 +167,7 @@ S patch_dropout(const MlcmParams<S>& p, MlcmState<S>& s, S hip, int gap) {
 
 template <typename S>
 S joint_command(const MlcmParams<S>& p, MlcmState<S>& s, const Sample<S>& in, S ref, S ref_vel, std::uint32_t& faults) {
-  const S w = s.stance_weight, u = S(1) - w;
-  JointControllerParams<S> g = p.stance;
-  g.kp = w * p.stance.kp + u * p.swing.kp;
-  g.kd = w * p.stance.kd + u * p.swing.kd;
-  g.torque_limit = w * p.stance.torque_limit + u * p.swing.torque_limit;
+  const JointControllerParams<S> g = mlcm_joint(p, s);
   const JointState<S> q = joint_from_motor(g, in.motor_angle, in.motor_velocity);
   return joint_torque(g, ref, ref_vel, q, faults);
 }
@@ -364,6 +360,16 @@ Command<S> mlcm_step(const MlcmParams<S>& p, MlcmState<S>& s, const Sample<S>& i
 }
 
 template <typename S>
+JointControllerParams<S> mlcm_joint(const MlcmParams<S>& p, const MlcmState<S>& s) {
+  const S w = s.stance_weight, u = S(1) - w;
+  JointControllerParams<S> g = p.stance;
+  g.kp = w * p.stance.kp + u * p.swing.kp;
+  g.kd = w * p.stance.kd + u * p.swing.kd;
+  g.torque_limit = w * p.stance.torque_limit + u * p.swing.torque_limit;
+  return g;
+}
+
+template <typename S>
 Command<S> MlcmController<S>::step(const Sample<S>& in) {
   return mlcm_step(params_, state_, in);
 }
@@ -375,6 +381,7 @@ Command<S> MlcmController<S>::step(const Sample<S>& in) {
   template Status mlcm_init<S>(const MlcmParams<S>&, MlcmState<S>&);                        \
   template void mlcm_reset<S>(const MlcmParams<S>&, MlcmState<S>&);                         \
   template Command<S> mlcm_step<S>(const MlcmParams<S>&, MlcmState<S>&, const Sample<S>&); \
+  template JointControllerParams<S> mlcm_joint<S>(const MlcmParams<S>&, const MlcmState<S>&); \
   template class MlcmController<S>;
 
 TANDEM_INSTANTIATE_MLCM(float)

@@ -21,6 +21,9 @@ class Controller {
   /// One control step for one sensor sample.
   [[nodiscard]] virtual Command<S> step(const Sample<S>& in) = 0;
   virtual const FaultCounters& counters() const = 0;
+  /// Stiffness and damping of the joint torque law of the last step (joint_controller.hpp); invalid
+  /// for a controller that has none. Real-time safe.
+  virtual JointGains<S> gains() const { return {}; }
 };
 
 /// CLME estimator + Kalman filter + joint position controller behind the common interface.
@@ -33,6 +36,7 @@ class ClmeController final : public Controller<S> {
   void reset() override { clme_reset(state_); }
   Command<S> step(const Sample<S>& in) override { return clme_step(params_, state_, in); }
   const FaultCounters& counters() const override { return state_.counters; }
+  JointGains<S> gains() const override { return gains_of(params_.joint); }
   const ClmeParams<S>& params() const { return params_; }
   const ClmeState<S>& state() const { return state_; }
 
@@ -52,6 +56,8 @@ class FsmController final : public Controller<S> {
   void reset() override { fsm_reset(state_); }
   Command<S> step(const Sample<S>& in) override { return fsm_step(params_, state_, in); }
   const FaultCounters& counters() const override { return state_.counters; }
+  /// The current phase's impedance (its damping-only twin drives the knee only while the angle is unusable).
+  JointGains<S> gains() const override { return gains_of(params_.phase_joint[state_.phase]); }
   const FsmParams<S>& params() const { return params_; }
   const FsmState<S>& state() const { return state_; }
 

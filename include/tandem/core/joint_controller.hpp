@@ -27,6 +27,22 @@ struct JointControllerParams {
   }
 };
 
+/// The stiffness and damping of the torque law a controller used in its last step: the kp and kd of its
+/// joint controller (torque = kp (ref - theta) + kd (dref - dtheta) before the torque limit), so that
+/// an actuator running its own impedance loop can be given the same law (Controller::gains(), the
+/// Python adapter tandem.osl). `valid` is false for a controller without such a law.
+template <typename S>
+struct JointGains {
+  S stiffness = S(0);  ///< N m/rad (kp)
+  S damping = S(0);    ///< N m s/rad (kd)
+  bool valid = false;
+};
+
+template <typename S>
+constexpr JointGains<S> gains_of(const JointControllerParams<S>& p) {
+  return JointGains<S>{p.kp, p.kd, true};
+}
+
 /// Joint angle and velocity from the motor-side encoder (Eq. 13, second line).
 template <typename S>
 struct JointState {

@@ -154,6 +154,10 @@ void mlcm_reset(const MlcmParams<S>& p, MlcmState<S>& s);
 template <typename S>
 [[nodiscard]] Command<S> mlcm_step(const MlcmParams<S>& p, MlcmState<S>& s, const Sample<S>& in);
 
+/// The Eq. 13 gains in use: stance and swing gains blended by the state's stance weight. Real-time safe.
+template <typename S>
+JointControllerParams<S> mlcm_joint(const MlcmParams<S>& p, const MlcmState<S>& s);
+
 /// MLCM behind the common controller interface.
 template <typename S>
 class MlcmController final : public Controller<S> {
@@ -166,6 +170,7 @@ class MlcmController final : public Controller<S> {
   void reset() override { mlcm_reset(params_, state_); }
   Command<S> step(const Sample<S>& in) override;
   const FaultCounters& counters() const override { return state_.counters; }
+  JointGains<S> gains() const override { return gains_of(mlcm_joint(params_, state_)); }
   const MlcmParams<S>& params() const { return params_; }
   const MlcmState<S>& state() const { return state_; }
   /// ok() unless the delay line could not be set up (then every step commands zero torque).

@@ -60,6 +60,8 @@ class SupervisedController final : public Controller<S> {
   void reset() override;
   [[nodiscard]] Command<S> step(const Sample<S>& in) override;
   const FaultCounters& counters() const override { return counters_; }
+  /// The gains of the active controller (before the supervisor's limits and scaling).
+  JointGains<S> gains() const override { return n_ > 0 ? chain_[active_]->gains() : JointGains<S>{}; }
 
   /// Lifecycle: soft start / fade-out / clear a latch (see supervisor.hpp).
   void enable() { supervisor_enable(sup_); }
