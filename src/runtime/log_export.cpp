@@ -1,0 +1,266 @@
+#include "tandem/runtime/log_export.hpp"
+
+#include <cinttypes>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+
+#include "tandem/core/supervisor.hpp"
+#include "tandem/io/errors.hpp"
+
+namespace tandem::runtime {
+
+namespace {
+
+#define TANDEM_LOG_FIELD(name, unit, type, count) LogField{#name, unit, offsetof(LogRecord, name), type, count}
+
+constexpr std::array<LogField, kLogFieldCount> kFields = {
+    TANDEM_LOG_FIELD(kind, "", 'I', 1),
+    TANDEM_LOG_FIELD(seq, "", 'I', 1),
+    TANDEM_LOG_FIELD(tick, "", 'Q', 1),
+    TANDEM_LOG_FIELD(t, "s", 'd', 1),
+    TANDEM_LOG_FIELD(human_angle, "rad", 'd', kMaxHumanJoints),
+    TANDEM_LOG_FIELD(human_velocity, "radps", 'd', kMaxHumanJoints),
+    TANDEM_LOG_FIELD(human_accel, "radps2", 'd', kMaxHumanJoints),
+    TANDEM_LOG_FIELD(thigh_angle, "rad", 'd', 1),
+    TANDEM_LOG_FIELD(load_fz, "n", 'd', 1),
+    TANDEM_LOG_FIELD(motor_angle, "rad", 'd', 1),
+    TANDEM_LOG_FIELD(motor_velocity, "radps", 'd', 1),
+    TANDEM_LOG_FIELD(estop, "", 'I', 1),
+    TANDEM_LOG_FIELD(faults, "", 'I', 1),
+    TANDEM_LOG_FIELD(torque, "nm", 'd', 1),
+    TANDEM_LOG_FIELD(ref_angle, "rad", 'd', 1),
+    TANDEM_LOG_FIELD(ref_velocity, "radps", 'd', 1),
+    TANDEM_LOG_FIELD(raw_angle, "rad", 'd', 1),
+    TANDEM_LOG_FIELD(raw_velocity, "radps", 'd', 1),
+    TANDEM_LOG_FIELD(speed, "ms", 'd', 1),
+    TANDEM_LOG_FIELD(period, "s", 'd', 1),
+    TANDEM_LOG_FIELD(lag, "s", 'd', 1),
+    TANDEM_LOG_FIELD(phase, "", 'i', 1),
+    TANDEM_LOG_FIELD(heel_strike, "", 'I', 1),
+    TANDEM_LOG_FIELD(latency_ns, "ns", 'q', 1),
+    TANDEM_LOG_FIELD(finish_ns, "ns", 'q', 1),
+    TANDEM_LOG_FIELD(supervisor_mode, "", 'I', 1),
+    TANDEM_LOG_FIELD(active, "", 'I', 1),
+    TANDEM_LOG_FIELD(reserved, "", 'I', 1),
+    TANDEM_LOG_FIELD(checksum, "", 'I', 1),
+};
+#undef TANDEM_LOG_FIELD
+
+constexpr std::size_t type_size(char t) { return t == 'd' || t == 'Q' || t == 'q' ? 8 : 4; }
+
+// The table covers the record exactly: fields in order, back to back, ending at its size.
+constexpr bool covers_record() {
+  std::size_t at = 0;
+  for (const LogField& f : kFields) {
+    if (f.offset != at) return false;
+    at += type_size(f.type) * static_cast<std::size_t>(f.count);
+  }
+  return at == sizeof(LogRecord);
+}
+static_assert(covers_record(), "log_fields() must list every LogRecord field in order");
+
+bool exported(const LogField& f) {
+  return std::strcmp(f.name, "kind") != 0 && std::strcmp(f.name, "reserved") != 0 && std::strcmp(f.name, "checksum") != 0;
+}
+
+std::string column_name(const LogField& f, int j) {
+  std::string n = f.name;
+  if (f.count > 1) {
+    n += '_';
+    n += std::to_string(j);
+  }
+  if (f.unit[0]) {
+    n += '_';
+    n += f.unit;
+  }
+  return n;
+}
+
+void put_value(std::string& out, const LogRecord& r, const LogField& f, int j) {
+  unsigned char b[sizeof(LogRecord)];
+  std::memcpy(b, &r, sizeof(LogRecord));
+  const unsigned char* p = b + f.offset + type_size(f.type) * static_cast<std::size_t>(j);
+  char buf[40];
+  switch (f.type) {
+    case 'd': {
+      double v;
+      std::memcpy(&v, p, 8);
+      std::snprintf(buf, sizeof buf, "%.17g", v);
+      break;
+    }
+    case 'I': {
+      std::uint32_t v;
+      std::memcpy(&v, p, 4);
+      std::snprintf(buf, sizeof buf, "%" PRIu32, v);
+      break;
+    }
+    case 'i': {
+      std::int32_t v;
+      std::memcpy(&v, p, 4);
+      std::snprintf(buf, sizeof buf, "%" PRId32, v);
+      break;
+    }
+    case 'Q': {
+      std::uint64_t v;
+      std::memcpy(&v, p, 8);
+      std::snprintf(buf, sizeof buf, "%" PRIu64, v);
+      break;
+    }
+    default: {
+      std::int64_t v;
+      std::memcpy(&v, p, 8);
+      std::snprintf(buf, sizeof buf, "%" PRId64, v);
+      break;
+    }
+  }
+  out += buf;
+}
+
+/// Streams text to "<path>.tmp~" and renames it over `path` on close; removes it on any failure.
+class AtomicFile {
+ public:
+  explicit AtomicFile(const std::string& path) : path_(path), tmp_(path + ".tmp~") {
+    f_ = std::fopen(tmp_.c_str(), "wb");
+    if (!f_) throw io::DataError(path + ": cannot write file");
+  }
+  ~AtomicFile() {
+    if (f_) {
+      std::fclose(f_);
+      std::remove(tmp_.c_str());
+    }
+  }
+  AtomicFile(const AtomicFile&) = delete;
+  AtomicFile& operator=(const AtomicFile&) = delete;
+  void write(const std::string& s) {
+    if (std::fwrite(s.data(), 1, s.size(), f_) != s.size()) fail("write failed");
+  }
+  void commit() {
+    const bool ok = std::fclose(f_) == 0;
+    f_ = nullptr;
+    if (!ok) {
+      std::remove(tmp_.c_str());
+      throw io::DataError(path_ + ": write failed");
+    }
+    std::error_code ec;
+    std::filesystem::rename(tmp_, path_, ec);
+    if (ec) {
+      std::remove(tmp_.c_str());
+      throw io::DataError(path_ + ": cannot replace file: " + ec.message());
+    }
+  }
+
+ private:
+  [[noreturn]] void fail(const std::string& what) {
+    std::fclose(f_);
+    f_ = nullptr;
+    std::remove(tmp_.c_str());
+    throw io::DataError(path_ + ": " + what);
+  }
+  std::string path_, tmp_;
+  std::FILE* f_ = nullptr;
+};
+
+std::size_t write_ticks(const Log& log, const std::string& path, char sep, const std::string& header,
+                        const std::string& time_name) {
+  AtomicFile f(path);
+  std::string line = header;
+  bool first = true;
+  for (const LogField& fd : kFields) {
+    if (!exported(fd)) continue;
+    for (int j = 0; j < fd.count; ++j) {
+      if (!first) line += sep;
+      line += first && !time_name.empty() ? time_name : column_name(fd, j);
+      first = false;
+    }
+  }
+  line += '\n';
+  f.write(line);
+  std::size_t rows = 0;
+  for (const LogRecord& r : log.records) {
+    if (r.kind != static_cast<std::uint32_t>(RecordKind::kTick)) continue;
+    line.clear();
+    first = true;
+    for (const LogField& fd : kFields) {
+      if (!exported(fd)) continue;
+      for (int j = 0; j < fd.count; ++j) {
+        if (!first) line += sep;
+        put_value(line, r, fd, j);
+        first = false;
+      }
+    }
+    line += '\n';
+    f.write(line);
+    ++rows;
+  }
+  f.commit();
+  return rows;
+}
+
+}  // namespace
+
+const std::array<LogField, kLogFieldCount>& log_fields() { return kFields; }
+
+std::vector<std::string> log_tick_columns() {
+  std::vector<std::string> out;
+  for (const LogField& f : kFields)
+    if (exported(f))
+      for (int j = 0; j < f.count; ++j) out.push_back(column_name(f, j));
+  return out;
+}
+
+std::size_t count_records(const Log& log, RecordKind kind) {
+  std::size_t n = 0;
+  for (const LogRecord& r : log.records) n += r.kind == static_cast<std::uint32_t>(kind);
+  return n;
+}
+
+std::size_t write_log_csv(const Log& log, const std::string& path) { return write_ticks(log, path, ',', "", ""); }
+
+std::size_t write_log_sto(const Log& log, const std::string& path) {
+  // The columns are seq, tick, ... after "time" (the t_s field); OpenSim counts the time column.
+  const std::size_t columns = log_tick_columns().size();
+  const std::string name = log.header.controller[0] ? log.header.controller : "tandem_log";
+  const std::string header = name + "\nversion=1\nnRows=" + std::to_string(count_records(log, RecordKind::kTick)) +
+                             "\nnColumns=" + std::to_string(columns) + "\ninDegrees=no\nendheader\n";
+  // log_tick_columns()[0] is t_s: the Storage format names the time column "time"
+  return write_ticks(log, path, '\t', header, "time");
+}
+
+std::size_t write_log_events_csv(const Log& log, const std::string& path) {
+  AtomicFile f(path);
+  f.write("t_s,seq,tick,kind,cause,cause_names,value\n");
+  std::size_t rows = 0;
+  char buf[64];
+  for (const LogRecord& r : log.records) {
+    if (r.kind != static_cast<std::uint32_t>(RecordKind::kFault)) continue;
+    std::string line;
+    std::snprintf(buf, sizeof buf, "%.17g,", r.t);
+    line += buf;
+    line += std::to_string(r.seq);
+    line += ',';
+    line += std::to_string(r.tick);
+    line += ',';
+    line += r.phase >= 0 && r.phase <= static_cast<std::int32_t>(FaultLogKind::kThermal)
+                ? to_string(static_cast<FaultLogKind>(r.phase))
+                : "unknown";
+    line += ',';
+    line += std::to_string(r.faults);
+    line += ',';
+    bool first = true;
+    for (int b = 0; b < 32; ++b)
+      if (r.faults & (1u << b)) {
+        if (!first) line += '|';
+        line += fault_name(1u << b);
+        first = false;
+      }
+    std::snprintf(buf, sizeof buf, ",%.17g\n", r.torque);
+    line += buf;
+    f.write(line);
+    ++rows;
+  }
+  f.commit();
+  return rows;
+}
+
+}  // namespace tandem::runtime
