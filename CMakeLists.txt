@@ -155,9 +155,21 @@ if(NOT TANDEM_CORE_ONLY)
     target_compile_options(tandem_capi_example PRIVATE -Wall -Wextra -Wpedantic $<$<BOOL:${TANDEM_WERROR}>:-Werror>)
     set_target_properties(tandem_capi_example PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON
                                                          RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+    # installed: the examples (C and ctypes) and a pkg-config file, so a C or ctypes user needs nothing
+    # from the source tree: cc example.c $(pkg-config --cflags --libs tandem_capi)
+    install(FILES examples/capi/example.c examples/capi/osl_controller.py
+            DESTINATION ${CMAKE_INSTALL_DATADIR}/tandem/examples/capi)
+    file(RELATIVE_PATH TANDEM_PC_PREFIX_REL /P/${CMAKE_INSTALL_LIBDIR}/pkgconfig /P)  # relocatable: ${pcfiledir}/../..
+    configure_file(cmake/tandem_capi.pc.in ${PROJECT_BINARY_DIR}/tandem_capi.pc @ONLY)
+    install(FILES ${PROJECT_BINARY_DIR}/tandem_capi.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
   endif()
 
   install(DIRECTORY params/ DESTINATION ${CMAKE_INSTALL_DATADIR}/tandem/params)
+
+  # ---- the Python package `tandem` (pybind11; python/CMakeLists.txt, docs/python.md) ------------
+  if(TARGET tandem_runtime AND TARGET tandem_eval)
+    add_subdirectory(python)
+  endif()
 endif()
 
 # ---- package export: find_package(tandem) -------------------------------------------------

@@ -31,9 +31,36 @@ if(TARGET tandem_capi)
   target_link_libraries(tandem_tests PRIVATE tandem_capi)
   add_dependencies(tandem_tests tandem_capi_example)
   target_compile_definitions(tandem_tests PRIVATE TANDEM_CAPI_EXAMPLE="$<TARGET_FILE:tandem_capi_example>")
+  # the structs' layout as the C compiler sees it, for the ctypes check of python/tests/test_capi.py
+  add_executable(tandem_capi_layout runtime/capi_layout.c)
+  target_include_directories(tandem_capi_layout PRIVATE ${PROJECT_SOURCE_DIR}/include)
+  set_target_properties(tandem_capi_layout PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON)
 endif()
 gtest_discover_tests(tandem_tests WORKING_DIRECTORY ${PROJECT_BINARY_DIR} DISCOVERY_TIMEOUT 60
                      PROPERTIES TIMEOUT 600)
+
+if(TARGET tandem_python)
+  # The Python package (python/tests, pytest) with the interpreter the module was built for: one ctest
+  # per test file. TANDEM_CLI / TANDEM_CAPI_LIB / TANDEM_BINARY_DIR let the tests compare with the C++
+  # program, the C ABI and an install of this build.
+  file(GLOB TANDEM_PYTHON_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/python/tests/test_*.py)
+  get_filename_component(_osl "${PROJECT_SOURCE_DIR}/../shared/opensourceleg" ABSOLUTE)
+  foreach(t ${TANDEM_PYTHON_TESTS})
+    get_filename_component(_name ${t} NAME_WE)
+    add_test(NAME python.${_name}
+             COMMAND ${TANDEM_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider ${t}
+             WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
+    set(_env "PYTHONPATH=${PROJECT_BINARY_DIR}/python" "TANDEM_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
+             "TANDEM_BINARY_DIR=${PROJECT_BINARY_DIR}" "TANDEM_OSL_DIR=${_osl}" "PYTHONDONTWRITEBYTECODE=1")
+    if(TARGET tandem_cli)
+      list(APPEND _env "TANDEM_CLI=$<TARGET_FILE:tandem_cli>")
+    endif()
+    if(TARGET tandem_capi)
+      list(APPEND _env "TANDEM_CAPI_LIB=$<TARGET_FILE:tandem_capi>" "TANDEM_CAPI_LAYOUT=$<TARGET_FILE:tandem_capi_layout>")
+    endif()
+    set_tests_properties(python.${_name} PROPERTIES ENVIRONMENT "${_env}" TIMEOUT 600)
+  endforeach()
+endif()
 
 if(NOT TANDEM_SANITIZE)
   # find_package(tandem) from another project against an install of this build.

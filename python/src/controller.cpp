@@ -1,0 +1,489 @@
+// Controllers from Python: any parameter file (io::load_controller's dispatch on "method", through
+// the replay loader for a bare controller and the runtime's controller stack for a supervised one),
+// stepped one sample at a time (step) or over numpy arrays (step_many) through the same step() the
+// device runs.
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include "bindings.hpp"
+#include "tandem/core/controller.hpp"
+#include "tandem/core/supervised_controller.hpp"
+#include "tandem/eval/replay.hpp"
+#include "tandem/runtime/runner.hpp"
+
+namespace tandem::python {
+namespace {
+
+/// A controller as Python sees it: bare (what `tandem replay` runs) or behind its supervisor (what
+/// `tandem run` and the C ABI run).
+class PyController {
+ public:
+  static std::unique_ptr<PyController> load(const std::string& path, bool supervised, const std::string& supervisor,
+                                            double rate_hz) {
+    auto c = std::make_unique<PyController>();
+    if (supervised) {
+      c->stack_ = runtime::make_controller_stack(path, rate_hz, supervisor);
+      c->ctl_ = &c->stack_->supervised;
+      c->info_ = c->stack_->info;
+      c->ratio_ = c->stack_->transmission_ratio;
+      c->rate_hz_ = rate_hz;
+      c->supervisor_path_ = supervisor.empty() ? "" : supervisor;
+    } else {
+      eval::ReplayController<double> rc = eval::load_replay_controller<double>(path);
+      c->bare_ = std::move(rc.controller);
+      c->ctl_ = c->bare_.get();
+      c->info_ = rc.info;
+      c->ratio_ = rc.transmission_ratio;
+    }
+    c->ctl_->reset();
+    return c;
+  }
+
+  bool supervised() const { return stack_ != nullptr; }
+  Controller<double>& ctl() { return *ctl_; }
+  const Controller<double>& ctl() const { return *ctl_; }
+  SupervisedController<double>& sup() {
+    if (!stack_) throw std::logic_error("this controller has no supervisor (load_controller(..., supervisor=...))");
+    return stack_->supervised;
+  }
+  const SupervisedController<double>& sup() const { return const_cast<PyController*>(this)->sup(); }
+  const io::ParamInfo& info() const { return info_; }
+  double ratio() const { return ratio_; }
+  double rate_hz() const { return rate_hz_; }
+  const runtime::ControllerStack* stack() const { return stack_.get(); }
+  std::uint32_t next_seq = 0;
+
+  void reset() {
+    ctl_->reset();
+    next_seq = 0;
+  }
+
+ private:
+  std::unique_ptr<Controller<double>> bare_;
+  std::unique_ptr<runtime::ControllerStack> stack_;
+  Controller<double>* ctl_ = nullptr;
+  io::ParamInfo info_;
+  double ratio_ = 1;
+  double rate_hz_ = 0;
+  std::string supervisor_path_;
+};
+
+/// One step's output (Command<double>) with the supervisor's mode after the step.
+struct PyCommand {
+  Command<double> c;
+  int mode = -1;    ///< SupervisorMode, -1 without a supervisor
+  int active = 0;   ///< index of the active controller of the fallback chain
+};
+
+/// Up to kMaxHumanJoints numbers from None, a number, a sequence or a 1-D array.
+int fill_joints(py::handle h, double* dst, const char* name) {
+  if (h.is_none()) return 0;
+  if (PyFloat_Check(h.ptr()) || PyLong_Check(h.ptr())) {
+    dst[0] = PyFloat_AsDouble(h.ptr());
+    return 1;
+  }
+  PyObject* seq = PySequence_Fast(h.ptr(), name);
+  if (!seq) throw py::error_already_set();
+  const Py_ssize_t n = PySequence_Fast_GET_SIZE(seq);
+  if (n > kMaxHumanJoints) {
+    Py_DECREF(seq);
+    throw std::invalid_argument(std::string(name) + ": at most " + std::to_string(kMaxHumanJoints) + " joints, got " +
+                                std::to_string(n));
+  }
+  PyObject** items = PySequence_Fast_ITEMS(seq);
+  for (Py_ssize_t j = 0; j < n; ++j) {
+    const double v = PyFloat_AsDouble(items[j]);
+    if (v == -1.0 && PyErr_Occurred()) {
+      Py_DECREF(seq);
+      throw py::error_already_set();
+    }
+    dst[j] = v;
+  }
+  Py_DECREF(seq);
+  return static_cast<int>(n);
+}
+
+double number(py::handle h, const char* name) {
+  const double v = PyFloat_AsDouble(h.ptr());
+  if (v == -1.0 && PyErr_Occurred()) {
+    PyErr_Clear();
+    throw std::invalid_argument(std::string(name) + ": expected a number");
+  }
+  return v;
+}
+
+PyCommand step_one(PyController& c, double t, py::handle seq, py::handle human_angle, py::handle human_velocity,
+                   py::handle human_accel, double thigh_angle, double load_fz, py::handle motor_angle,
+                   py::handle motor_velocity, py::handle knee_angle, py::handle knee_velocity, bool estop) {
+  Sample<double> s;
+  s.t = t;
+  if (seq.is_none()) {
+    s.seq = c.next_seq;
+  } else {
+    const long long q = PyLong_AsLongLong(seq.ptr());
+    if (q == -1 && PyErr_Occurred()) throw py::error_already_set();
+    if (q < 0 || q > 0xFFFFFFFFLL) throw std::invalid_argument("seq: expected 0 .. 2**32-1");
+    s.seq = static_cast<std::uint32_t>(q);
+  }
+  fill_joints(human_angle, s.human_angle, "human_angle");
+  fill_joints(human_velocity, s.human_velocity, "human_velocity");
+  fill_joints(human_accel, s.human_accel, "human_accel");
+  s.thigh_angle = thigh_angle;
+  s.load_fz = load_fz;
+  if (!motor_angle.is_none() && !knee_angle.is_none())
+    throw std::invalid_argument("give motor_angle (motor side) or knee_angle (joint side), not both");
+  if (!motor_velocity.is_none() && !knee_velocity.is_none())
+    throw std::invalid_argument("give motor_velocity (motor side) or knee_velocity (joint side), not both");
+  if (!motor_angle.is_none()) s.motor_angle = number(motor_angle, "motor_angle");
+  if (!knee_angle.is_none()) s.motor_angle = number(knee_angle, "knee_angle") * c.ratio();
+  if (!motor_velocity.is_none()) s.motor_velocity = number(motor_velocity, "motor_velocity");
+  if (!knee_velocity.is_none()) s.motor_velocity = number(knee_velocity, "knee_velocity") * c.ratio();
+  s.estop = estop;
+  PyCommand out;
+  out.c = c.ctl().step(s);
+  c.next_seq = s.seq + 1;
+  if (c.supervised()) {
+    out.mode = static_cast<int>(c.sup().supervisor().mode);
+    out.active = c.sup().active();
+  }
+  return out;
+}
+
+using DArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+/// A per-sample channel: None, a scalar (broadcast) or an array of n values.
+struct Column {
+  const double* p = nullptr;
+  double scalar = 0;
+  bool given = false, broadcast = false;
+  DArray keep;
+  double operator[](py::ssize_t i) const { return broadcast ? scalar : p[i]; }
+};
+
+Column column(py::handle h, py::ssize_t n, const char* name) {
+  Column c;
+  if (h.is_none()) return c;
+  c.given = true;
+  c.keep = DArray::ensure(h);
+  if (!c.keep) throw std::invalid_argument(std::string(name) + ": expected numbers");
+  if (c.keep.ndim() == 0) {
+    c.broadcast = true;
+    c.scalar = *c.keep.data();
+    return c;
+  }
+  if (c.keep.ndim() != 1 || c.keep.shape(0) != n)
+    throw std::invalid_argument(std::string(name) + ": expected " + std::to_string(n) + " values (one per t), got " +
+                                std::to_string(c.keep.size()) + " in " + std::to_string(c.keep.ndim()) + " dimension(s)");
+  c.p = c.keep.data();
+  return c;
+}
+
+/// Human joints: None, (n,) for joint 0, or (n, k) with k <= kMaxHumanJoints.
+struct Joints {
+  const double* p = nullptr;
+  py::ssize_t k = 0;
+  DArray keep;
+};
+
+Joints joints(py::handle h, py::ssize_t n, const char* name) {
+  Joints j;
+  if (h.is_none()) return j;
+  j.keep = DArray::ensure(h);
+  if (!j.keep) throw std::invalid_argument(std::string(name) + ": expected numbers");
+  if (j.keep.ndim() == 1 && j.keep.shape(0) == n) {
+    j.k = 1;
+  } else if (j.keep.ndim() == 2 && j.keep.shape(0) == n && j.keep.shape(1) <= kMaxHumanJoints) {
+    j.k = j.keep.shape(1);
+  } else {
+    throw std::invalid_argument(std::string(name) + ": expected shape (" + std::to_string(n) + ",) or (" +
+                                std::to_string(n) + ", k) with k <= " + std::to_string(kMaxHumanJoints));
+  }
+  j.p = j.keep.data();
+  return j;
+}
+
+py::dict step_many(PyController& c, const DArray& t_in, py::handle seq_in, py::handle human_angle,
+                   py::handle human_velocity, py::handle human_accel, py::handle thigh_angle, py::handle load_fz,
+                   py::handle motor_angle, py::handle motor_velocity, py::handle knee_angle, py::handle knee_velocity,
+                   py::handle estop_in) {
+  if (t_in.ndim() != 1) throw std::invalid_argument("t: expected a 1-D array of timestamps (s)");
+  const py::ssize_t n = t_in.shape(0);
+  const double* t = t_in.data();
+  const Joints ha = joints(human_angle, n, "human_angle"), hv = joints(human_velocity, n, "human_velocity"),
+               hc = joints(human_accel, n, "human_accel");
+  const Column th = column(thigh_angle, n, "thigh_angle"), lf = column(load_fz, n, "load_fz");
+  if (!motor_angle.is_none() && !knee_angle.is_none())
+    throw std::invalid_argument("give motor_angle (motor side) or knee_angle (joint side), not both");
+  if (!motor_velocity.is_none() && !knee_velocity.is_none())
+    throw std::invalid_argument("give motor_velocity (motor side) or knee_velocity (joint side), not both");
+  const bool knee_a = !knee_angle.is_none(), knee_v = !knee_velocity.is_none();
+  const Column ma = column(knee_a ? knee_angle : motor_angle, n, knee_a ? "knee_angle" : "motor_angle");
+  const Column mv = column(knee_v ? knee_velocity : motor_velocity, n, knee_v ? "knee_velocity" : "motor_velocity");
+  py::array_t<std::uint32_t, py::array::c_style | py::array::forcecast> seq_arr;
+  if (!seq_in.is_none()) {
+    seq_arr = py::array_t<std::uint32_t, py::array::c_style | py::array::forcecast>::ensure(seq_in);
+    if (!seq_arr || seq_arr.ndim() != 1 || seq_arr.shape(0) != n)
+      throw std::invalid_argument("seq: expected " + std::to_string(n) + " sequence numbers");
+  }
+  py::array_t<bool, py::array::c_style | py::array::forcecast> estop_arr;
+  bool estop_scalar = false, estop_broadcast = true;
+  if (!estop_in.is_none()) {
+    estop_arr = py::array_t<bool, py::array::c_style | py::array::forcecast>::ensure(estop_in);
+    if (!estop_arr) throw std::invalid_argument("estop: expected booleans");
+    if (estop_arr.ndim() == 0) {
+      estop_scalar = *estop_arr.data();
+    } else if (estop_arr.ndim() == 1 && estop_arr.shape(0) == n) {
+      estop_broadcast = false;
+    } else {
+      throw std::invalid_argument("estop: expected " + std::to_string(n) + " values");
+    }
+  }
+
+  py::array_t<double> torque(n), ref_angle(n), ref_velocity(n), raw_angle(n), raw_velocity(n), speed(n), period(n),
+      lag(n), gait_phase(n);
+  py::array_t<std::uint32_t> faults(n);
+  py::array_t<std::int32_t> phase(n);
+  py::array_t<bool> heel(n);
+  const bool sup = c.supervised();
+  py::array_t<std::uint8_t> mode(sup ? n : 0), active(sup ? n : 0);
+  double *o_tq = torque.mutable_data(), *o_ra = ref_angle.mutable_data(), *o_rv = ref_velocity.mutable_data(),
+         *o_wa = raw_angle.mutable_data(), *o_wv = raw_velocity.mutable_data(), *o_sp = speed.mutable_data(),
+         *o_pe = period.mutable_data(), *o_lg = lag.mutable_data(), *o_gp = gait_phase.mutable_data();
+  std::uint32_t* o_f = faults.mutable_data();
+  std::int32_t* o_ph = phase.mutable_data();
+  bool* o_hs = heel.mutable_data();
+  std::uint8_t *o_md = sup ? mode.mutable_data() : nullptr, *o_ac = sup ? active.mutable_data() : nullptr;
+  const std::uint32_t* seq = seq_arr ? seq_arr.data() : nullptr;
+  const bool* es = estop_broadcast ? nullptr : estop_arr.data();
+  const double ratio = c.ratio();
+  Controller<double>& ctl = c.ctl();
+  SupervisedController<double>* sc = sup ? &c.sup() : nullptr;
+
+  // One sample for the whole loop: the channels not given stay 0, the others are overwritten.
+  Sample<double> s;
+  s.estop = estop_scalar;
+  std::uint32_t q = c.next_seq;
+  for (py::ssize_t i = 0; i < n; ++i) {
+    s.t = t[i];
+    s.seq = seq ? seq[i] : q;
+    for (py::ssize_t j = 0; j < ha.k; ++j) s.human_angle[j] = ha.p[i * ha.k + j];
+    for (py::ssize_t j = 0; j < hv.k; ++j) s.human_velocity[j] = hv.p[i * hv.k + j];
+    for (py::ssize_t j = 0; j < hc.k; ++j) s.human_accel[j] = hc.p[i * hc.k + j];
+    if (th.given) s.thigh_angle = th[i];
+    if (lf.given) s.load_fz = lf[i];
+    if (ma.given) s.motor_angle = knee_a ? ma[i] * ratio : ma[i];
+    if (mv.given) s.motor_velocity = knee_v ? mv[i] * ratio : mv[i];
+    if (es) s.estop = es[i];
+    const Command<double> k = ctl.step(s);
+    q = s.seq + 1;
+    o_tq[i] = k.torque;
+    o_ra[i] = k.ref_angle;
+    o_rv[i] = k.ref_velocity;
+    o_wa[i] = k.raw_angle;
+    o_wv[i] = k.raw_velocity;
+    o_sp[i] = k.speed;
+    o_pe[i] = k.period;
+    o_lg[i] = k.lag;
+    o_gp[i] = k.gait_phase;
+    o_f[i] = k.faults;
+    o_ph[i] = k.phase;
+    o_hs[i] = k.heel_strike;
+    if (sc) {
+      o_md[i] = static_cast<std::uint8_t>(sc->supervisor().mode);
+      o_ac[i] = static_cast<std::uint8_t>(sc->active());
+    }
+  }
+  c.next_seq = q;
+  py::dict out;
+  out["torque"] = torque;
+  out["ref_angle"] = ref_angle;
+  out["ref_velocity"] = ref_velocity;
+  out["raw_angle"] = raw_angle;
+  out["raw_velocity"] = raw_velocity;
+  out["speed"] = speed;
+  out["period"] = period;
+  out["lag"] = lag;
+  out["gait_phase"] = gait_phase;
+  out["faults"] = faults;
+  out["phase"] = phase;
+  out["heel_strike"] = heel;
+  if (sup) {
+    out["supervisor_mode"] = mode;
+    out["active"] = active;
+  }
+  return out;
+}
+
+py::dict counters_dict(const FaultCounters& fc) {
+  py::dict faults;
+  for (int b = 0; b < kFaultBitCount; ++b)
+    if (fc.count[b]) faults[fault_name(1u << b)] = fc.count[b];
+  py::dict d;
+  d["steps"] = fc.steps;
+  d["faulty_steps"] = fc.faulty_steps;
+  d["faults"] = faults;
+  return d;
+}
+
+const char* safe_state_name(SafeState s) {
+  return s == SafeState::kDamping ? "damping" : s == SafeState::kZeroTorque ? "zero_torque" : "hold";
+}
+
+py::dict supervisor_params_dict(const SupervisorParams<double>& p) {
+  py::dict d;
+  d["gear_ratio"] = p.gear_ratio;
+  d["torque_constant"] = p.torque_constant;
+  d["current_continuous"] = p.current_continuous;
+  d["current_peak"] = p.current_peak;
+  d["angle_min"] = p.angle_min;
+  d["angle_max"] = p.angle_max;
+  d["soft_zone"] = p.soft_zone;
+  d["soft_stiffness"] = p.soft_stiffness;
+  d["velocity_limit"] = p.velocity_limit;
+  d["torque_limit"] = p.torque_limit;
+  d["torque_rate_limit"] = p.torque_rate_limit;
+  d["nominal_dt"] = p.nominal_dt;
+  d["max_dt"] = p.max_dt;
+  d["fault_latch_time"] = p.fault_latch_time;
+  d["safe_state"] = safe_state_name(p.safe_state);
+  d["estop_action"] = p.estop_action == EstopAction::kZeroTorque ? "zero_torque" : "safe_state";
+  d["safe_damping"] = p.safe_damping;
+  d["hold_stiffness"] = p.hold_stiffness;
+  d["hold_damping"] = p.hold_damping;
+  d["safe_torque_limit"] = p.safe_torque_limit;
+  d["soft_start_time"] = p.soft_start_time;
+  d["fade_out_time"] = p.fade_out_time;
+  return d;
+}
+
+}  // namespace
+
+void bind_controller(py::module_& m) {
+  py::class_<PyCommand>(m, "Command", "What one step produced (tandem::Command, SI units).")
+      .def_property_readonly("torque", [](const PyCommand& c) { return c.c.torque; },
+                             "N m at the knee joint, after every limit (the supervisor's too, when there is one)")
+      .def_property_readonly("ref_angle", [](const PyCommand& c) { return c.c.ref_angle; }, "rad, knee reference")
+      .def_property_readonly("ref_velocity", [](const PyCommand& c) { return c.c.ref_velocity; }, "rad/s")
+      .def_property_readonly("raw_angle", [](const PyCommand& c) { return c.c.raw_angle; },
+                             "rad, unfiltered mapping output (CLME Eq. 1, MLCM map)")
+      .def_property_readonly("raw_velocity", [](const PyCommand& c) { return c.c.raw_velocity; }, "rad/s")
+      .def_property_readonly("speed", [](const PyCommand& c) { return c.c.speed; }, "m/s, walking speed estimate (MLCM)")
+      .def_property_readonly("period", [](const PyCommand& c) { return c.c.period; }, "s, gait period estimate (MLCM)")
+      .def_property_readonly("lag", [](const PyCommand& c) { return c.c.lag; }, "s, motion lag in use (MLCM)")
+      .def_property_readonly("faults", [](const PyCommand& c) { return c.c.faults; },
+                             "fault bits of this step (tandem.Fault)")
+      .def_property_readonly("phase", [](const PyCommand& c) { return c.c.phase; }, "FSM phase, -1 when not applicable")
+      .def_property_readonly("gait_phase", [](const PyCommand& c) { return c.c.gait_phase; },
+                             "continuous gait phase 0..1, -1 when not applicable")
+      .def_property_readonly("heel_strike", [](const PyCommand& c) { return c.c.heel_strike; },
+                             "a heel strike was detected in this step")
+      .def_property_readonly("supervisor_mode", [](const PyCommand& c) { return c.mode; },
+                             "the supervisor's mode after this step (tandem.SupervisorMode), -1 without a supervisor")
+      .def_property_readonly("active", [](const PyCommand& c) { return c.active; },
+                             "index of the active controller of the fallback chain (0: the primary)")
+      .def("__repr__", [](const PyCommand& c) {
+        return "Command(torque=" + std::to_string(c.c.torque) + ", ref_angle=" + std::to_string(c.c.ref_angle) +
+               ", faults=0x" + py::str(py::int_(c.c.faults).attr("__format__")("x")).cast<std::string>() +
+               ", supervisor_mode=" + std::to_string(c.mode) + ")";
+      });
+
+  py::class_<PyController>(m, "Controller",
+                           "A knee controller loaded from its parameter file (tandem.load_controller), bare or behind "
+                           "its safety supervisor. Inputs in tandem's conventions: SI, motor-side encoder angle "
+                           "(motor_angle = knee angle x transmission_ratio), load compression positive.")
+      .def_static("_load", &PyController::load, py::arg("path"), py::arg("supervised"), py::arg("supervisor"),
+                  py::arg("rate_hz"))
+      .def_property_readonly("name", [](const PyController& c) { return std::string(c.ctl().name()); },
+                             "\"clme\", \"mlcm\", \"fsm\", ... or \"supervised\"")
+      .def_property_readonly("method", [](const PyController& c) { return c.info().method; },
+                             "the parameter file's method")
+      .def_property_readonly("params_name", [](const PyController& c) { return c.info().name; })
+      .def_property_readonly("params_path", [](const PyController& c) { return c.info().path; })
+      .def_property_readonly("params_hash", [](const PyController& c) { return c.info().hash; },
+                             "FNV-1a 64 of the parameter file (its identity in reports and logs)")
+      .def_property_readonly("params_source", [](const PyController& c) { return c.info().source; })
+      .def_property_readonly("activity", [](const PyController& c) { return c.info().activity; })
+      .def_property_readonly("hip_angle_def", [](const PyController& c) { return std::string(io::to_string(c.info().hip_angle_def)); },
+                             "what the file's hip input is: hip_joint or thigh_inclination")
+      .def_property_readonly("transmission_ratio", &PyController::ratio,
+                             "motor rad per joint rad of the knee drive (motor_angle = knee_angle x ratio)")
+      .def_property_readonly("supervised", &PyController::supervised)
+      .def_property_readonly("rate_hz", &PyController::rate_hz, "control rate given to the supervisor (0 without)")
+      .def_readwrite("next_seq", &PyController::next_seq,
+                     "sequence number the next step without `seq` uses (reset() sets 0)")
+      .def("reset", &PyController::reset,
+           "Back to the initial state (activation); a supervisor returns to disabled (call enable()).")
+      .def("step", &step_one, py::arg("t"), py::kw_only(), py::arg("seq") = py::none(),
+           py::arg("human_angle") = py::none(), py::arg("human_velocity") = py::none(),
+           py::arg("human_accel") = py::none(), py::arg("thigh_angle") = 0.0, py::arg("load_fz") = 0.0,
+           py::arg("motor_angle") = py::none(), py::arg("motor_velocity") = py::none(),
+           py::arg("knee_angle") = py::none(), py::arg("knee_velocity") = py::none(), py::arg("estop") = false,
+           R"doc(One control step for one sample; returns a Command.
+
+t: s, timestamp. seq: sequence number (default: one more than the last step's).
+human_angle / human_velocity / human_accel: up to 6 numbers each (rad, rad/s, rad/s^2), the observed
+human joints in the parameter file's order (CLME: sound hip, sound knee). thigh_angle: rad,
+prosthetic-side hip input (MLCM). load_fz: N, prosthesis load cell, compression positive.
+motor_angle / motor_velocity: the knee encoder, motor side (rad, rad/s); or knee_angle /
+knee_velocity on the joint side (multiplied by transmission_ratio). estop: emergency stop.)doc")
+      .def("step_many", &step_many, py::arg("t"), py::kw_only(), py::arg("seq") = py::none(),
+           py::arg("human_angle") = py::none(), py::arg("human_velocity") = py::none(),
+           py::arg("human_accel") = py::none(), py::arg("thigh_angle") = py::none(), py::arg("load_fz") = py::none(),
+           py::arg("motor_angle") = py::none(), py::arg("motor_velocity") = py::none(),
+           py::arg("knee_angle") = py::none(), py::arg("knee_velocity") = py::none(), py::arg("estop") = py::none(),
+           R"doc(One step per entry of t (numpy arrays, the fields of step()); continues from the current state.
+
+human_*: shape (n,) for joint 0 or (n, k), k <= 6; the other channels shape (n,) or a scalar (the same
+every step). Returns a dict of numpy arrays, one entry per sample: torque, ref_angle, ref_velocity,
+raw_angle, raw_velocity, speed, period, lag, gait_phase (float64), faults (uint32), phase (int32),
+heel_strike (bool), and with a supervisor supervisor_mode and active (uint8).)doc")
+      .def("counters", [](const PyController& c) { return counters_dict(c.ctl().counters()); },
+           "Steps, faulty steps and how often each fault bit was raised since reset().")
+      .def(
+          "gains",
+          [](const PyController& c) -> py::object {
+            const JointGains<double> g = c.ctl().gains();
+            if (!g.valid) return py::none();
+            return py::make_tuple(g.stiffness, g.damping);
+          },
+          "(stiffness N m/rad, damping N m s/rad) of the joint torque law of the last step (the active "
+          "controller's, before the supervisor), or None for a controller without one.")
+      // supervisor
+      .def("enable", [](PyController& c) { c.sup().enable(); }, "Supervisor: soft start (the torque ramps in).")
+      .def("disable", [](PyController& c) { c.sup().disable(); }, "Supervisor: fade out.")
+      .def("request_clear", [](PyController& c) { c.sup().request_clear(); },
+           "Supervisor: clear a latched fault or estop at the next step (granted only on a clean sample).")
+      .def_property_readonly("mode", [](const PyController& c) { return static_cast<int>(c.sup().supervisor().mode); },
+                             "Supervisor mode (tandem.SupervisorMode)")
+      .def_property_readonly("supervisor_scale", [](const PyController& c) { return c.sup().supervisor().scale; },
+                             "soft-start / fade-out factor 0..1 of the last step")
+      .def_property_readonly("latched_cause",
+                             [](const PyController& c) { return c.sup().supervisor().latched_cause; },
+                             "fault bits that latched (0 when not latched)")
+      .def_property_readonly("hold_angle", [](const PyController& c) { return c.sup().supervisor().hold_angle; },
+                             "rad, the angle the hold safe state holds (captured when a fault latched)")
+      .def_property_readonly("active", [](const PyController& c) { return c.sup().active(); })
+      .def("supervisor_params", [](const PyController& c) { return supervisor_params_dict(c.stack()->supervisor_params); },
+           "The supervisor's parameters (SI), as loaded and with the control rate applied.")
+      .def(
+          "drain_fault_log",
+          [](PyController& c) {
+            py::list out;
+            FaultLogEntry<double> e;
+            while (c.sup().supervisor().log.pop(e))
+              out.append(py::dict(py::arg("kind") = to_string(e.kind), py::arg("cause") = e.cause,
+                                  py::arg("seq") = e.seq, py::arg("t") = e.t, py::arg("value") = e.value));
+            return out;
+          },
+          "The supervisor's fault-log entries since the last call (kind, cause bits, seq, t, value), oldest first.")
+      .def("__repr__", [](const PyController& c) {
+        return "<tandem.Controller " + c.info().method + " '" + c.info().name + "'" +
+               (c.supervised() ? " supervised at " + std::to_string(c.rate_hz()) + " Hz" : "") + ">";
+      });
+}
+
+}  // namespace tandem::python

@@ -1,0 +1,354 @@
+"""tandem: coordination-based control of powered knee prostheses (CLME, MLCM, FSM) from Python.
+
+The compiled module (tandem._tandem) binds the C++ libraries the command-line program uses, so a
+controller stepped from Python runs the same step() as the device, replay and training are the
+same functions as ``tandem replay`` and ``tandem fit``, and errors carry the same messages. SI units
+throughout (rad, rad/s, N, N m, s); docs/python.md.
+
+    import tandem
+    ctl = tandem.load_controller("params/fsm/default_knee.json")
+    out = ctl.step_many(t, knee_angle=knee, knee_velocity=dknee, load_fz=load)
+    out["torque"], tandem.Fault.names(out["faults"][0])
+
+tandem.osl adapts a controller to the Open Source Leg's conventions.
+"""
+from __future__ import annotations
+
+import dataclasses
+import enum
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any, Iterable, Mapping, Optional, Sequence, Union
+
+import numpy as np
+
+from . import _location, _tandem
+from ._tandem import (  # noqa: F401  (re-exported)
+    AnalogChannel,
+    C3dFile,
+    Channel,
+    ClmeTraining,
+    ColumnMap,
+    Command,
+    Controller,
+    DataError,
+    Error,
+    Evaluation,
+    Event,
+    GaitCycle,
+    MlcmGroup,
+    MlcmTraining,
+    ParamError,
+    ReplayInputs,
+    RunRecord,
+    SagittalKinematics,
+    SagittalMarkerSet,
+    StorageFile,
+    Trial,
+    TrialManifest,
+    TrialSpec,
+    add_thigh_inclination,
+    add_velocities,
+    angular_velocity,
+    c3d_to_trial,
+    column_map,
+    correlation,
+    derivative,
+    detect_contacts,
+    events_from_grf,
+    export_log,
+    fault_name,
+    gait_cycles,
+    hip_joint_from_thigh,
+    interpolate,
+    is_uniform,
+    log_record_dtype,
+    log_tick_columns,
+    lowpass,
+    mlcm_groups_from_markers,
+    normalise_cycle,
+    normalise_cycles,
+    opensim_ik_map,
+    plugin_gait_map,
+    plugin_gait_suffix,
+    progression_speed,
+    read_c3d,
+    read_events_csv,
+    read_manifest,
+    read_mlcm_groups,
+    read_run,
+    read_storage,
+    read_table,
+    resample,
+    rmse,
+    sagittal_from_markers,
+    thigh_inclination,
+    tracking_error,
+    uniform_grid,
+)
+
+__version__: str = _tandem.__version__
+FOOT_STRIKE: str = _tandem.FOOT_STRIKE
+FOOT_OFF: str = _tandem.FOOT_OFF
+
+PathLike = Union[str, "os.PathLike[str]"]
+
+
+# ---- names of fault bits and supervisor modes (from the C++ core: one list) -----------------------
+
+def _fault_names(cls: type, mask: int) -> list[str]:
+    """The names of the bits raised in `mask` (as in logs and parameter files), lowest bit first."""
+    mask = int(mask)
+    if mask < 0 or mask > 0xFFFFFFFF:
+        raise ValueError(f"fault mask: expected a 32-bit unsigned value, got {mask}")
+    out = []
+    for b in range(32):
+        if mask & (1 << b):
+            out.append(_tandem.fault_name(1 << b) if b < _tandem.FAULT_BIT_COUNT else f"unknown_bit_{b}")
+    return out
+
+
+Fault = enum.IntFlag("Fault", [(name.upper(), bit) for name, bit in _tandem.fault_bits()], module=__name__)
+Fault.__doc__ = ("Fault bits of Command.faults (tandem/core/types.hpp): tandem.Fault.STALE_INPUT, ...; "
+                 "Fault.names(mask) lists the names of a mask's bits.")
+Fault.names = classmethod(_fault_names)  # type: ignore[attr-defined]
+
+SupervisorMode = enum.IntEnum("SupervisorMode", [(name.upper(), v) for name, v in _tandem.supervisor_modes()],
+                              module=__name__)
+SupervisorMode.__doc__ = "Modes of the safety supervisor (Command.supervisor_mode, Controller.mode)."
+
+
+# ---- where parameter files are found ---------------------------------------------------------------
+
+def resource_path(relative: PathLike) -> str:
+    """`relative` if it exists (from the working directory, or absolute), else the same path inside
+    the installed share/tandem (after ``cmake --install``) or the source tree (from a build), else
+    unchanged (the error that follows names it). Parameter-file arguments go through this, so
+    "params/fsm/default_knee.json" works from any folder."""
+    p = Path(relative)
+    if p.is_absolute() or p.exists():
+        return str(p)
+    roots = []
+    if _location.SHARE_DIR:
+        roots.append(Path(__file__).resolve().parent / _location.SHARE_DIR)
+    if _location.SOURCE_DIR:
+        roots.append(Path(_location.SOURCE_DIR))
+    for r in roots:
+        c = r / p
+        if c.exists():
+            return str(c)
+    return str(p)
+
+
+# ---- controllers -------------------------------------------------------------------------------------
+
+def load_controller(path: PathLike, supervisor: Union[None, bool, PathLike] = None,
+                    rate_hz: float = 1000.0) -> Controller:
+    """A controller from its parameter file (any method: clme, mlcm, fsm, and new ones through the same
+    loader).
+
+    supervisor: None or False: the bare controller (what ``tandem replay`` runs); True: behind its
+    safety supervisor with the parameter file's "supervisor" block, else the defaults; a path: behind
+    the supervisor of that file (what ``tandem run --supervisor`` and the C ABI run). A supervised
+    controller starts disabled (zero torque): call enable() (soft start). rate_hz: the control rate
+    the supervisor's time limits assume (its nominal dt)."""
+    p = resource_path(path)
+    if supervisor is None or supervisor is False:
+        return Controller._load(p, False, "", float(rate_hz))
+    sup = "" if supervisor is True else resource_path(supervisor)
+    return Controller._load(p, True, sup, float(rate_hz))
+
+
+# ---- readers -----------------------------------------------------------------------------------------
+
+MapArg = Union[None, str, Mapping[str, Any], ColumnMap]
+
+
+def _map_arg(map: MapArg) -> Union[None, str, ColumnMap]:
+    if map is None or isinstance(map, ColumnMap):
+        return map
+    if isinstance(map, Mapping):
+        return json.dumps(map)
+    m = str(map)
+    if m.startswith("builtin:") or m.lstrip().startswith("{"):
+        return m
+    return resource_path(m)
+
+
+def read_trial(path: PathLike, map: MapArg = None, events: Optional[PathLike] = None) -> Trial:
+    """A recorded trial from a CSV (with a column map), OpenSim .mot/.sto or C3D file.
+
+    map: a column map (docs/data_formats.md) as a dict, JSON text, a map file, a built-in name
+    ("builtin:opensim_ik:+1", "builtin:opensim_ik:-1", "builtin:plugin_gait[:SUFFIX]") or a ColumnMap.
+    Required for CSV and .mot/.sto (nothing is guessed from column names); for C3D the default is the
+    Plug-in-Gait angle points when the file has them (suffix detected, pelvis tilt when present),
+    else no channels (marker files: sagittal_from_markers). events: an events CSV (time_s, side,
+    event) or a C3D file whose events are added. Returns a Trial: time in s, channels in SI
+    (Channel.unit), events, analog channels, metadata. DataError names the file and the place."""
+    return _tandem._read_trial(str(path), _map_arg(map), None if events is None else str(events))
+
+
+def _input_args(sound_side: str, map: MapArg, events: Optional[PathLike], grf: Optional[PathLike],
+                grf_map: Optional[PathLike], hip_angle_def: str, velocity_cutoff_hz: float,
+                synth_load_n: float, reference_speed: float, c3d_angles: str) -> Any:
+    a = _tandem._InputArgs()
+    a.sound_side = sound_side
+    m = _map_arg(map)
+    if isinstance(m, ColumnMap):
+        raise TypeError("replay: map must be a map file, JSON text, a dict or a builtin name")
+    if m is not None and m.lstrip().startswith("{"):
+        raise TypeError("replay: map must be a map file or a builtin name (write JSON maps to a file)")
+    a.map = m or ""
+    a.events = "" if events is None else str(events)
+    a.grf = "" if grf is None else str(grf)
+    a.grf_map = "" if grf_map is None else str(grf_map)
+    a.hip_angle_def = hip_angle_def
+    a.velocity_cutoff_hz = float(velocity_cutoff_hz)
+    a.synth_load_n = float(synth_load_n)
+    a.reference_speed = float(reference_speed)
+    a.c3d_angles = c3d_angles
+    return a
+
+
+TrialArg = Union[PathLike, Trial, SagittalKinematics, ReplayInputs]
+
+
+def replay_inputs(trial: TrialArg, sound_side: str = "R", *, map: MapArg = None, events: Optional[PathLike] = None,
+                  grf: Optional[PathLike] = None, grf_map: Optional[PathLike] = None,
+                  hip_angle_def: str = "hip_joint", velocity_cutoff_hz: float = 0.0, synth_load_n: float = 700.0,
+                  reference_speed: float = math.nan, c3d_angles: str = "auto") -> ReplayInputs:
+    """A trial prepared for replay as ``tandem replay`` prepares it (docs/replay.md, "Inputs"): a file
+    (per-format default map, events and GRF found beside it, a load synthesised from the events when
+    there is no GRF), a Trial, or marker kinematics. sound_side: the sound leg, the other is the
+    prosthetic side. hip_angle_def: the MLCM hip input (hip_joint or thigh_inclination)."""
+    t = str(trial) if isinstance(trial, (str, os.PathLike)) else trial
+    return _tandem._replay_inputs(t, _input_args(sound_side, map, events, grf, grf_map, hip_angle_def,
+                                                 velocity_cutoff_hz, synth_load_n, reference_speed, c3d_angles))
+
+
+def replay(params: PathLike, trial: TrialArg, sound_side: str = "R", *, map: MapArg = None,
+           events: Optional[PathLike] = None, grf: Optional[PathLike] = None, grf_map: Optional[PathLike] = None,
+           velocity_cutoff_hz: float = 0.0, synth_load_n: float = 700.0, reference_speed: float = math.nan,
+           c3d_angles: str = "auto") -> RunRecord:
+    """``tandem replay``: the controller of `params` driven sample by sample through its real step()
+    over a recorded trial (open loop), with the metrics of both papers. Returns a RunRecord: columns
+    (dict of numpy arrays, units in the names: t_s, knee_measured_deg, ref_angle_deg, torque_nm, ...),
+    metrics (dict), events, notes; RunRecord.write(dir) writes the run directory ``tandem report``
+    reads. The hip input follows the parameter file's hip_angle_def."""
+    p = resource_path(params)
+    t = str(trial) if isinstance(trial, (str, os.PathLike)) else trial
+    a = _input_args(sound_side, map, events, grf, grf_map, "hip_joint", velocity_cutoff_hz, synth_load_n,
+                    reference_speed, c3d_angles)
+    return _tandem._replay(p, t, a, f"tandem.replay({str(params)!r}, {str(trial) if isinstance(t, str) else '<trial>'!r})")
+
+
+# ---- training ----------------------------------------------------------------------------------------
+
+def fit_clme(trials: Union[PathLike, Sequence[Trial]], subjects: Optional[Sequence[str]] = None,
+             prosthetic_side: Optional[str] = None, *, template: PathLike = "params/clme/vallery2009_level.json",
+             process_noise: float = 0.0, cross_validate: bool = True, velocity_cutoff_hz: float = 0.0,
+             names: Optional[Sequence[str]] = None) -> ClmeTraining:
+    """``tandem fit clme``: CLME (BLUE of Vallery et al., Eq. 2-6) from recorded trials: sound hip and
+    knee to the prosthetic knee, the Kalman measurement noise from the residuals, every other field
+    from `template`; in-sample and leave-one-subject-out scores (raw Eq. 1 and Kalman-filtered through
+    the real-time step). trials: a manifest (JSON: subject, file, map per trial) or a list of Trial
+    with one subject each. prosthetic_side: left, right or both (default: the manifest's).
+    process_noise: Kalman q in rad^2/s^3 (0: the template's). ClmeTraining.save(path) writes the file."""
+    if isinstance(trials, (str, os.PathLike)):
+        man = read_manifest(str(trials))
+        subjects = [s.subject for s in man.trials]
+        names = [s.name for s in man.trials]
+        prosthetic_side = prosthetic_side or man.prosthetic_side
+        trials = [read_trial(s.file, s.map) for s in man.trials]
+    if subjects is None:
+        raise ValueError("fit_clme: give one subject per trial (or a manifest)")
+    if not prosthetic_side:
+        raise ValueError("fit_clme: give prosthetic_side: left, right or both")
+    return _tandem._fit_clme(list(trials), list(subjects), list(names or []), prosthetic_side,
+                             resource_path(template), float(process_noise), bool(cross_validate),
+                             float(velocity_cutoff_hz))
+
+
+def fit_mlcm(groups: Sequence[MlcmGroup], *, template: PathLike = "params/mlcm/lv2024_subject1.json",
+             lag_subdivisions: int = 1, fit_lag_model: bool = True, lag_fallback_to_template: bool = False,
+             hip_range_deg: Optional[tuple[float, float]] = None,
+             knee_range_deg: Optional[tuple[float, float]] = None) -> MlcmTraining:
+    """``tandem fit mlcm``: MLCM (Lv et al., Eq. 1-9) from training groups (mlcm_groups_from_markers,
+    read_mlcm_groups, or MlcmGroup): per group the motion lag (Fig. 4), Phi over all groups, and Eq. 9's
+    A0..A2; the normalisation ranges and every untrained field from `template` (hip_range_deg /
+    knee_range_deg override the ranges). MlcmTraining.save(path, hip_angle_def) writes the file."""
+    return _tandem._fit_mlcm(list(groups), resource_path(template), int(lag_subdivisions), bool(fit_lag_model),
+                             bool(lag_fallback_to_template), hip_range_deg, knee_range_deg)
+
+
+def cross_validate_mlcm(groups: Sequence[MlcmGroup], *, template: PathLike = "params/mlcm/lv2024_subject1.json",
+                        fold_keys: Optional[Sequence[str]] = None, lag_subdivisions: int = 1,
+                        fit_lag_model: bool = True, hip_range_deg: Optional[tuple[float, float]] = None,
+                        knee_range_deg: Optional[tuple[float, float]] = None) -> dict:
+    """``tandem fit mlcm --cv``: leave one group out (or, with fold_keys, every group of a key, e.g. a
+    subject, at once); each held-out knee predicted from its hip by the others' fit. Returns
+    {"groups": [...], "rmse_deg": pooled, "rmse_deg_interior": without the lowest and highest speed}."""
+    return _tandem._cross_validate_mlcm(list(groups), resource_path(template),
+                                        None if fold_keys is None else list(fold_keys), int(lag_subdivisions),
+                                        bool(fit_lag_model), hip_range_deg, knee_range_deg)
+
+
+def evaluate(manifests: Iterable[PathLike] = (), c3d: Iterable[PathLike] = (), *,
+             methods: Optional[Iterable[str]] = None, params: Iterable[PathLike] = (),
+             clme_template: PathLike = "params/clme/vallery2009_level.json",
+             mlcm_template: PathLike = "params/mlcm/lv2024_subject1.json", prosthetic_side: str = "",
+             hip_angle_def: str = "thigh_inclination", velocity_cutoff_hz: float = 0.0,
+             markers: Optional[SagittalMarkerSet] = None, report: Optional[PathLike] = None) -> Evaluation:
+    """``tandem eval``: the leave-one-subject-out benchmark of every knee estimator (docs/evaluation.md).
+    Trials from manifests and C3D marker trials; methods: standard method ids (mean_curve, clme, mlcm;
+    default all); params: parameter files scored without fitting. report: a folder for the HTML page.
+    Returns an Evaluation: table (as tandem eval prints it), summary, per_subject, folds."""
+    return _tandem._evaluate([str(m) for m in manifests], [str(c) for c in c3d], list(methods or []),
+                             [resource_path(p) for p in params], resource_path(clme_template),
+                             resource_path(mlcm_template), prosthetic_side, hip_angle_def, float(velocity_cutoff_hz),
+                             markers if markers is not None else SagittalMarkerSet(),
+                             "" if report is None else str(report))
+
+
+# ---- run logs ----------------------------------------------------------------------------------------
+
+FAULT_EVENT_DTYPE = np.dtype([("t", "<f8"), ("seq", "<u4"), ("tick", "<u8"), ("kind", "U16"), ("cause", "<u4"),
+                              ("value", "<f8")])
+
+
+@dataclasses.dataclass
+class Log:
+    """A run log (``tandem run --log``): header, every record as a structured array
+    (log_record_dtype()), the tick records, and the supervisor fault events (kind name, cause bits,
+    value). Fields in SI, named as in runtime/log.hpp."""
+    header: dict
+    records: np.ndarray
+    ticks: np.ndarray
+    events: np.ndarray
+
+
+_FAULT_LOG_KINDS = dict((v, n) for n, v in _tandem.fault_log_kinds())
+
+
+def read_log(path: PathLike) -> Log:
+    """Reads a binary run log (DataError for a missing, truncated, unclosed or corrupt file, naming the
+    byte offset or record). ticks: the records of kind 0 (sample in, command out, timing); events:
+    the supervisor fault-log entries (record kind 1: faults = cause, phase = kind, torque = value)."""
+    header, records = _tandem._read_log(str(path))
+    ticks = records[records["kind"] == 0]
+    f = records[records["kind"] == 1]
+    events = np.empty(len(f), dtype=FAULT_EVENT_DTYPE)
+    events["t"] = f["t"]
+    events["seq"] = f["seq"]
+    events["tick"] = f["tick"]
+    events["kind"] = [_FAULT_LOG_KINDS.get(int(k), "unknown") for k in f["phase"]]
+    events["cause"] = f["faults"]
+    events["value"] = f["torque"]
+    return Log(header=header, records=records, ticks=ticks, events=events)
+
+
+__all__ = [n for n in dir() if not n.startswith("_") and n not in {
+    "annotations", "dataclasses", "enum", "json", "math", "os", "np", "Path", "Any", "Iterable", "Mapping",
+    "Optional", "Sequence", "Union", "PathLike", "MapArg", "TrialArg"}]
