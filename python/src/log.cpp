@@ -2,6 +2,7 @@
 #include <cstring>
 
 #include "bindings.hpp"
+#include "tandem/io/files.hpp"
 #include "tandem/runtime/log.hpp"
 #include "tandem/runtime/log_export.hpp"
 
@@ -64,19 +65,27 @@ void bind_log(py::module_& m) {
       py::arg("path"));
   m.def(
       "export_log",
-      [](const std::string& path, const std::string& csv, const std::string& sto, const std::string& events) {
+      [](const std::string& path, const std::string& csv, const std::string& sto, const std::string& events,
+         bool force) {
         if (csv.empty() && sto.empty() && events.empty())
           throw std::invalid_argument("export_log: give csv, sto and/or events");
+        const io::Overwrite ow = force ? io::Overwrite::kReplace : io::Overwrite::kRefuse;
+        for (const std::string* out : {&csv, &sto, &events})
+          if (!out->empty()) {
+            io::refuse_same_file(*out, {{"log", path}});
+            io::check_output_free(*out, ow);
+          }
         const runtime::Log log = runtime::read_log(path);
         py::dict d;
-        if (!csv.empty()) d["csv"] = runtime::write_log_csv(log, csv);
-        if (!sto.empty()) d["sto"] = runtime::write_log_sto(log, sto);
-        if (!events.empty()) d["events"] = runtime::write_log_events_csv(log, events);
+        if (!csv.empty()) d["csv"] = runtime::write_log_csv(log, csv, ow);
+        if (!sto.empty()) d["sto"] = runtime::write_log_sto(log, sto, ow);
+        if (!events.empty()) d["events"] = runtime::write_log_events_csv(log, events, ow);
         return d;
       },
       py::arg("path"), py::kw_only(), py::arg("csv") = "", py::arg("sto") = "", py::arg("events") = "",
+      py::arg("force") = false,
       "Writes a log's tick records as CSV and/or OpenSim .sto and its fault events as CSV (as `tandem log export`); "
-      "returns the rows written per file.");
+      "an existing output is an error unless force=True. Returns the rows written per file.");
   m.def("log_tick_columns", &runtime::log_tick_columns, "Column names of the exported tick records.");
   m.def(
       "_write_log",

@@ -3,10 +3,9 @@
 #include <cinttypes>
 #include <cstdio>
 #include <cstring>
-#include <filesystem>
 
 #include "tandem/core/supervisor.hpp"
-#include "tandem/io/errors.hpp"
+#include "tandem/io/files.hpp"
 
 namespace tandem::runtime {
 
@@ -78,9 +77,7 @@ std::string column_name(const LogField& f, int j) {
 }
 
 void put_value(std::string& out, const LogRecord& r, const LogField& f, int j) {
-  unsigned char b[sizeof(LogRecord)];
-  std::memcpy(b, &r, sizeof(LogRecord));
-  const unsigned char* p = b + f.offset + type_size(f.type) * static_cast<std::size_t>(j);
+  const unsigned char* p = reinterpret_cast<const unsigned char*>(&r) + f.offset + type_size(f.type) * static_cast<std::size_t>(j);
   char buf[40];
   switch (f.type) {
     case 'd': {
@@ -117,53 +114,9 @@ void put_value(std::string& out, const LogRecord& r, const LogField& f, int j) {
   out += buf;
 }
 
-/// Streams text to "<path>.tmp~" and renames it over `path` on close; removes it on any failure.
-class AtomicFile {
- public:
-  explicit AtomicFile(const std::string& path) : path_(path), tmp_(path + ".tmp~") {
-    f_ = std::fopen(tmp_.c_str(), "wb");
-    if (!f_) throw io::DataError(path + ": cannot write file");
-  }
-  ~AtomicFile() {
-    if (f_) {
-      std::fclose(f_);
-      std::remove(tmp_.c_str());
-    }
-  }
-  AtomicFile(const AtomicFile&) = delete;
-  AtomicFile& operator=(const AtomicFile&) = delete;
-  void write(const std::string& s) {
-    if (std::fwrite(s.data(), 1, s.size(), f_) != s.size()) fail("write failed");
-  }
-  void commit() {
-    const bool ok = std::fclose(f_) == 0;
-    f_ = nullptr;
-    if (!ok) {
-      std::remove(tmp_.c_str());
-      throw io::DataError(path_ + ": write failed");
-    }
-    std::error_code ec;
-    std::filesystem::rename(tmp_, path_, ec);
-    if (ec) {
-      std::remove(tmp_.c_str());
-      throw io::DataError(path_ + ": cannot replace file: " + ec.message());
-    }
-  }
-
- private:
-  [[noreturn]] void fail(const std::string& what) {
-    std::fclose(f_);
-    f_ = nullptr;
-    std::remove(tmp_.c_str());
-    throw io::DataError(path_ + ": " + what);
-  }
-  std::string path_, tmp_;
-  std::FILE* f_ = nullptr;
-};
-
-std::size_t write_ticks(const Log& log, const std::string& path, char sep, const std::string& header,
+std::size_t write_ticks(const Log& log, const std::string& path, io::Overwrite ow, char sep, const std::string& header,
                         const std::string& time_name) {
-  AtomicFile f(path);
+  std::string text;
   std::string line = header;
   bool first = true;
   for (const LogField& fd : kFields) {
@@ -175,7 +128,7 @@ std::size_t write_ticks(const Log& log, const std::string& path, char sep, const
     }
   }
   line += '\n';
-  f.write(line);
+  text += line;
   std::size_t rows = 0;
   for (const LogRecord& r : log.records) {
     if (r.kind != static_cast<std::uint32_t>(RecordKind::kTick)) continue;
@@ -190,10 +143,10 @@ std::size_t write_ticks(const Log& log, const std::string& path, char sep, const
       }
     }
     line += '\n';
-    f.write(line);
+    text += line;
     ++rows;
   }
-  f.commit();
+  io::write_file_atomic(path, text, ow);
   return rows;
 }
 
@@ -215,21 +168,22 @@ std::size_t count_records(const Log& log, RecordKind kind) {
   return n;
 }
 
-std::size_t write_log_csv(const Log& log, const std::string& path) { return write_ticks(log, path, ',', "", ""); }
+std::size_t write_log_csv(const Log& log, const std::string& path, io::Overwrite ow) {
+  return write_ticks(log, path, ow, ',', "", "");
+}
 
-std::size_t write_log_sto(const Log& log, const std::string& path) {
+std::size_t write_log_sto(const Log& log, const std::string& path, io::Overwrite ow) {
   // The columns are seq, tick, ... after "time" (the t_s field); OpenSim counts the time column.
   const std::size_t columns = log_tick_columns().size();
   const std::string name = log.header.controller[0] ? log.header.controller : "tandem_log";
   const std::string header = name + "\nversion=1\nnRows=" + std::to_string(count_records(log, RecordKind::kTick)) +
                              "\nnColumns=" + std::to_string(columns) + "\ninDegrees=no\nendheader\n";
   // log_tick_columns()[0] is t_s: the Storage format names the time column "time"
-  return write_ticks(log, path, '\t', header, "time");
+  return write_ticks(log, path, ow, '\t', header, "time");
 }
 
-std::size_t write_log_events_csv(const Log& log, const std::string& path) {
-  AtomicFile f(path);
-  f.write("t_s,seq,tick,kind,cause,cause_names,value\n");
+std::size_t write_log_events_csv(const Log& log, const std::string& path, io::Overwrite ow) {
+  std::string text = "t_s,seq,tick,kind,cause,cause_names,value\n";
   std::size_t rows = 0;
   char buf[64];
   for (const LogRecord& r : log.records) {
@@ -256,10 +210,10 @@ std::size_t write_log_events_csv(const Log& log, const std::string& path) {
       }
     std::snprintf(buf, sizeof buf, ",%.17g\n", r.torque);
     line += buf;
-    f.write(line);
+    text += line;
     ++rows;
   }
-  f.commit();
+  io::write_file_atomic(path, text, ow);
   return rows;
 }
 
