@@ -14,6 +14,7 @@ PACKAGES=(
   libmujoco-dev libqhull-dev libgl-dev   # level-2 simulation (qhull/gl: Debian's mujoco CMake config needs them)
   gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm   # Cortex-M4F build of the core, run under QEMU
   libstdc++-arm-none-eabi-newlib  # C++ headers (<cmath>, ...) for the Cortex-M4F build: Eigen needs them
+  pybind11-dev python3-dev python3-numpy python3-pytest  # the Python module tandem (python/, docs/python.md)
 )
 
 missing=()

@@ -61,6 +61,10 @@ def load(path):
         getattr(lib, name).argtypes = [ctypes.c_void_p]
         getattr(lib, name).restype = None
     lib.tandem_last_error.restype = ctypes.c_char_p
+    lib.tandem_fault_name.argtypes = [ctypes.c_uint32]  # names of one fault bit and of a mode (NULL -> None)
+    lib.tandem_fault_name.restype = ctypes.c_char_p
+    lib.tandem_mode_name.argtypes = [ctypes.c_int32]
+    lib.tandem_mode_name.restype = ctypes.c_char_p
     if lib.tandem_abi_version() != 2:
         raise RuntimeError("unsupported tandem ABI version %d" % lib.tandem_abi_version())
     return lib
