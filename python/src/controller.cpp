@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <cstring>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -13,6 +14,7 @@
 #include "tandem/core/controller.hpp"
 #include "tandem/core/supervised_controller.hpp"
 #include "tandem/eval/replay.hpp"
+#include "tandem/io/params.hpp"
 #include "tandem/runtime/runner.hpp"
 
 namespace tandem::python {
@@ -22,15 +24,20 @@ namespace {
 /// `tandem run` and the C ABI run).
 class PyController {
  public:
+  /// rate: the supervisor's control rate (None: the parameter file's control_rate), checked by the
+  /// runtime against the file's declared rates. A bare controller runs at whatever rate its samples
+  /// come (as in replay); its rate_hz is the file's control_rate, for information.
   static std::unique_ptr<PyController> load(const std::string& path, bool supervised, const std::string& supervisor,
-                                            double rate_hz) {
+                                            std::optional<double> rate) {
     auto c = std::make_unique<PyController>();
+    const io::ParamInfo header = io::read_param_info(path);
+    const double rate_hz = rate ? *rate : header.control_rate;
+    c->rate_hz_ = rate_hz;
     if (supervised) {
       c->stack_ = runtime::make_controller_stack(path, rate_hz, supervisor);
       c->ctl_ = &c->stack_->supervised;
       c->info_ = c->stack_->info;
       c->ratio_ = c->stack_->transmission_ratio;
-      c->rate_hz_ = rate_hz;
       c->supervisor_path_ = supervisor.empty() ? "" : supervisor;
     } else {
       eval::ReplayController<double> rc = eval::load_replay_controller<double>(path);
@@ -226,7 +233,7 @@ py::dict step_many(PyController& c, const DArray& t_in, py::handle seq_in, py::h
   py::array_t<std::uint32_t, py::array::c_style | py::array::forcecast> seq_arr;
   if (!seq_in.is_none()) {
     seq_arr = py::array_t<std::uint32_t, py::array::c_style | py::array::forcecast>::ensure(seq_in);
-    if (!seq_arr || seq_arr.ndim() != 1 || seq_arr.shape(0) != n)
+    if (!seq_arr || seq_arr.ndim() != 1 || seq_arr.shape(0) != n)  // ensure() gives a null array on failure
       throw std::invalid_argument("seq: expected " + std::to_string(n) + " sequence numbers");
   }
   py::array_t<bool, py::array::c_style | py::array::forcecast> estop_arr;
@@ -257,13 +264,15 @@ py::dict step_many(PyController& c, const DArray& t_in, py::handle seq_in, py::h
   std::int32_t* o_ph = phase.mutable_data();
   bool* o_hs = heel.mutable_data();
   std::uint8_t *o_md = sup ? mode.mutable_data() : nullptr, *o_ac = sup ? active.mutable_data() : nullptr;
-  const std::uint32_t* seq = seq_arr ? seq_arr.data() : nullptr;
+  // (a default-constructed array_t is an empty array, not null: test the argument, not the array)
+  const std::uint32_t* seq = seq_in.is_none() ? nullptr : seq_arr.data();
   const bool* es = estop_broadcast ? nullptr : estop_arr.data();
   const double ratio = c.ratio();
   Controller<double>& ctl = c.ctl();
   SupervisedController<double>* sc = sup ? &c.sup() : nullptr;
 
-  // One sample for the whole loop: the channels not given stay 0, the others are overwritten.
+  // One sample for the whole loop: the channels not given stay 0, the others are overwritten. The GIL
+  // stays held: two Python threads never step one controller at once.
   Sample<double> s;
   s.estop = estop_scalar;
   std::uint32_t q = c.next_seq;
@@ -347,7 +356,7 @@ py::dict supervisor_params_dict(const SupervisorParams<double>& p) {
   d["torque_limit"] = p.torque_limit;
   d["torque_rate_limit"] = p.torque_rate_limit;
   d["nominal_dt"] = p.nominal_dt;
-  d["max_dt"] = p.max_dt;
+  d["stale_periods"] = p.stale_periods;
   d["fault_latch_time"] = p.fault_latch_time;
   d["safe_state"] = safe_state_name(p.safe_state);
   d["estop_action"] = p.estop_action == EstopAction::kZeroTorque ? "zero_torque" : "safe_state";
@@ -412,7 +421,7 @@ void bind_controller(py::module_& m) {
       .def_property_readonly("transmission_ratio", &PyController::ratio,
                              "motor rad per joint rad of the knee drive (motor_angle = knee_angle x ratio)")
       .def_property_readonly("supervised", &PyController::supervised)
-      .def_property_readonly("rate_hz", &PyController::rate_hz, "control rate given to the supervisor (0 without)")
+      .def_property_readonly("rate_hz", &PyController::rate_hz, "Hz, the control rate (the parameter file's control_rate unless given); the supervisor's period")
       .def_readwrite("next_seq", &PyController::next_seq,
                      "sequence number the next step without `seq` uses (reset() sets 0)")
       .def("reset", &PyController::reset,

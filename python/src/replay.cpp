@@ -8,6 +8,7 @@
 #include "tandem/eval/benchmark.hpp"
 #include "tandem/eval/benchmark_report.hpp"
 #include "tandem/eval/replay_trial.hpp"
+#include "tandem/io/files.hpp"
 #include "tandem/io/params.hpp"
 #include "tandem/io/params_mlcm.hpp"
 #include "tandem/io/run_record.hpp"
@@ -248,8 +249,14 @@ void bind_replay(py::module_& m) {
             return d;
           },
           "{column name: numpy array}, e.g. columns['torque_nm'] (a copy)")
-      .def("write", [](const io::RunRecord& r, const std::string& dir) { io::write_run(dir, r); }, py::arg("dir"),
-           "Writes run.json and timeseries.csv (the directory `tandem report` reads).")
+      .def(
+          "write",
+          [](const io::RunRecord& r, const std::string& dir, bool force) {
+            io::write_run(dir, r, force ? io::Overwrite::kReplace : io::Overwrite::kRefuse);
+          },
+          py::arg("dir"), py::kw_only(), py::arg("force") = false,
+          "Writes run.json and timeseries.csv (the directory `tandem report` reads); an existing directory is an "
+          "error unless force=True (which replaces only a run directory).")
       .def("__repr__", [](const io::RunRecord& r) {
         return "<RunRecord " + r.kind + " " + r.controller + " '" + r.params_name + "' over '" + r.input + "', " +
                std::to_string(r.series.rows()) + " rows>";

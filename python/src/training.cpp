@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "bindings.hpp"
+#include "tandem/io/files.hpp"
 #include "tandem/eval/clme_training.hpp"
 #include "tandem/eval/mlcm_training.hpp"
 #include "tandem/fit/cross_validation.hpp"
@@ -127,7 +128,8 @@ void bind_training(py::module_& m) {
       .def(
           "save",
           [](const ClmeTraining& t, const std::string& path, const std::string& name, const std::string& activity,
-             const std::string& source) {
+             const std::string& source, bool force) {
+            io::check_output_free(path, force ? io::Overwrite::kReplace : io::Overwrite::kRefuse);
             io::ClmeFileMeta meta;
             meta.name = name;
             meta.source = source.empty() ? "tandem Python fit_clme (BLUE, Vallery et al. Eq. 2-6; R from the regression "
@@ -142,8 +144,9 @@ void bind_training(py::module_& m) {
             eval::write_clme_params(path, t.r.params, meta);
           },
           py::arg("path"), py::arg("name") = "clme_fit", py::arg("activity") = "level", py::arg("source") = "",
+          py::kw_only(), py::arg("force") = false,
           "Writes the parameter file (validated, re-read by load_clme in float and double, then renamed into place; "
-          "nothing is written on error), as tandem fit clme --output.");
+          "nothing is written on error), as tandem fit clme --output; an existing file only with force=True.");
   m.def("_fit_clme", &train_clme, py::arg("trials"), py::arg("subjects"), py::arg("names"), py::arg("prosthetic_side"),
         py::arg("template"), py::arg("process_noise"), py::arg("cross_validate"), py::arg("velocity_cutoff_hz"));
 
@@ -258,7 +261,8 @@ void bind_training(py::module_& m) {
       .def(
           "save",
           [](const MlcmTraining& t, const std::string& path, const std::string& hip_angle_def, const std::string& name,
-             const std::string& source) {
+             const std::string& source, bool force) {
+            io::check_output_free(path, force ? io::Overwrite::kReplace : io::Overwrite::kRefuse);
             const std::string src = source.empty() ? "tandem Python fit_mlcm on " + std::to_string(t.groups) +
                                                          " groups (Eq. 9 " +
                                                          (t.r.lag_from_template ? "from the template" : "fitted") +
@@ -267,8 +271,10 @@ void bind_training(py::module_& m) {
             io::save_mlcm(path, t.r.params.mapping, t.r.params.lag, t.template_path, name, src, hip_angle_def);
           },
           py::arg("path"), py::arg("hip_angle_def"), py::arg("name") = "mlcm_fit", py::arg("source") = "",
+          py::kw_only(), py::arg("force") = false,
           "Writes the parameter file (every untrained field from the template, validated, atomic), as tandem fit "
-          "mlcm --output; hip_angle_def: hip_joint or thigh_inclination (what the training hip angle was).");
+          "mlcm --output (an existing file only with force=True); hip_angle_def: hip_joint or thigh_inclination (what the "
+          "training hip angle was).");
   m.def(
       "_fit_mlcm",
       [](const std::vector<fit::MlcmGroup>& groups, const std::string& template_path, int lag_subdivisions,

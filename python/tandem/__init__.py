@@ -58,7 +58,10 @@ from ._tandem import (  # noqa: F401  (re-exported)
     derivative,
     detect_contacts,
     events_from_grf,
+    FAULT_BIT_COUNT,
     export_log,
+    fault_bits,
+    fault_log_kinds,
     fault_name,
     gait_cycles,
     hip_joint_from_thigh,
@@ -84,6 +87,7 @@ from ._tandem import (  # noqa: F401  (re-exported)
     resample,
     rmse,
     sagittal_from_markers,
+    supervisor_modes,
     thigh_inclination,
     tracking_error,
     uniform_grid,
@@ -123,12 +127,21 @@ SupervisorMode.__doc__ = "Modes of the safety supervisor (Command.supervisor_mod
 # ---- where parameter files are found ---------------------------------------------------------------
 
 def resource_path(relative: PathLike) -> str:
-    """`relative` if it exists (from the working directory, or absolute), else the same path inside
-    the installed share/tandem (after ``cmake --install``) or the source tree (from a build), else
-    unchanged (the error that follows names it). Parameter-file arguments go through this, so
-    "params/fsm/default_knee.json" works from any folder."""
+    """A file argument resolved: "preset:<method>/<name>" is the bundled parameter file
+    params/<method>/<name>.json, "data:<path>" the bundled data file data/<path> (the names of the
+    tandem program, docs/parameter_files.md); any other path as given when it exists (from the
+    working directory, or absolute), else the same path inside the installed share/tandem (after
+    ``cmake --install``) or the source tree (from a build), else unchanged (the error that follows
+    names it). Parameter-file arguments go through this, so "params/fsm/default_knee.json" works
+    from any folder."""
+    text = str(relative)
+    bundled = text.startswith(("preset:", "data:"))
+    if text.startswith("preset:"):
+        relative = "params/" + text[len("preset:"):] + ".json"
+    elif text.startswith("data:"):
+        relative = "data/" + text[len("data:"):]
     p = Path(relative)
-    if p.is_absolute() or p.exists():
+    if p.is_absolute() or (p.exists() and not bundled):
         return str(p)
     roots = []
     if _location.SHARE_DIR:
@@ -138,14 +151,14 @@ def resource_path(relative: PathLike) -> str:
     for r in roots:
         c = r / p
         if c.exists():
-            return str(c)
+            return os.path.normpath(str(c))
     return str(p)
 
 
 # ---- controllers -------------------------------------------------------------------------------------
 
 def load_controller(path: PathLike, supervisor: Union[None, bool, PathLike] = None,
-                    rate_hz: float = 1000.0) -> Controller:
+                    rate_hz: Optional[float] = None) -> Controller:
     """A controller from its parameter file (any method: clme, mlcm, fsm, and new ones through the same
     loader).
 
@@ -153,12 +166,14 @@ def load_controller(path: PathLike, supervisor: Union[None, bool, PathLike] = No
     safety supervisor with the parameter file's "supervisor" block, else the defaults; a path: behind
     the supervisor of that file (what ``tandem run --supervisor`` and the C ABI run). A supervised
     controller starts disabled (zero torque): call enable() (soft start). rate_hz: the control rate
-    the supervisor's time limits assume (its nominal dt)."""
+    (default: the file's control_rate); it must be one the file declares (control_rate,
+    control_rate_range), as for ``tandem run`` and the C ABI. With a supervisor every step is one
+    period 1/rate_hz. Errors: ParamError / DataError with the C++ message (file, field, problem)."""
     p = resource_path(path)
     if supervisor is None or supervisor is False:
-        return Controller._load(p, False, "", float(rate_hz))
+        return Controller._load(p, False, "", None if rate_hz is None else float(rate_hz))
     sup = "" if supervisor is True else resource_path(supervisor)
-    return Controller._load(p, True, sup, float(rate_hz))
+    return Controller._load(p, True, sup, None if rate_hz is None else float(rate_hz))
 
 
 # ---- readers -----------------------------------------------------------------------------------------
@@ -187,7 +202,7 @@ def read_trial(path: PathLike, map: MapArg = None, events: Optional[PathLike] = 
     else no channels (marker files: sagittal_from_markers). events: an events CSV (time_s, side,
     event) or a C3D file whose events are added. Returns a Trial: time in s, channels in SI
     (Channel.unit), events, analog channels, metadata. DataError names the file and the place."""
-    return _tandem._read_trial(str(path), _map_arg(map), None if events is None else str(events))
+    return _tandem._read_trial(resource_path(path), _map_arg(map), None if events is None else resource_path(events))
 
 
 def _input_args(sound_side: str, map: MapArg, events: Optional[PathLike], grf: Optional[PathLike],
@@ -223,7 +238,7 @@ def replay_inputs(trial: TrialArg, sound_side: str = "R", *, map: MapArg = None,
     (per-format default map, events and GRF found beside it, a load synthesised from the events when
     there is no GRF), a Trial, or marker kinematics. sound_side: the sound leg, the other is the
     prosthetic side. hip_angle_def: the MLCM hip input (hip_joint or thigh_inclination)."""
-    t = str(trial) if isinstance(trial, (str, os.PathLike)) else trial
+    t = resource_path(trial) if isinstance(trial, (str, os.PathLike)) else trial
     return _tandem._replay_inputs(t, _input_args(sound_side, map, events, grf, grf_map, hip_angle_def,
                                                  velocity_cutoff_hz, synth_load_n, reference_speed, c3d_angles))
 
@@ -238,7 +253,7 @@ def replay(params: PathLike, trial: TrialArg, sound_side: str = "R", *, map: Map
     metrics (dict), events, notes; RunRecord.write(dir) writes the run directory ``tandem report``
     reads. The hip input follows the parameter file's hip_angle_def."""
     p = resource_path(params)
-    t = str(trial) if isinstance(trial, (str, os.PathLike)) else trial
+    t = resource_path(trial) if isinstance(trial, (str, os.PathLike)) else trial
     a = _input_args(sound_side, map, events, grf, grf_map, "hip_joint", velocity_cutoff_hz, synth_load_n,
                     reference_speed, c3d_angles)
     return _tandem._replay(p, t, a, f"tandem.replay({str(params)!r}, {str(trial) if isinstance(t, str) else '<trial>'!r})")
@@ -336,7 +351,7 @@ def read_log(path: PathLike) -> Log:
     """Reads a binary run log (DataError for a missing, truncated, unclosed or corrupt file, naming the
     byte offset or record). ticks: the records of kind 0 (sample in, command out, timing); events:
     the supervisor fault-log entries (record kind 1: faults = cause, phase = kind, torque = value)."""
-    header, records = _tandem._read_log(str(path))
+    header, records = _tandem._read_log(resource_path(path))
     ticks = records[records["kind"] == 0]
     f = records[records["kind"] == 1]
     events = np.empty(len(f), dtype=FAULT_EVENT_DTYPE)

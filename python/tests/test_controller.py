@@ -1,0 +1,171 @@
+"""Controllers from Python against the C++ replay: the same step() over the same samples gives the
+same numbers, bit for bit (in-process eval::replay and the C ABI), and to the 9 digits of the
+timeseries.csv written by the tandem program."""
+import ctypes
+import math
+import os
+
+import numpy as np
+import pytest
+
+import tandem
+from conftest import run_cli, src
+
+CASES = [  # (parameter file, trial, sound side): the bundled cases of docs/replay.md
+    ("params/clme/vallery2009_level.json", "data/btk_plugingait/PiG_Motion3_FF_angles.csv", "R"),
+    ("params/mlcm/lv2024_subject1.json", "data/btk_plugingait/PiG_Motion3_FF.c3d", "R"),
+    ("params/fsm/default_knee.json", "data/schreiber2019_subset/2014001_C4_05_ik.mot", "R"),
+]
+
+
+def samples_for(params, trial, side):
+    ctl = tandem.load_controller(src(params))
+    rec = tandem.replay(src(params), src(trial), side)
+    inputs = tandem.replay_inputs(src(trial), side, hip_angle_def=ctl.hip_angle_def)
+    return ctl, rec, inputs.samples(ctl.transmission_ratio)
+
+
+@pytest.mark.parametrize("params,trial,side", CASES, ids=["clme", "mlcm", "fsm"])
+def test_step_many_is_the_cpp_replay_bit_for_bit(params, trial, side):
+    ctl, rec, s = samples_for(params, trial, side)
+    out = ctl.step_many(**s)
+    assert len(out["torque"]) == len(rec.column("t_s")) > 50
+    # the replay's columns are the controller's outputs (N m as is; angles in deg)
+    np.testing.assert_array_equal(out["torque"], rec.column("torque_nm"))
+    np.testing.assert_allclose(np.rad2deg(out["ref_angle"]), rec.column("ref_angle_deg"), rtol=0, atol=1e-12)
+    assert np.all(np.isfinite(out["torque"])) and np.any(out["torque"] != 0)
+
+
+@pytest.mark.parametrize("params,trial,side", CASES, ids=["clme", "mlcm", "fsm"])
+def test_step_one_sample_at_a_time_equals_step_many(params, trial, side):
+    ctl, _, s = samples_for(params, trial, side)
+    n = len(s["t"])
+    ref = ctl.step_many(**{k: v[:n] for k, v in s.items()})
+    ctl.reset()
+    for i in range(n):
+        c = ctl.step(float(s["t"][i]), seq=int(s["seq"][i]), human_angle=s["human_angle"][i],
+                     human_velocity=s["human_velocity"][i], human_accel=s["human_accel"][i],
+                     thigh_angle=float(s["thigh_angle"][i]), load_fz=float(s["load_fz"][i]),
+                     motor_angle=float(s["motor_angle"][i]), motor_velocity=float(s["motor_velocity"][i]))
+        assert c.torque == ref["torque"][i] and c.ref_angle == ref["ref_angle"][i] and c.faults == ref["faults"][i], i
+        assert c.phase == ref["phase"][i] and c.heel_strike == ref["heel_strike"][i]
+
+
+def test_knee_side_inputs_are_motor_side_divided_by_the_transmission_ratio():
+    ctl, _, s = samples_for(*CASES[2])
+    a = ctl.step_many(**s)
+    ctl.reset()
+    r = ctl.transmission_ratio
+    assert r > 1
+    b = ctl.step_many(t=s["t"], seq=s["seq"], human_angle=s["human_angle"], human_velocity=s["human_velocity"],
+                      human_accel=s["human_accel"], thigh_angle=s["thigh_angle"], load_fz=s["load_fz"],
+                      knee_angle=s["motor_angle"] / r, knee_velocity=s["motor_velocity"] / r)
+    # (x / r) * r is x or one ulp off: the torques agree to rounding, not necessarily bit for bit
+    np.testing.assert_allclose(b["torque"], a["torque"], rtol=1e-9, atol=1e-9)
+
+
+@pytest.mark.parametrize("params,trial,side", CASES, ids=["clme", "mlcm", "fsm"])
+def test_the_tandem_program_writes_the_same_torque(params, trial, side, tandem_cli, tmp_path):
+    ctl, _, s = samples_for(params, trial, side)
+    out = ctl.step_many(**s)
+    run_cli(tandem_cli, "replay", "--params", src(params), "--trial", src(trial), "--sound-side", side.lower(),
+            "--out", str(tmp_path / "run"))
+    csv = tandem.read_run(str(tmp_path / "run"))
+    np.testing.assert_allclose(csv.column("torque_nm"), out["torque"], rtol=1e-8, atol=1e-9)  # %.9g in the file
+
+
+def test_supervised_controller_matches_the_c_abi_bit_for_bit():
+    lib_path = os.environ.get("TANDEM_CAPI_LIB")
+    if not lib_path:
+        pytest.skip("TANDEM_CAPI_LIB not given")
+    import sys
+    sys.path.insert(0, src("examples/capi"))
+    import osl_controller as capi  # the ctypes structs of the example (layout checked in test_capi.py)
+    params, sup = src("params/clme/vallery2009_level.json"), src("params/supervisor/vallery2009_knee.json")
+    _, _, s = samples_for(*CASES[0])
+    n = len(s["t"])
+    s["t"] = np.arange(n) / 1000.0  # one sample per period of the 1 kHz loop (the trial is at 100 Hz)
+    py_ctl = tandem.load_controller(params, supervisor=sup, rate_hz=1000.0)
+    py_ctl.enable()
+    out = py_ctl.step_many(**{k: v[:n] for k, v in s.items()})
+    lib = capi.load(lib_path)
+    c = lib.tandem_create_with_supervisor(params.encode(), sup.encode(), 1000.0)
+    assert c, lib.tandem_last_error()
+    lib.tandem_enable(c)
+    smp, cmd = capi.Sample(), capi.Command()
+    try:
+        for i in range(n):
+            smp.t, smp.seq = float(s["t"][i]), int(s["seq"][i])
+            for j in range(6):
+                smp.human_angle[j] = s["human_angle"][i, j]
+                smp.human_velocity[j] = s["human_velocity"][i, j]
+                smp.human_accel[j] = s["human_accel"][i, j]
+            smp.thigh_angle, smp.load_fz = s["thigh_angle"][i], s["load_fz"][i]
+            smp.motor_angle, smp.motor_velocity = s["motor_angle"][i], s["motor_velocity"][i]
+            assert lib.tandem_step(c, ctypes.byref(smp), ctypes.byref(cmd)) == 0
+            assert cmd.torque == out["torque"][i] and cmd.faults == out["faults"][i], i
+            assert cmd.supervisor_mode == out["supervisor_mode"][i], i
+    finally:
+        lib.tandem_destroy(c)
+    assert out["supervisor_mode"][-1] == tandem.SupervisorMode.ACTIVE
+    assert np.max(np.abs(out["torque"])) > 0.1
+
+
+def test_fault_flags_and_names():
+    assert tandem.Fault.STALE_INPUT == 1 << 3
+    assert tandem.Fault.names(0) == []
+    mask = int(tandem.Fault.STALE_INPUT | tandem.Fault.NOT_READY)
+    assert tandem.Fault.names(mask) == ["stale_input", "not_ready"]
+    assert [f.name.lower() for f in tandem.Fault] == [n for n, _ in tandem.fault_bits()]
+    assert tandem.Fault.names(1 << 31) == ["unknown_bit_31"]
+    with pytest.raises(ValueError):
+        tandem.Fault.names(-1)
+    assert [m.name.lower() for m in tandem.SupervisorMode] == ["disabled", "soft_start", "active", "fade_out",
+                                                               "faulted", "estop"]
+
+
+def test_bad_samples_give_fault_bits_and_zero_torque_not_an_exception():
+    ctl = tandem.load_controller(src("params/fsm/default_knee.json"), supervisor=True)
+    ctl.enable()
+    for k in range(50):
+        ctl.step(k * 1e-3, knee_angle=0.1, knee_velocity=0.0, load_fz=600.0)
+    c = ctl.step(0.05, knee_angle=math.nan, knee_velocity=0.0, load_fz=600.0)
+    assert c.faults & tandem.Fault.NON_FINITE_INPUT
+    assert math.isfinite(c.torque)
+    assert "non_finite_input" in tandem.Fault.names(c.faults)
+
+
+def test_errors_carry_the_cpp_messages(tmp_path, tandem_cli):
+    missing = str(tmp_path / "nope.json")
+    with pytest.raises(tandem.Error) as e:
+        tandem.load_controller(missing)
+    assert missing in str(e.value)
+    bad = tmp_path / "bad.json"
+    text = open(src("params/fsm/default_knee.json")).read()
+    bad.write_text(text.replace('"control_rate"', '"control_rate_x"', 1) if '"control_rate"' in text else "{")
+    with pytest.raises(tandem.ParamError) as e:
+        tandem.load_controller(str(bad))
+    msg = str(e.value)
+    assert str(bad) in msg
+    r = run_cli(tandem_cli, "replay", "--params", str(bad), "--trial", src(CASES[2][1]), "--out",
+                str(tmp_path / "r"), check=False)
+    assert r.returncode == 1
+    assert msg in r.stderr  # the program prints the same message
+    ctl = tandem.load_controller(src("params/fsm/default_knee.json"))
+    with pytest.raises(ValueError, match="motor_angle"):
+        ctl.step_many(np.zeros(3), motor_angle=np.zeros(4))
+    with pytest.raises(ValueError, match="not both"):
+        ctl.step(0.0, motor_angle=0.0, knee_angle=0.0)
+
+
+def test_gains_are_the_impedance_of_the_current_phase():
+    # params/fsm/default_knee.json holds the Open Source Leg example's impedances converted to N m/deg:
+    # early stance k = 99.372 N m/rad, b = 3.180 N m s/rad, swing flexion k = 39.749, b = 0.063
+    ctl = tandem.load_controller(src("params/fsm/default_knee.json"), rate_hz=100.0)
+    assert ctl.gains() is not None
+    c = ctl.step(0.0, knee_angle=0.05, load_fz=700.0)
+    assert c.phase == 0
+    k, b = ctl.gains()
+    assert k == pytest.approx(99.372, rel=1e-6) and b == pytest.approx(3.180, rel=1e-4)
+    # the torque is that law (before the limit): k (5 deg - theta) - b dtheta
+    assert c.torque == pytest.approx(k * (math.radians(5) - 0.05), rel=1e-9)
