@@ -109,6 +109,9 @@ class KneeController:
                           f"leg's ({self.gear_ratio:g}): its motor-current limits assume the supervisor's; give a "
                           "supervisor file for this actuator", stacklevel=2)
         self._sup = sup
+        #: whether the controller has a joint impedance law (Controller.gains()); without one only
+        #: torque output is offered (apply(..., "impedance") refuses)
+        self.has_impedance: bool = self.controller.gains() is not None
         if enable:
             self.controller.enable()
 
@@ -176,14 +179,17 @@ class KneeController:
         fz = 0.0 if loadcell is None else float(loadcell.fz)
         return self.update(t, angle, velocity, fz, **human)
 
-    @staticmethod
-    def apply(knee: Any, command: KneeCommand, output: str = "torque") -> None:
+    def apply(self, knee: Any, command: KneeCommand, output: str = "torque") -> None:
         """Sends a command to an Open Source Leg actuator already in the matching control mode:
         output="torque": ``set_output_torque(torque)``; output="impedance":
-        ``set_output_impedance(k=stiffness, b=damping)`` then ``set_output_position(theta_eq)``."""
+        ``set_output_impedance(k=stiffness, b=damping)`` then ``set_output_position(theta_eq)``
+        (ValueError for a controller without an impedance law: its torque cannot be expressed so)."""
         if output == "torque":
             knee.set_output_torque(command.torque)
         elif output == "impedance":
+            if not self.has_impedance:
+                raise ValueError(f"tandem.osl: the {self.controller.method} controller has no joint impedance law; "
+                                 "use output='torque'")
             knee.set_output_impedance(k=command.stiffness, b=command.damping)
             knee.set_output_position(command.theta_eq)
         else:

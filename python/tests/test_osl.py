@@ -2,7 +2,6 @@
 ratio, torque or impedance out), checked against the controller driven directly in tandem's
 conventions, and run inside the real opensourceleg SoftRealtimeLoop on recorded gait (skipped when
 the Open Source Leg's source is absent)."""
-import math
 import os
 import sys
 import warnings
@@ -35,7 +34,7 @@ def recorded(n=300):
 
 
 def adapter(**kw):
-    with warnings.catch_warnings():
+    with warnings.catch_warnings():  # (KneeController warns when the supervisor's gear ratio is not the OSL's)
         warnings.simplefilter("ignore")  # the bundled file's transmission is not the OSL's 41.5
         return osl.KneeController(FSM, **kw)
 
@@ -164,3 +163,35 @@ def test_inside_the_open_source_legs_soft_realtime_loop():
     knee2, cmds2, _ = osl_replay.run(FSM, TRIAL, seconds=0.5, output="torque", loop_dt=0.002)
     assert [s[1] for s in knee2.sent] == [c.torque for c in cmds2]
     assert cmds2 == cmds[:50]  # the same controller, the same samples: the same commands
+
+
+@pytest.mark.parametrize("params", ["params/clme/vallery2009_level.json", "params/mlcm/lv2024_subject1.json",
+                                    "params/fsm/default_knee.json"])
+def test_every_method_offers_impedance_and_apply_refuses_without_a_law(params):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        a = osl.KneeController(src(params))
+    assert a.has_impedance
+    c = a.update(0.0, 0.2, 0.0, -600.0)
+
+    class Knee:
+        def __init__(self):
+            self.sent = []
+
+        def set_output_torque(self, v):
+            self.sent.append(("torque", v))
+
+        def set_output_impedance(self, k, b):
+            self.sent.append(("impedance", k, b))
+
+        def set_output_position(self, v):
+            self.sent.append(("position", v))
+
+    k = Knee()
+    a.apply(k, c, "impedance")
+    assert k.sent == [("impedance", c.stiffness, c.damping), ("position", c.theta_eq)]
+    a.has_impedance = False  # as for a controller whose gains() is None
+    with pytest.raises(ValueError, match="no joint impedance law"):
+        a.apply(k, c, "impedance")
+    with pytest.raises(ValueError, match="output"):
+        a.apply(k, c, "stiffness")
