@@ -3,6 +3,7 @@
 #include <cinttypes>
 #include <cstdio>
 #include <cstring>
+#include <vector>
 
 #include "tandem/core/supervisor.hpp"
 #include "tandem/io/files.hpp"
@@ -63,16 +64,27 @@ bool exported(const LogField& f) {
   return std::strcmp(f.name, "kind") != 0 && std::strcmp(f.name, "reserved") != 0 && std::strcmp(f.name, "checksum") != 0;
 }
 
+/// The exported fields in table order: the time t first (a Storage file's first column is its time),
+/// then the others in memory order.
+std::vector<const LogField*> table_fields() {
+  std::vector<const LogField*> out;
+  for (const LogField& f : kFields)
+    if (std::strcmp(f.name, "t") == 0) out.push_back(&f);
+  for (const LogField& f : kFields)
+    if (exported(f) && std::strcmp(f.name, "t") != 0) out.push_back(&f);
+  return out;
+}
+
 std::string column_name(const LogField& f, int j) {
   std::string n = f.name;
   if (f.count > 1) {
     n += '_';
     n += std::to_string(j);
   }
-  if (f.unit[0]) {
-    n += '_';
-    n += f.unit;
-  }
+  // the unit as a suffix, unless the field's name already ends with it (latency_ns, finish_ns)
+  const std::string suffix = std::string("_") + f.unit;
+  if (f.unit[0] && !(n.size() > suffix.size() && n.compare(n.size() - suffix.size(), suffix.size(), suffix) == 0))
+    n += suffix;
   return n;
 }
 
@@ -119,11 +131,11 @@ std::size_t write_ticks(const Log& log, const std::string& path, io::Overwrite o
   std::string text;
   std::string line = header;
   bool first = true;
-  for (const LogField& fd : kFields) {
-    if (!exported(fd)) continue;
-    for (int j = 0; j < fd.count; ++j) {
+  const std::vector<const LogField*> fields = table_fields();
+  for (const LogField* fd : fields) {
+    for (int j = 0; j < fd->count; ++j) {
       if (!first) line += sep;
-      line += first && !time_name.empty() ? time_name : column_name(fd, j);
+      line += first && !time_name.empty() ? time_name : column_name(*fd, j);
       first = false;
     }
   }
@@ -134,11 +146,10 @@ std::size_t write_ticks(const Log& log, const std::string& path, io::Overwrite o
     if (r.kind != static_cast<std::uint32_t>(RecordKind::kTick)) continue;
     line.clear();
     first = true;
-    for (const LogField& fd : kFields) {
-      if (!exported(fd)) continue;
-      for (int j = 0; j < fd.count; ++j) {
+    for (const LogField* fd : fields) {
+      for (int j = 0; j < fd->count; ++j) {
         if (!first) line += sep;
-        put_value(line, r, fd, j);
+        put_value(line, r, *fd, j);
         first = false;
       }
     }
@@ -156,9 +167,8 @@ const std::array<LogField, kLogFieldCount>& log_fields() { return kFields; }
 
 std::vector<std::string> log_tick_columns() {
   std::vector<std::string> out;
-  for (const LogField& f : kFields)
-    if (exported(f))
-      for (int j = 0; j < f.count; ++j) out.push_back(column_name(f, j));
+  for (const LogField* f : table_fields())
+    for (int j = 0; j < f->count; ++j) out.push_back(column_name(*f, j));
   return out;
 }
 
@@ -173,12 +183,12 @@ std::size_t write_log_csv(const Log& log, const std::string& path, io::Overwrite
 }
 
 std::size_t write_log_sto(const Log& log, const std::string& path, io::Overwrite ow) {
-  // The columns are seq, tick, ... after "time" (the t_s field); OpenSim counts the time column.
+  // The columns are "time" (the t_s column), then seq, tick, ...; OpenSim counts the time column.
   const std::size_t columns = log_tick_columns().size();
   const std::string name = log.header.controller[0] ? log.header.controller : "tandem_log";
   const std::string header = name + "\nversion=1\nnRows=" + std::to_string(count_records(log, RecordKind::kTick)) +
                              "\nnColumns=" + std::to_string(columns) + "\ninDegrees=no\nendheader\n";
-  // log_tick_columns()[0] is t_s: the Storage format names the time column "time"
+  // log_tick_columns()[0] is t_s: the Storage format names its time column "time"
   return write_ticks(log, path, ow, '\t', header, "time");
 }
 

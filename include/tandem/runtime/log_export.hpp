@@ -29,8 +29,9 @@ inline constexpr int kLogFieldCount = 29;
 /// Every field of LogRecord in memory order (kind, seq, tick, t, ..., reserved, checksum).
 const std::array<LogField, kLogFieldCount>& log_fields();
 
-/// Column names of the exported tick records: every field but kind, reserved and checksum, arrays
-/// as <name>_<joint index>, each with its unit as a suffix (t_s, human_angle_0_rad, torque_nm, ...).
+/// Column names of the exported tick records: t_s first, then every other field but kind, reserved
+/// and checksum in memory order, arrays as <name>_<joint index>, each with its unit as a suffix
+/// (seq, tick, human_angle_0_rad, ..., torque_nm, latency_ns, ...).
 std::vector<std::string> log_tick_columns();
 
 /// Writes the tick records (RecordKind::kTick) as CSV: one header line (log_tick_columns()), one row
