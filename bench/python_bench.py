@@ -24,12 +24,23 @@ PARAMS = {"clme": "params/clme/vallery2009_level.json", "mlcm": "params/mlcm/lv2
 
 
 def best(fn, reps=5, min_time=0.2):
+    """Seconds per call: best of `reps` runs of at least min_time each, the clock read once per batch
+    (reading it costs more than a step)."""
+    batch = 1
+    while True:  # a batch long enough that the clock's cost does not count
+        t0 = time.process_time()
+        for _ in range(batch):
+            fn()
+        if time.process_time() - t0 > 0.01:
+            break
+        batch *= 4
     out = []
     for _ in range(reps):
         n, t0 = 0, time.process_time()
         while True:
-            fn()
-            n += 1
+            for _ in range(batch):
+                fn()
+            n += batch
             dt = time.process_time() - t0
             if dt >= min_time:
                 break

@@ -44,7 +44,10 @@ if(TARGET tandem_python)
   # per test file. TANDEM_CLI / TANDEM_CAPI_LIB / TANDEM_BINARY_DIR let the tests compare with the C++
   # program, the C ABI and an install of this build.
   file(GLOB TANDEM_PYTHON_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/python/tests/test_*.py)
-  get_filename_component(_osl "${PROJECT_SOURCE_DIR}/../shared/opensourceleg" ABSOLUTE)
+  # the Open Source Leg's source for the adapter tests (skipped when the folder is absent)
+  get_filename_component(_osl_default "${PROJECT_SOURCE_DIR}/../shared/opensourceleg" ABSOLUTE)
+  set(TANDEM_OSL_DIR "${_osl_default}" CACHE PATH "Open Source Leg source (opensourceleg) for python/tests/test_osl.py")
+  set(_osl "${TANDEM_OSL_DIR}")
   foreach(t ${TANDEM_PYTHON_TESTS})
     get_filename_component(_name ${t} NAME_WE)
     add_test(NAME python.${_name}

@@ -19,11 +19,11 @@ def c_layout():
     out = subprocess.run([exe], capture_output=True, text=True, check=True, timeout=60).stdout
     fields, sizes = {}, {}
     for line in out.splitlines():
-        s, f, a, b = line.split()
-        if f == "sizeof":
-            sizes[s] = int(a)
+        w = line.split()
+        if w[1] == "sizeof":
+            sizes[w[0]] = int(w[2])
         else:
-            fields[(s, f)] = (int(a), int(b))
+            fields[(w[0], w[1])] = (int(w[2]), int(w[3]))
     return fields, sizes
 
 

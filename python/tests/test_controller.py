@@ -83,8 +83,10 @@ def test_supervised_controller_matches_the_c_abi_bit_for_bit():
     import osl_controller as capi  # the ctypes structs of the example (layout checked in test_capi.py)
     params, sup = src("params/clme/vallery2009_level.json"), src("params/supervisor/vallery2009_knee.json")
     _, _, s = samples_for(*CASES[0])
+    s = {k: np.concatenate([v] * 5) for k, v in s.items()}  # past the 1 s soft start
     n = len(s["t"])
     s["t"] = np.arange(n) / 1000.0  # one sample per period of the 1 kHz loop (the trial is at 100 Hz)
+    s["seq"] = np.arange(n, dtype=np.uint32)
     py_ctl = tandem.load_controller(params, supervisor=sup, rate_hz=1000.0)
     py_ctl.enable()
     out = py_ctl.step_many(**{k: v[:n] for k, v in s.items()})
