@@ -25,7 +25,7 @@ def numbers(x, path=""):
 def test_fit_clme_equals_the_program(tandem_cli, tmp_path):
     fit = tandem.fit_clme(MANIFEST, prosthetic_side="right")
     assert fit.K.shape == (2, 4) and np.all(np.isfinite(fit.K))
-    assert set(fit.subjects) == {"2014001", "2014004", "2014007", "2014011", "2014012"} or len(fit.subjects) == 5
+    assert sorted(set(fit.subjects)) == sorted({t["subject"] for t in json.load(open(MANIFEST))["trials"]})
     assert fit.cross_validation is not None and fit.cross_validation["scheme"] == "leave-one-subject-out"
     py_file, cli_file = tmp_path / "py.json", tmp_path / "cli.json"
     fit.save(str(py_file))
