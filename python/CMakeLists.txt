@@ -8,9 +8,9 @@
 # found behind it). The tests run with that interpreter (tests/CMakeLists.txt).
 
 set(TANDEM_BUILD_PYTHON AUTO CACHE STRING
-    "Build the Python module: AUTO (when pybind11 and a Python 3 with numpy are found; off under TANDEM_SANITIZE), ON or OFF")
+    "Build the Python module: AUTO (when pybind11 and a Python 3 with numpy are found; off under TANDEM_SANITIZE and TANDEM_FUZZ), ON or OFF")
 set_property(CACHE TANDEM_BUILD_PYTHON PROPERTY STRINGS AUTO ON OFF)
-if(TANDEM_BUILD_PYTHON STREQUAL "OFF" OR (TANDEM_BUILD_PYTHON STREQUAL "AUTO" AND TANDEM_SANITIZE))
+if(TANDEM_BUILD_PYTHON STREQUAL "OFF" OR (TANDEM_BUILD_PYTHON STREQUAL "AUTO" AND (TANDEM_SANITIZE OR TANDEM_FUZZ)))
   message(STATUS "tandem: Python module not built (TANDEM_BUILD_PYTHON=${TANDEM_BUILD_PYTHON})")
   return()
 endif()
