@@ -53,3 +53,26 @@ def test_installed_package_runs_alone(binary_dir, tmp_path):
     assert r.returncode == 0, r.stderr
     method, params = r.stdout.split()
     assert method == "fsm" and params.startswith(str(prefix / "share" / "tandem" / "params"))
+
+
+def test_installed_c_example_builds_with_pkg_config_alone(binary_dir, tmp_path):
+    import shutil
+    if not shutil.which("cc") or not shutil.which("pkg-config"):
+        pytest.skip("cc or pkg-config missing")
+    prefix = tmp_path / "prefix"
+    subprocess.run(["cmake", "--install", binary_dir, "--prefix", str(prefix)], check=True, capture_output=True,
+                   timeout=300)
+    pcdir = next(prefix.glob("lib*/pkgconfig"))
+    env = dict(os.environ, PKG_CONFIG_PATH=str(pcdir))
+    flags = subprocess.run(["pkg-config", "--cflags", "--libs", "tandem_capi"], env=env, capture_output=True,
+                           text=True, check=True).stdout.split()
+    assert any(f.startswith("-I" + str(prefix)) for f in flags)
+    src_c = prefix / "share" / "tandem" / "examples" / "capi" / "example.c"
+    exe = tmp_path / "example"
+    libdir = next(f[2:] for f in flags if f.startswith("-L"))
+    subprocess.run(["cc", "-std=c99", str(src_c), *flags, "-lm", f"-Wl,-rpath,{libdir}", "-o", str(exe)],
+                   check=True, capture_output=True, timeout=120)
+    params = prefix / "share" / "tandem" / "params" / "clme" / "vallery2009_level.json"
+    r = subprocess.run([str(exe), str(params), "1500"], capture_output=True, text=True, timeout=60, cwd=str(tmp_path))
+    assert r.returncode == 0, r.stderr
+    assert len(r.stdout.splitlines()) == 1500 and "final supervisor mode: active" in r.stderr
