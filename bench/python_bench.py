@@ -3,7 +3,9 @@
     PYTHONPATH=build/python python3 bench/python_bench.py
     ./build/bench/tandem_bench --benchmark_filter='BM_Replay<double>'   # the C++ replay, same samples
 
-1. one step() from Python (a supervised controller, preallocated nothing: the call as a user writes it);
+1. one step() from Python (a supervised controller, preallocated nothing: the call as a user writes it),
+   and for comparison one tandem_step() of the C ABI through ctypes (build/libtandem_capi.so, the
+   structs of examples/capi/osl_controller.py allocated once);
 2. step_many() throughput on the bundled Plug-in-Gait trial (PiG_Motion3_FF, 293 samples at 100 Hz,
    as bench/replay_bench.cpp), per call on the trial and on the trial repeated 100 times (29 300
    samples: the per-call cost of building the output arrays spread out), with reset() before each
@@ -74,6 +76,25 @@ def main():
     bare = tandem.load_controller(ROOT / PARAMS["fsm"])
     print(f"step() from Python, bare FSM:       "
           f"{best(lambda: bare.step(0.0, knee_angle=0.3, knee_velocity=0.0, load_fz=700.0)) * 1e9:.0f} ns per call")
+    lib_path = ROOT / "build" / "libtandem_capi.so"
+    if lib_path.exists():  # the same step through the C ABI and ctypes, structs allocated once
+        import ctypes
+        sys.path.insert(0, str(ROOT / "examples" / "capi"))
+        import osl_controller as capi
+        lib = capi.load(str(lib_path))
+        h = lib.tandem_create_with_supervisor(str(ROOT / PARAMS["fsm"]).encode(), None, 100.0)
+        lib.tandem_enable(h)
+        smp, cmd = capi.Sample(), capi.Command()
+        ps, pc = ctypes.byref(smp), ctypes.byref(cmd)
+        j = [0]
+
+        def c_step():
+            j[0] += 1
+            smp.t, smp.seq, smp.motor_angle, smp.load_fz = j[0] * 0.01, j[0], 0.3 * 50, 700.0
+            lib.tandem_step(h, ps, pc)
+
+        print(f"tandem_step() through ctypes, supervised FSM: {best(c_step) * 1e9:.0f} ns per call")
+        lib.tandem_destroy(h)
     for name, p in PARAMS.items():
         c = tandem.load_controller(ROOT / p)
         for repeat in (1, 100):
