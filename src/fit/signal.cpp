@@ -1,5 +1,6 @@
 #include "tandem/fit/signal.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -29,6 +30,30 @@ double correlation(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
   if (a.size() != b.size() || a.size() < 2) throw std::invalid_argument("correlation: sizes differ or < 2");
   const Eigen::VectorXd ac = a.array() - a.mean(), bc = b.array() - b.mean();
   return ac.dot(bc) / std::sqrt(ac.squaredNorm() * bc.squaredNorm());
+}
+
+std::pair<Eigen::Index, Eigen::Index> samples_within(const Eigen::VectorXd& t, double t0, double t1) {
+  const double* b = t.data();
+  const double* e = b + t.size();
+  const double* first = std::partition_point(b, e, [t0](double x) { return x < t0; });
+  const double* end = std::partition_point(first, e, [t1](double x) { return !(x > t1); });
+  return {first - b, end - b};
+}
+
+double slope_within(const Eigen::VectorXd& t, const Eigen::VectorXd& x, double t0, double t1) {
+  const auto [first, end] = samples_within(t, t0 - 1e-9, t1 + 1e-9);
+  double st = 0, sx = 0, stt = 0, stx = 0;
+  int m = 0;
+  for (Eigen::Index i = first; i < end; ++i) {
+    const double u = t(i) - t0, y = x(i);
+    st += u;
+    sx += y;
+    stt += u * u;
+    stx += u * y;
+    ++m;
+  }
+  if (m < 3) return std::nan("");
+  return (m * stx - st * sx) / (m * stt - st * st);
 }
 
 }  // namespace tandem::fit
