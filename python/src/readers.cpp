@@ -292,13 +292,13 @@ void bind_readers(py::module_& m) {
       .def_readwrite("ankle", &io::SagittalMarkerSet::ankle, "lateral malleolus")
       .def_readwrite("pelvis_anterior", &io::SagittalMarkerSet::pelvis_anterior, "averaged")
       .def_readwrite("pelvis_posterior", &io::SagittalMarkerSet::pelvis_posterior, "averaged");
-  py::class_<io::SagittalKinematics>(m, "SagittalKinematics",
+  py::class_<fit::SagittalKinematics>(m, "SagittalKinematics",
                                      "Sagittal angles from markers: trial (thigh, knee, hip of both sides, pelvis_tilt), "
                                      "the pelvis progression and the lab frame found from the data.")
-      .def_readonly("trial", &io::SagittalKinematics::trial)
-      .def_readonly("progression_m", &io::SagittalKinematics::progression_m)
-      .def_property_readonly("up", [](const io::SagittalKinematics& k) { return Eigen::Vector3d(k.up); })
-      .def_property_readonly("forward", [](const io::SagittalKinematics& k) { return Eigen::Vector3d(k.forward); });
+      .def_readonly("trial", &fit::SagittalKinematics::trial)
+      .def_readonly("progression_m", &fit::SagittalKinematics::progression_m)
+      .def_property_readonly("up", [](const fit::SagittalKinematics& k) { return Eigen::Vector3d(k.up); })
+      .def_property_readonly("forward", [](const fit::SagittalKinematics& k) { return Eigen::Vector3d(k.forward); });
   m.def(
       "sagittal_from_markers",
       [](py::handle c3d, const io::SagittalMarkerSet& ms) {
@@ -308,7 +308,7 @@ void bind_readers(py::module_& m) {
       py::arg("c3d"), py::arg("markers") = io::SagittalMarkerSet{},
       "Thigh inclination, knee and hip joint angles and pelvis tilt from the lateral leg and pelvis markers of a C3D "
       "file (a path or a C3dFile); docs/training.md, \"MLCM from markers\".");
-  m.def("progression_speed", &io::progression_speed, py::arg("kinematics"), py::arg("t0"), py::arg("t1"),
+  m.def("progression_speed", &fit::progression_speed, py::arg("kinematics"), py::arg("t0"), py::arg("t1"),
         "m/s, least-squares slope of the pelvis progression over [t0, t1].");
 
   py::class_<io::StorageFile>(m, "StorageFile", "An OpenSim Storage file (.mot, .sto): header and numeric table.")

@@ -48,8 +48,8 @@ eval::ReplayInputs inputs_of(py::handle trial, const InputArgs& a) {
   if (py::isinstance<eval::ReplayInputs>(trial)) return trial.cast<eval::ReplayInputs>();
   eval::ReplayTrialOptions o = options(a);
   if (py::isinstance<io::Trial>(trial)) return eval::replay_inputs_from_trial(trial.cast<const io::Trial&>(), o);
-  if (py::isinstance<io::SagittalKinematics>(trial))
-    return eval::replay_inputs_from_markers(trial.cast<const io::SagittalKinematics&>(), o);
+  if (py::isinstance<fit::SagittalKinematics>(trial))
+    return eval::replay_inputs_from_markers(trial.cast<const fit::SagittalKinematics&>(), o);
   o.trial = trial.cast<std::string>();
   return eval::load_replay_trial(o);
 }

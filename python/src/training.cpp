@@ -10,6 +10,7 @@
 #include "tandem/eval/clme_training.hpp"
 #include "tandem/eval/mlcm_training.hpp"
 #include "tandem/fit/cross_validation.hpp"
+#include "tandem/fit/mlcm_strides.hpp"
 #include "tandem/io/mlcm_groups.hpp"
 #include "tandem/io/params.hpp"
 #include "tandem/io/params_mlcm.hpp"
@@ -179,9 +180,9 @@ void bind_training(py::module_& m) {
 
   m.def(
       "mlcm_groups_from_markers",
-      [](const io::SagittalKinematics& k, const std::string& hip, int samples_per_cycle, double min_s, double max_s,
+      [](const fit::SagittalKinematics& k, const std::string& hip, int samples_per_cycle, double min_s, double max_s,
          bool require_toe_off, py::object rejected) {
-        io::MlcmStrideOptions o;
+        fit::MlcmStrideOptions o;
         if (hip == "thigh_inclination" || hip == "thigh")
           o.hip = io::Joint::kThigh;
         else if (hip == "hip_joint" || hip == "hip")
@@ -193,7 +194,7 @@ void bind_training(py::module_& m) {
         o.limits.max_s = max_s;
         o.limits.require_toe_off = require_toe_off;
         std::vector<std::string> rej;
-        auto g = io::mlcm_groups_from_strides(k, o, &rej);
+        auto g = fit::mlcm_groups_from_strides(k, o, &rej);
         if (!rejected.is_none())
           for (const auto& r : rej) rejected.attr("append")(r);
         return g;
