@@ -14,6 +14,7 @@
 #include "tandem/eval/mlcm_training.hpp"
 #include "tandem/io/manifest.hpp"
 #include "tandem/io/params_mlcm.hpp"
+#include "tandem/io/params_phase.hpp"
 
 namespace tandem::app {
 
@@ -105,6 +106,10 @@ EvalJobResult run_eval_job(const EvalJob& job) {
   tp.mlcm = io::load_mlcm<double>(mt).params;
   tp.mlcm_name = job.mlcm_template;
   tp.mlcm_hip_def = io::parse_hip_angle_def(job.hip_angle_def, "--hip-angle-def");
+  const io::LoadedPhase<double> phase_template = io::load_phase<double>(resolve_input(job.phase_template));
+  tp.phase = phase_template.params;
+  tp.phase_name = job.phase_template;
+  tp.phase_hip_def = phase_template.info.hip_angle_def;
   std::vector<eval::EvalMethod> standard = eval::standard_methods(tp);
   std::string known;
   for (const auto& m : standard) known += (known.empty() ? "" : ", ") + m.id;
@@ -121,7 +126,8 @@ EvalJobResult run_eval_job(const EvalJob& job) {
   // the page's folder: refused when it exists (unless --force) or names an input, before the work
   const io::Overwrite ow = job.force ? io::Overwrite::kReplace : io::Overwrite::kRefuse;
   if (!job.report.empty()) {
-    std::vector<std::pair<std::string, std::string>> ins{{"--clme-template", ct}, {"--mlcm-template", mt}};
+    std::vector<std::pair<std::string, std::string>> ins{
+        {"--clme-template", ct}, {"--mlcm-template", mt}, {"--phase-template", resolve_input(job.phase_template)}};
     for (const auto& m : job.manifests) ins.emplace_back("--manifest", resolve_input(m));
     for (const auto& c : job.c3d) ins.emplace_back("--c3d", resolve_input(c));
     for (const auto& p : fixed_paths) ins.emplace_back("--params", p);

@@ -5,10 +5,12 @@
 #include <Eigen/Core>
 #include <cmath>
 #include <cstdint>
+#include <initializer_list>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
+#include "tandem/core/gait_estimators.hpp"
 #include "tandem/io/errors.hpp"
 #include "tandem/io/files.hpp"
 #include "tandem/io/params.hpp"
@@ -162,6 +164,21 @@ struct ParamFile {
   ParamInfo info;
 };
 ParamFile open_param_file(const std::string& path, const char* method);
+
+/// Rejects keys the schema does not know: a misspelt optional field must not silently fall back to
+/// its default. "<file>: field <path>.<key>: unknown field (expected one of: ...)". With
+/// `comments`, keys starting with '_' (notes for the reader) are allowed.
+void only_keys(const Field& f, std::initializer_list<const char*> allowed, bool comments = false);
+
+/// The load cell's heel-strike detector (gait_estimators.hpp) from a block of a parameter file ("heel_strike"
+/// of MLCM files, "load_cell.detector" of phase files), force in N, time in s. Every key is optional and
+/// keeps the value in `h`: on_delta, off_delta (< on_delta), release_time, min_interval, fz0_mode
+/// ("fixed" | "startup"), fz0, calibration_time, calibration_max_spread, calibration_max_abs, fz_range
+/// [min, max], stuck_time.
+template <typename S>
+void read_heel_strike(const Field& block, HeelStrikeParams<S>& h);
+/// The same block as written (every key).
+json heel_strike_json(const HeelStrikeParams<double>& h);
 
 /// Writes text to `path` atomically (uniquely named temporary file in the same folder, then rename):
 /// a failed write never leaves a half-written file behind. Replaces an existing file (the command

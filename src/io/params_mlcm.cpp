@@ -54,7 +54,6 @@ LoadedMlcm<S> load_mlcm(const std::string& path) {
   auto per_angle = [&](Range r, const std::string& num) { return r.in_unit(deg / ang, num + "/" + ang_unit); };
   auto speeds = [&](Range r, const std::string& per = "") { return r.in_unit(spd, spd_unit + per); };
   const Range angle_r = angles(Range::closed(-360, 360, "deg"));
-  const Range force_r = Range::closed(-1e5, 1e5, "N");
   auto expect_unit = [&](const char* key, const char* want) {
     const std::string u = units[key].str();
     if (u != want)
@@ -125,35 +124,7 @@ LoadedMlcm<S> load_mlcm(const std::string& path) {
   if (gait.has("moving_range")) g.moving_range = S(gait["moving_range"].num(angles(Range::positive(180, "deg"))) * ang);
 
   // ---- heel strikes ------------------------------------------------------------------------
-  if (root.has("heel_strike")) {
-    const Field hs = root["heel_strike"];
-    HeelStrikeParams<S>& h = p.heel;
-    h.on_delta = S(num_field(hs, "on_delta", double(h.on_delta), Range::positive(1e4, "N")));
-    h.off_delta = S(num_field(hs, "off_delta", double(h.off_delta), Range::closed(-1e4, 1e4, "N")));
-    if (!(double(h.off_delta) < double(h.on_delta))) hs["off_delta"].fail("a number < on_delta (hysteresis)");
-    h.release_time = S(num_field(hs, "release_time", double(h.release_time), Range::non_negative(10, "s")));
-    h.min_interval = S(num_field(hs, "min_interval", double(h.min_interval), Range::positive(10, "s")));
-    if (hs.has("fz0_mode")) {
-      const std::string m = hs["fz0_mode"].str();
-      if (m == "fixed")
-        h.fz0_mode = Fz0Mode::kFixed;
-      else if (m == "startup")
-        h.fz0_mode = Fz0Mode::kStartup;
-      else
-        hs["fz0_mode"].fail("\"fixed\" or \"startup\"");
-    }
-    h.fz0 = S(num_field(hs, "fz0", double(h.fz0), force_r));
-    h.calibration_time = S(num_field(hs, "calibration_time", double(h.calibration_time), Range::positive(60, "s")));
-    h.calibration_max_spread =
-        S(num_field(hs, "calibration_max_spread", double(h.calibration_max_spread), Range::positive(1e4, "N")));
-    h.calibration_max_abs = S(num_field(hs, "calibration_max_abs", double(h.calibration_max_abs), Range::positive(1e5, "N")));
-    if (hs.has("fz_range")) {
-      const Interval r = range(hs["fz_range"], force_r);
-      h.fz_min = S(r.lo);
-      h.fz_max = S(r.hi);
-    }
-    h.stuck_time = S(num_field(hs, "stuck_time", double(h.stuck_time), Range::positive(60, "s")));
-  }
+  if (root.has("heel_strike")) detail::read_heel_strike(root["heel_strike"], p.heel);
 
   // ---- filters, rate limits, plausibility, safe state --------------------------------------
   if (root.has("hip_filter")) p.hip_filter_window = S(root["hip_filter"]["window"].num(Range::non_negative(10, "s")));
