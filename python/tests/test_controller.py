@@ -15,7 +15,9 @@ CASES = [  # (parameter file, trial, sound side): the bundled cases of docs/repl
     ("params/clme/vallery2009_level.json", "data/btk_plugingait/PiG_Motion3_FF_angles.csv", "R"),
     ("params/mlcm/lv2024_subject1.json", "data/btk_plugingait/PiG_Motion3_FF.c3d", "R"),
     ("params/fsm/default_knee.json", "data/schreiber2019_subset/2014001_C4_05_ik.mot", "R"),
+    ("params/phase/schreiber2019.json", "data/btk_plugingait/PiG_Motion3_FF.c3d", "R"),
 ]
+IDS = ["clme", "mlcm", "fsm", "phase"]
 
 
 def samples_for(params, trial, side):
@@ -25,7 +27,7 @@ def samples_for(params, trial, side):
     return ctl, rec, inputs.samples(ctl.transmission_ratio)
 
 
-@pytest.mark.parametrize("params,trial,side", CASES, ids=["clme", "mlcm", "fsm"])
+@pytest.mark.parametrize("params,trial,side", CASES, ids=IDS)
 def test_step_many_is_the_cpp_replay_bit_for_bit(params, trial, side):
     ctl, rec, s = samples_for(params, trial, side)
     out = ctl.step_many(**s)
@@ -36,7 +38,7 @@ def test_step_many_is_the_cpp_replay_bit_for_bit(params, trial, side):
     assert np.all(np.isfinite(out["torque"])) and np.any(out["torque"] != 0)
 
 
-@pytest.mark.parametrize("params,trial,side", CASES, ids=["clme", "mlcm", "fsm"])
+@pytest.mark.parametrize("params,trial,side", CASES, ids=IDS)
 def test_step_one_sample_at_a_time_equals_step_many(params, trial, side):
     ctl, _, s = samples_for(params, trial, side)
     n = len(s["t"])
@@ -64,7 +66,7 @@ def test_knee_side_inputs_are_motor_side_divided_by_the_transmission_ratio():
     np.testing.assert_allclose(b["torque"], a["torque"], rtol=1e-9, atol=1e-9)
 
 
-@pytest.mark.parametrize("params,trial,side", CASES, ids=["clme", "mlcm", "fsm"])
+@pytest.mark.parametrize("params,trial,side", CASES, ids=IDS)
 def test_the_tandem_program_writes_the_same_torque(params, trial, side, tandem_cli, tmp_path):
     ctl, _, s = samples_for(params, trial, side)
     out = ctl.step_many(**s)

@@ -166,7 +166,7 @@ def test_inside_the_open_source_legs_soft_realtime_loop():
 
 
 @pytest.mark.parametrize("params", ["params/clme/vallery2009_level.json", "params/mlcm/lv2024_subject1.json",
-                                    "params/fsm/default_knee.json"])
+                                    "params/fsm/default_knee.json", "params/phase/schreiber2019.json"])
 def test_every_method_offers_impedance_and_apply_refuses_without_a_law(params):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

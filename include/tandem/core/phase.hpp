@@ -212,6 +212,7 @@ class PhaseController final : public Controller<S> {
   void reset() override { phase_reset(params_, state_); }
   Command<S> step(const Sample<S>& in) override;
   const FaultCounters& counters() const override { return state_.counters; }
+  JointGains<S> gains() const override { return gains_of(params_.joint); }  ///< the knee PD of every step
   const PhaseParams<S>& params() const { return params_; }
   const PhaseState<S>& state() const { return state_; }
 
