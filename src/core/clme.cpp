@@ -39,8 +39,16 @@ Status ClmeParams<S>::configure() {
     return Status::fail("safe.velocity_hold_tau: expected a finite value > 0");
   if (!(is_finite(hold_time) && hold_time >= S(0))) return Status::fail("safe.hold_time: expected a finite value >= 0");
   if (!(is_finite(safe_tau) && safe_tau > S(0))) return Status::fail("safe.tau: expected a finite value > 0");
-  for (int j = 0; j < mapping.n_prosthetic; ++j)
+  for (int j = 0; j < mapping.n_prosthetic; ++j) {
+    const KalmanParams<S>& k = kalman[j];
+    if (!(is_finite(k.angle_min) && is_finite(k.angle_max) && k.angle_min < k.angle_max))
+      return Status::fail("limits.output_angle: expected finite min < max for every prosthetic joint");
+    if (!(is_finite(k.velocity_abs_max) && k.velocity_abs_max > S(0)))
+      return Status::fail("limits.output_velocity_abs_max: expected a finite value > 0");
     if (!is_finite(safe_angle[j])) return Status::fail("safe.angle: expected finite values");
+    if (safe_angle[j] < k.angle_min || safe_angle[j] > k.angle_max)
+      return Status::fail("safe.angle: expected a value inside limits.output_angle_min..max");
+  }
   return joint.validate();
 }
 
@@ -95,7 +103,8 @@ inline std::uint32_t check_inputs(const ClmeParams<S>& p, const Sample<S>& in, i
 
 // Invalid input: the velocity decays to zero, the angle integrates it; after hold_time the angle
 // approaches the safe angle with time constant safe_tau. Covariance grows as in a prediction so
-// the filter trusts measurements again when they return.
+// the filter trusts measurements again when they return. The velocity offset (if any) is kept; the
+// state stays inside the joint's range (kalman_bound).
 template <typename S>
 void hold_or_decay(const ClmeParams<S>& p, ClmeState<S>& s, S dt, std::uint32_t& faults) {
   s.invalid_time += dt;
@@ -103,11 +112,11 @@ void hold_or_decay(const ClmeParams<S>& p, ClmeState<S>& s, S dt, std::uint32_t&
   if (safe) faults |= kFaultSafeState;
   for (int j = 0; j < p.mapping.n_prosthetic; ++j) {
     KalmanState<S>& kf = s.kf[j];
+    const KalmanParams<S>& kp = p.kalman[j];
     if (!kf.initialised) {
-      const int d = p.kalman[j].order;
-      kf.x = KfVec<S>::Zero(d);
+      kf.x = KfVec<S>::Zero(kp.states());
       kf.x(0) = p.safe_angle[j];
-      kf.P = p.kalman[j].R;
+      kf.P = kalman_initial_covariance(kp);
       kf.initialised = true;
       continue;
     }
@@ -122,10 +131,9 @@ void hold_or_decay(const ClmeParams<S>& p, ClmeState<S>& s, S dt, std::uint32_t&
       kf.x(0) += kf.x(1) * p.velocity_hold_tau * (S(1) - a);
       kf.x(1) *= a;
     }
-    if (kf.x.size() == 3) kf.x(2) = S(0);
-    if (p.kalman[j].mode == KalmanGainMode::kTimeVarying) {
-      kf.P += integrator_process_noise<S>(p.kalman[j].order, p.kalman[j].process_noise, dt);
-    }
+    if (kp.order == 3) kf.x(2) = S(0);
+    if (kp.mode == KalmanGainMode::kTimeVarying) kf.P += kalman_process_noise<S>(kp, dt);
+    faults |= kalman_bound(kp, kf);
   }
 }
 

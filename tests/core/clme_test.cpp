@@ -26,8 +26,11 @@ ClmeParams<S> paper_level_params(KalmanGainMode mode = KalmanGainMode::kTimeVary
   p.kalman[0].R(0, 0) = S(0.01);
   p.kalman[0].R(1, 1) = S(1.0);
   // The synthetic sine inputs below are not gait, so the paper's mapping gives angle and velocity
-  // estimates that disagree far beyond R; gating is tested in kalman_test.cpp.
+  // estimates that disagree far beyond R, and a reference outside the knee's range; gating and
+  // bounds are tested in kalman_test.cpp.
   p.kalman[0].gate_chi2 = std::numeric_limits<S>::infinity();
+  p.kalman[0].angle_min = -kPi<S>;
+  p.kalman[0].angle_max = kPi<S>;
   p.joint.kp = S(50);
   p.joint.kd = S(2);
   p.joint.torque_limit = S(30);

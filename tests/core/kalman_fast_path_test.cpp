@@ -1,9 +1,10 @@
-// The fixed-size Kalman path (kalman_step / kalman_predict for orders 2 and 3) against the generic
-// max-size reference it replaced (kalman_step_generic / kalman_predict_generic), over recorded gait:
+// The fixed-size Kalman path (kalman_step / kalman_predict for orders 2 and 3, sequential scalar
+// updates) against the generic max-size reference (kalman_step_generic / kalman_predict_generic, the
+// joint update on the accepted channels), over recorded gait:
 // the two Plug-in-Gait trials of data/btk_plugingait (sound side = left), through the CLME level
-// preset's regression (order 2, with the gated innovations and filter resets that preset gives on
-// this data) and as (angle, velocity, acceleration) measurements of the recorded knee (order 3).
-// Both gain modes, float and double. Same fault bits at every sample; state and covariance within
+// preset's regression (order 2, with the gated innovations that preset gives on this data) and as
+// (angle, velocity, acceleration) measurements of the recorded knee (order 3). Both gain modes, with
+// and without the velocity-offset state, float and double. Same fault bits at every sample; state and covariance within
 // a stated rounding tolerance.
 #include <cmath>
 #include <cstdio>
@@ -90,12 +91,22 @@ TYPED_TEST_SUITE(KalmanFastPath, test::Scalars);
 template <typename S>
 constexpr double kFastPathTol = test::tol<S>(1e-13, 2e-5);  // measured: 3.3e-15, 1.5e-6
 
+// Both gain modes, with and without the velocity-offset state, unbounded (bounds are one shared
+// function, kalman_bound) and bounded to the preset's range.
 TYPED_TEST(KalmanFastPath, Order2ClmeRegressionMatchesGenericOverRecordedGait) {
   using S = TypeParam;
   const io::LoadedClme<S> L = io::load_clme<S>(test::repo_path("params/clme/vallery2009_level.json"));
-  for (KalmanGainMode mode : {KalmanGainMode::kTimeVarying, KalmanGainMode::kSteadyState}) {
+  for (int variant = 0; variant < 8; ++variant) {
+    const KalmanGainMode mode = variant & 1 ? KalmanGainMode::kSteadyState : KalmanGainMode::kTimeVarying;
     KalmanParams<S> kp = L.params.kalman[0];
     kp.mode = mode;
+    kp.velocity_bias = (variant & 2) != 0;
+    kp.bias_process_noise = S(deg2rad(deg2rad(1e4)));
+    kp.bias_initial_sd = S(deg2rad(300.0));
+    if (variant & 4) {
+      kp.angle_min = -std::numeric_limits<S>::infinity();
+      kp.angle_max = kp.velocity_abs_max = std::numeric_limits<S>::infinity();
+    }
     ASSERT_TRUE(kalman_configure(kp).ok());
     ASSERT_EQ(kp.order, 2);
     for (const char* rel : kTrials) {
@@ -114,77 +125,26 @@ TYPED_TEST(KalmanFastPath, Order2ClmeRegressionMatchesGenericOverRecordedGait) {
           kalman_predict_generic(kp, ref, dt);
         }
       }
-      EXPECT_LE(d.max_rel, kFastPathTol<S>) << rel << " mode " << int(mode);
-      EXPECT_GT(d.faulty, 0u) << "the trial should exercise the gate (it does with this preset)";
-      std::printf("[ fast path ] order 2, %s, %s: %zu steps (%zu with faults), max rel. diff %.3g\n",
-                  mode == KalmanGainMode::kTimeVarying ? "time-varying" : "steady-state", rel, d.steps, d.faulty,
+      EXPECT_LE(d.max_rel, kFastPathTol<S>) << rel << " variant " << variant;
+      if (!kp.velocity_bias) {
+        EXPECT_GT(d.faulty, 0u) << "the trial should exercise the gates (it does with this preset)";
+      }
+      std::printf("[ fast path ] order 2, %s%s%s, %s: %zu steps (%zu with faults), max rel. diff %.3g\n",
+                  mode == KalmanGainMode::kTimeVarying ? "time-varying" : "steady-state",
+                  kp.velocity_bias ? ", velocity offset" : "", variant & 4 ? ", unbounded" : "", rel, d.steps, d.faulty,
                   d.max_rel);
     }
   }
 }
 
-// Order 2, time-varying gain (the CLME presets): kalman_step runs the kernel written out on named
-// scalars (order2_time_varying_update), which must equal the loop kernel (kalman_step_fixed<S, 2,
-// false>) bit for bit: same fault bits, state and covariance at every sample of both trials
-// (gated innovations and resets included), and with an innovation covariance that is not positive
-// definite.
-TYPED_TEST(KalmanFastPath, Order2NamedScalarsEqualTheLoopKernelBitForBit) {
-  using S = TypeParam;
-  const io::LoadedClme<S> L = io::load_clme<S>(test::repo_path("params/clme/vallery2009_level.json"));
-  KalmanParams<S> kp = L.params.kalman[0];
-  kp.mode = KalmanGainMode::kTimeVarying;
-  ASSERT_TRUE(kalman_configure(kp).ok());
-  ASSERT_EQ(kp.order, 2);
-  auto same = [](const KalmanState<S>& a, const KalmanState<S>& b) {
-    if (a.initialised != b.initialised || a.consecutive_gated != b.consecutive_gated) return false;
-    if (a.x.size() != b.x.size() || a.P.rows() != b.P.rows() || a.P.cols() != b.P.cols()) return false;
-    for (Eigen::Index i = 0; i < a.x.size(); ++i) {
-      if (!(a.x(i) == b.x(i))) return false;
-      for (Eigen::Index j = 0; j < a.P.cols(); ++j)
-        if (!(a.P(i, j) == b.P(i, j))) return false;
-    }
-    return true;
-  };
-  std::size_t gated = 0, resets = 0, steps = 0;
-  for (const char* rel : kTrials) {
-    const Trial tr = load_trial(rel);
-    KalmanState<S> named, loop;
-    for (std::size_t n = 0; n < tr.t.size(); ++n) {
-      RegInVec<S> u(4);
-      u << S(tr.hip[n]), S(tr.knee[n]), S(tr.hip_v[n]), S(tr.knee_v[n]);
-      RegOutVec<S> y;
-      clme_regress(L.params.mapping, u, y);
-      const S dt = n == 0 ? kp.nominal_dt : S(tr.t[n]) - S(tr.t[n - 1]);
-      const std::uint32_t fn = kalman_step(kp, named, y.data(), y.size(), dt);
-      const std::uint32_t fl =
-          loop.initialised ? detail::kalman_step_fixed<S, 2, false>(kp, loop, y.data(), dt) : kalman_step(kp, loop, y.data(), y.size(), dt);
-      ASSERT_EQ(fn, fl) << rel << " sample " << n;
-      ASSERT_TRUE(same(named, loop)) << rel << " sample " << n;
-      gated += (fn & kFaultInnovationGated) != 0;
-      resets += (fn & kFaultFilterReset) != 0;
-      ++steps;
-    }
-  }
-  EXPECT_GT(gated, 0u);
-  EXPECT_GT(resets, 0u);
-  // Not positive definite: R with a negative variance (as if corrupted after configure()).
-  KalmanState<S> named, loop;
-  const S z[2] = {S(0.1), S(0.2)};
-  ASSERT_EQ(kalman_step(kp, named, z, 2, S(0.01)), 0u);
-  ASSERT_EQ(kalman_step(kp, loop, z, 2, S(0.01)), 0u);
-  KalmanParams<S> bad = kp;
-  bad.R(1, 1) = S(-1e3);
-  EXPECT_EQ(kalman_step(bad, named, z, 2, S(0.01)), std::uint32_t(kFaultFilterReset));
-  EXPECT_EQ((detail::kalman_step_fixed<S, 2, false>(bad, loop, z, S(0.01))), std::uint32_t(kFaultFilterReset));
-  EXPECT_TRUE(same(named, loop));
-  std::printf("[ fast path ] order 2 named scalars = loop kernel over %zu steps (%zu gated, %zu resets)\n", steps, gated,
-              resets);
-}
-
 TYPED_TEST(KalmanFastPath, Order3RecordedKneeMatchesGeneric) {
   using S = TypeParam;
-  for (KalmanGainMode mode : {KalmanGainMode::kTimeVarying, KalmanGainMode::kSteadyState}) {
+  for (int variant = 0; variant < 4; ++variant) {
+    const KalmanGainMode mode = variant & 1 ? KalmanGainMode::kSteadyState : KalmanGainMode::kTimeVarying;
     KalmanParams<S> kp;
+    kp.velocity_bias = (variant & 2) != 0;
+    kp.bias_process_noise = S(0.5);
+    kp.bias_initial_sd = S(1.0);
     kp.order = 3;
     kp.nominal_dt = S(0.01);
     kp.process_noise = S(2000);
@@ -202,14 +162,14 @@ TYPED_TEST(KalmanFastPath, Order3RecordedKneeMatchesGeneric) {
       Diff d;
       for (std::size_t n = 0; n < tr.t.size(); ++n) {
         KfVec<S> z(3);
-        z << S(tr.pknee[n]), S(tr.pknee_v[n]), S(tr.pknee_a[n]);
+        z << S(tr.pknee[n]), S(tr.pknee_v[n] + (kp.velocity_bias ? 0.5 : 0.0)), S(tr.pknee_a[n]);
         const S dt = n == 0 ? kp.nominal_dt : S(tr.t[n]) - S(tr.t[n - 1]);
         compare_step(kp, fast, ref, z, dt, d, std::string(rel) + " sample " + std::to_string(n));
       }
-      EXPECT_LE(d.max_rel, kFastPathTol<S>) << rel << " mode " << int(mode);
-      std::printf("[ fast path ] order 3, %s, %s: %zu steps (%zu with faults), max rel. diff %.3g\n",
-                  mode == KalmanGainMode::kTimeVarying ? "time-varying" : "steady-state", rel, d.steps, d.faulty,
-                  d.max_rel);
+      EXPECT_LE(d.max_rel, kFastPathTol<S>) << rel << " variant " << variant;
+      std::printf("[ fast path ] order 3, %s%s, %s: %zu steps (%zu with faults), max rel. diff %.3g\n",
+                  mode == KalmanGainMode::kTimeVarying ? "time-varying" : "steady-state",
+                  kp.velocity_bias ? ", velocity offset" : "", rel, d.steps, d.faulty, d.max_rel);
     }
   }
 }

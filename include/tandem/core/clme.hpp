@@ -1,7 +1,8 @@
 // Complementary Limb Motion Estimation (Vallery et al., paper 1, Sec. II-A and Appendix).
 //
 // Online part: Eq. (1), (phi_p; dphi_p) = K (phi_h; dphi_h) + k, then one Kalman filter per
-// prosthetic joint that merges the regressed angle and velocity (kalman.hpp), then the joint
+// prosthetic joint that merges the regressed angle and velocity, each gated on its own, optionally
+// with a velocity-offset state, its state bounded to the joint's range (kalman.hpp), then the joint
 // position controller (joint_controller.hpp) on the filtered reference of prosthetic joint 0.
 //
 // Generic sizes: n observed human joints (angles, velocities and optionally accelerations) to m
@@ -49,10 +50,23 @@ struct ClmeMapping {
   Status validate() const;
 };
 
+/// Default range of a prosthetic knee's reference (the state and output bounds of its Kalman filter,
+/// file fields limits.output_angle_min/max and limits.output_velocity_abs_max): the -5..120 deg end
+/// stops of the knees in both papers' set-ups, and 1000 deg/s, above the fastest knee of the bundled
+/// and shared recordings (docs/clme.md).
+template <typename S>
+inline constexpr S kKneeAngleMin = deg2rad(S(-5));
+template <typename S>
+inline constexpr S kKneeAngleMax = deg2rad(S(120));
+template <typename S>
+inline constexpr S kKneeVelocityAbsMax = deg2rad(S(1000));
+
 template <typename S>
 struct ClmeParams {
   ClmeMapping<S> mapping;
-  KalmanParams<S> kalman[kMaxProstheticJoints];  ///< one per prosthetic joint (order = output_order)
+  /// One per prosthetic joint (order = output_order). Their angle_min/angle_max/velocity_abs_max are
+  /// the joint's range: the filter state and the reference are bounded to it (kFaultReferenceLimited).
+  KalmanParams<S> kalman[kMaxProstheticJoints];
 
   // Input plausibility, per observed human joint (SI). Samples outside are a fault.
   S angle_min[kMaxHumanJoints];        ///< rad
@@ -73,6 +87,11 @@ struct ClmeParams {
       angle_min[i] = -kPi<S>;
       angle_max[i] = kPi<S>;
     }
+    for (int j = 0; j < kMaxProstheticJoints; ++j) {
+      kalman[j].angle_min = kKneeAngleMin<S>;
+      kalman[j].angle_max = kKneeAngleMax<S>;
+      kalman[j].velocity_abs_max = kKneeVelocityAbsMax<S>;
+    }
   }
   /// Validates everything and derives the Kalman steady-state quantities. Call once before use.
   Status configure();
@@ -91,8 +110,8 @@ struct ClmeState {
 /// Result of the estimator part (Eq. 1 + Kalman filter), SI.
 template <typename S>
 struct ClmeEstimate {
-  S angle[kMaxProstheticJoints] = {};         ///< filtered reference angle, rad
-  S velocity[kMaxProstheticJoints] = {};      ///< filtered reference velocity, rad/s
+  S angle[kMaxProstheticJoints] = {};         ///< filtered reference angle, rad (inside the joint's range)
+  S velocity[kMaxProstheticJoints] = {};      ///< filtered reference velocity, rad/s (bounded)
   S raw_angle[kMaxProstheticJoints] = {};     ///< Eq. (1) output, rad
   S raw_velocity[kMaxProstheticJoints] = {};  ///< Eq. (1) output, rad/s
   std::uint32_t faults = 0;

@@ -4,37 +4,77 @@
 //
 // State x = (angle, velocity) for order 2 (double integrator, white-noise acceleration), or
 // (angle, velocity, acceleration) for order 3 (white-noise jerk), when the mapping also estimates
-// accelerations. Measurement z = x + v with v ~ N(0, R): the regressed angle and velocity (and
-// acceleration). Continuous white noise of spectral density q on the highest derivative, discretised
+// accelerations; optionally followed by a velocity offset b (velocity_bias): the regressed velocity
+// then measures v + b, with b a slow random walk that the angle measurements make observable.
+// Measurement z = H x + v with v ~ N(0, R): the regressed angle and velocity (and acceleration), H
+// the identity on the integrator states plus the offset on the velocity row. Continuous white noise
+// of spectral density q on the highest derivative (and q_b on the offset's rate), discretised
 // exactly with the sample's dt:
-//     F_ij = dt^(j-i) / (j-i)!                         (j >= i)
-//     Q_ij = q dt^(2d-1-i-j) / ((d-1-i)! (d-1-j)! (2d-1-i-j))
-// Hygiene (PX4-style): no explicit inverse (Cholesky / LDL' solves), Joseph-form update, P symmetrised,
-// innovations gated by their Mahalanobis distance, reset after a run of rejected innovations.
+//     F_ij = dt^(j-i) / (j-i)!                         (j >= i, integrator states; F_bb = 1)
+//     Q_ij = q dt^(2d-1-i-j) / ((d-1-i)! (d-1-j)! (2d-1-i-j)),   Q_bb = q_b dt
+//
+// Gating per channel. Every measured channel (angle, velocity, acceleration) has its own innovation
+// gate on its marginal innovation, y_i^2 <= gate_chi2 * S_ii with S = H P H' + R (chi-square with 1
+// degree of freedom: 10.828 at 99.9 %). Only the channels that pass update the state, by the exact
+// Kalman update with the accepted rows of H and the accepted block of R. Why marginal gates and
+// not a joint (vector) gate: a biased velocity (the CLME preset on another wearer) must not throw
+// away a trustworthy angle, and each channel is judged against its own predicted spread. Why
+// marginal and not conditional (sequential) gates: the innovation of channel i conditional on the
+// earlier channels subtracts their (possibly outlying) innovations, so an outlying angle would make a
+// good velocity fail its gate and the decision would depend on the channel order.
+//
+// Correlated R. The accepted subset A is updated exactly (the result of the joint update with H_A,
+// R_AA) as sequential scalar updates on decorrelated measurements: R_AA = L D L' (LDL', L unit lower
+// triangular), z~ = L^-1 z_A, H~ = L^-1 H_A have independent noises of variances D, processed one at a
+// time. Scalar divisions only, no matrix factorisation of the innovation covariance; each scalar
+// innovation variance is positive iff H_A P H_A' + R_AA is positive definite (they are the pivots of
+// its congruent transform). kalman_step_generic computes the same update the textbook way (joint
+// update on the accepted subset, Cholesky solve) and is the reference the fast path is tested against.
+//
+// Resets. Rejections of the angle channel for max_consecutive_gated samples in a row mean the
+// angle estimate has diverged from its measurement: the angle restarts from its measurement (with the
+// measurement's variance, uncorrelated with the rest of the state), flagged kFaultFilterReset; the
+// velocity, acceleration and offset keep their estimates, which their own gates and the angle then
+// correct. Rejections of the velocity or acceleration channel, however long, never reset anything:
+// the angle alone keeps the integrator chain observable, and a reset would move the state onto the
+// very measurement that was rejected (a biased regressed velocity is rejected for ever). A full reset
+// to the measurement happens only at the first sample and on numerical failure (a non-positive
+// innovation variance, a non-finite state).
+//
+// Bounds. The state is bounded to the joint's range after every step (kalman_bound): angle in
+// [angle_min, angle_max], |velocity| and |offset| <= velocity_abs_max; at an angle bound a velocity
+// pointing out of the range is set to 0 (the bounded reference does not move further out). Any
+// bounding raises kFaultReferenceLimited.
+//
+// Hygiene (PX4-style): no explicit inverse, Joseph-form covariance updates, P exactly symmetric.
 #pragma once
 
 #include <Eigen/Core>
+
+#include <limits>
 
 #include "tandem/core/types.hpp"
 
 namespace tandem {
 
-inline constexpr int kMaxKalmanOrder = 3;
+inline constexpr int kMaxKalmanOrder = 3;                       ///< measured channels
+inline constexpr int kMaxKalmanState = kMaxKalmanOrder + 1;     ///< + the velocity offset
+inline constexpr int kKalmanGateMasks = 1 << kMaxKalmanOrder;   ///< accepted-channel subsets
 
 template <typename S>
-using KfMat = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxKalmanOrder, kMaxKalmanOrder>;
+using KfMat = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxKalmanState, kMaxKalmanState>;
 template <typename S>
-using KfVec = Eigen::Matrix<S, Eigen::Dynamic, 1, 0, kMaxKalmanOrder, 1>;
+using KfVec = Eigen::Matrix<S, Eigen::Dynamic, 1, 0, kMaxKalmanState, 1>;
 
 enum class KalmanGainMode : std::uint8_t {
   kTimeVarying = 0,  ///< full covariance propagation with each sample's dt
-  kSteadyState = 1,  ///< constant gain from the discrete algebraic Riccati equation at the nominal dt
+  kSteadyState = 1,  ///< constant gains (per accepted subset) from the DARE at the nominal dt
 };
 
-/// Default chi-square gates (99.9 %) for 2 and 3 degrees of freedom.
+/// Default innovation gate of one channel: chi-square 99.9 % with 1 degree of freedom.
 template <typename S>
-constexpr S default_gate_chi2(int order) {
-  return order == 3 ? S(16.266) : S(13.816);
+constexpr S default_gate_chi2() {
+  return S(10.828);
 }
 
 template <typename S>
@@ -44,13 +84,29 @@ struct KalmanParams {
   KfMat<S> R;                    ///< measurement noise covariance (SI), order x order, SPD
   KalmanGainMode mode = KalmanGainMode::kTimeVarying;
   S nominal_dt = S(0.001);       ///< s, used for the steady-state gain and the first sample
-  S gate_chi2 = S(13.816);       ///< innovation gate (squared Mahalanobis distance); +inf disables
-  int max_consecutive_gated = 50;  ///< after this many rejections in a row the filter resets to z
+  S gate_chi2 = default_gate_chi2<S>();  ///< per-channel gate on y_i^2 / S_ii; +inf disables
+  int max_consecutive_gated = 50;  ///< angle-channel rejections in a row after which the angle restarts
+
+  /// Velocity offset state: the velocity channel measures v + b, b a random walk (file field
+  /// kalman.velocity_bias). Off: the state is the integrator chain alone.
+  bool velocity_bias = false;
+  S bias_process_noise = S(0);   ///< q_b, spectral density of b's white-noise rate, rad^2/s^3
+  S bias_initial_sd = S(0);      ///< rad/s, standard deviation of b at a (re)start (b starts at 0)
+
+  /// State bounds (the joint's range), SI; infinite values: unbounded. |offset| <= velocity_abs_max too.
+  S angle_min = -std::numeric_limits<S>::infinity();
+  S angle_max = std::numeric_limits<S>::infinity();
+  S velocity_abs_max = std::numeric_limits<S>::infinity();
 
   // Derived at configure() (steady-state mode only):
-  KfMat<S> P_inf;                ///< a-priori steady-state covariance
-  KfMat<S> K_inf;                ///< steady-state gain
-  KfMat<S> S_inf_llt_L;          ///< Cholesky factor of the steady-state innovation covariance
+  KfMat<S> P_inf;                ///< a-priori steady-state covariance, every channel measured (states x states)
+  S S_inf_diag[kMaxKalmanOrder] = {};  ///< diagonal of its innovation covariance (the gates)
+  /// Steady-state gain for each subset of accepted channels (bit i = channel i; see kalman_configure):
+  /// the columns of the rejected channels are 0. K_gate[0] (nothing accepted) is all 0.
+  S K_gate[kKalmanGateMasks][kMaxKalmanState][kMaxKalmanOrder] = {};
+
+  /// Number of state entries: the order, plus 1 with the velocity offset.
+  int states() const { return order + (velocity_bias ? 1 : 0); }
 };
 
 template <typename S>
@@ -58,12 +114,12 @@ struct KalmanState {
   KfVec<S> x;
   KfMat<S> P;
   bool initialised = false;
-  int consecutive_gated = 0;
+  int consecutive_gated = 0;  ///< angle-channel rejections in a row
 };
 
-/// Cholesky factorisation A = L L' of a small (<= 3x3) symmetric positive definite matrix, with
-/// vector and column-wise solves. Written out instead of Eigen::LLT because Eigen's dynamic-size LLT
-/// links a blocked code path that can fall back to the heap; this one provably never allocates.
+/// Cholesky factorisation A = L L' of a small symmetric positive definite matrix, with vector and
+/// column-wise solves. Written out instead of Eigen::LLT because Eigen's dynamic-size LLT links a
+/// blocked code path that can fall back to the heap; this one provably never allocates.
 template <typename S>
 struct SmallCholesky {
   KfMat<S> L;
@@ -149,7 +205,96 @@ KfMat<S> integrator_process_noise(int order, S q, S dt) {
   return Q;
 }
 
-/// Validates and derives the steady-state quantities. Not real-time (iterates the Riccati equation).
+/// The filter's transition matrix (states x states): the integrator chain, the offset constant.
+template <typename S>
+KfMat<S> kalman_transition(const KalmanParams<S>& p, S dt) {
+  const int n = p.states();
+  KfMat<S> F = KfMat<S>::Identity(n, n);
+  F.topLeftCorner(p.order, p.order) = integrator_transition<S>(p.order, dt);
+  return F;
+}
+
+/// The filter's process noise (states x states): the integrator chain's, q_b dt on the offset.
+template <typename S>
+KfMat<S> kalman_process_noise(const KalmanParams<S>& p, S dt) {
+  const int n = p.states();
+  KfMat<S> Q = KfMat<S>::Zero(n, n);
+  Q.topLeftCorner(p.order, p.order) = integrator_process_noise<S>(p.order, p.process_noise, dt);
+  if (p.velocity_bias) Q(n - 1, n - 1) = p.bias_process_noise * dt;
+  return Q;
+}
+
+/// The measurement matrix H (order x states): the identity on the integrator states, plus the
+/// offset on the velocity row.
+template <typename S>
+KfMat<S> kalman_measurement_matrix(const KalmanParams<S>& p) {
+  const int n = p.states();
+  KfMat<S> H = KfMat<S>::Zero(p.order, n);
+  for (int i = 0; i < p.order; ++i) H(i, i) = S(1);
+  if (p.velocity_bias) H(1, n - 1) = S(1);
+  return H;
+}
+
+/// The covariance of a state started from a measurement z (x = z, offset 0): R on the integrator
+/// states; with the offset b ~ N(0, sd^2): the velocity error is b + noise and the offset's is -b, so
+/// P_vv = R_vv + sd^2, P_vb = -sd^2, P_bb = sd^2 (the predicted measurement v + b = z_v keeps R_vv).
+template <typename S>
+KfMat<S> kalman_initial_covariance(const KalmanParams<S>& p) {
+  const int n = p.states();
+  KfMat<S> P = KfMat<S>::Zero(n, n);
+  P.topLeftCorner(p.order, p.order) = p.R;
+  if (p.velocity_bias) {
+    const S v = p.bias_initial_sd * p.bias_initial_sd;
+    P(1, 1) += v;
+    P(1, n - 1) = P(n - 1, 1) = -v;
+    P(n - 1, n - 1) = v;
+  }
+  return P;
+}
+
+namespace detail {
+
+/// The steady state P of the a-priori covariance of the filter `p` (double) measuring the channels
+/// of `mask`: P = F (P - P H_A' (H_A P H_A' + R_AA)^-1 H_A P) F' + Q, iterated from the initial
+/// covariance until the largest change is below 1e-14 of the largest entry. Needs an observable
+/// regime (the mask holds the angle; with the offset also the velocity).
+inline Status steady_state_prior(const KalmanParams<double>& p, int mask, double dt, KfMat<double>& P) {
+  using Md = KfMat<double>;
+  const int d = p.order, n = p.states();
+  const Md F = kalman_transition<double>(p, dt);
+  const Md Q = kalman_process_noise<double>(p, dt);
+  const Md H = kalman_measurement_matrix<double>(p);
+  int rows[kMaxKalmanOrder], k = 0;
+  for (int c = 0; c < d; ++c)
+    if (mask & (1 << c)) rows[k++] = c;
+  Md HA(k, n), RA(k, k);
+  for (int a = 0; a < k; ++a) {
+    HA.row(a) = H.row(rows[a]);
+    for (int b = 0; b < k; ++b) RA(a, b) = p.R(rows[a], rows[b]);
+  }
+  const Md I = Md::Identity(n, n);
+  P = kalman_initial_covariance<double>(p);
+  for (int it = 0; it < 1000000; ++it) {
+    const SmallCholesky<double> s_llt(Md(HA * P * HA.transpose() + RA));
+    if (!s_llt.ok) return Status::fail("kalman: Riccati iteration lost positive definiteness");
+    const Md K = s_llt.solve(Md(HA * P)).transpose();  // K = P H' S^-1 (P, S symmetric)
+    const Md IK = I - K * HA;
+    const Md Pp = IK * P * IK.transpose() + K * RA * K.transpose();
+    Md Pn = F * Pp * F.transpose() + Q;
+    Pn = (0.5 * (Pn + Pn.transpose())).eval();
+    const double change = (Pn - P).cwiseAbs().maxCoeff();
+    const double scale = Pn.cwiseAbs().maxCoeff();
+    P = Pn;
+    if (!(scale > 0.0) || !P.allFinite()) return Status::fail("kalman: Riccati iteration diverged");
+    if (change <= 1e-14 * scale) return Status::success();
+  }
+  return Status::fail("kalman: Riccati iteration did not converge");
+}
+
+}  // namespace detail
+
+/// Validates; in steady-state mode derives P_inf, the gates and the per-subset gains. Not real-time
+/// (iterates the Riccati equation).
 template <typename S>
 Status kalman_configure(KalmanParams<S>& p) {
   if (p.order != 2 && p.order != 3) return Status::fail("kalman.order: expected 2 or 3");
@@ -166,489 +311,466 @@ Status kalman_configure(KalmanParams<S>& p) {
   for (int i = 0; i < p.order; ++i)
     if (!(p.R(i, i) > S(0))) return Status::fail("measurement_noise: negative or zero variance");
   if (!SmallCholesky<S>(p.R).ok) return Status::fail("measurement_noise: not positive definite");
+  if (p.velocity_bias) {
+    if (!(is_finite(p.bias_process_noise) && p.bias_process_noise > S(0)))
+      return Status::fail("velocity_bias.process_noise: expected a finite value > 0");
+    if (!(is_finite(p.bias_initial_sd) && p.bias_initial_sd > S(0)))
+      return Status::fail("velocity_bias.initial_sd: expected a finite value > 0");
+  }
+  if (!(p.angle_min < p.angle_max)) return Status::fail("state bounds: expected angle_min < angle_max");
+  if (!(p.velocity_abs_max > S(0))) return Status::fail("state bounds: expected velocity_abs_max > 0");
+  if (p.mode != KalmanGainMode::kSteadyState) return Status::success();
 
-  // Steady state of the a-priori covariance: P = F (P - P (P+R)^-1 P) F' + Q, iterated (the Riccati
-  // recursion converges for this observable, controllable pair). Computed in double whatever S is
-  // (configure time only), so a float build gets the same gain to float precision.
+  // Steady state of the a-priori covariance of the nominal regime (every channel accepted), P_inf,
+  // and of each regime in which a subset of the channels that contains the angle is measured; the
+  // gain of a subset is its own regime's steady-state gain. A subset without the angle leaves the
+  // angle unobservable (no steady state; such a subset is a transient, see the resets): its gain is
+  // the nominal prior's, P_inf H_A' (H_A P_inf H_A' + R_AA)^-1. With the offset and no velocity channel
+  // the offset is unobservable and decoupled: its gain is 0, the rest is solved without it. Gates use
+  // the nominal regime's innovation variances. Computed in double whatever S is (configure time only),
+  // so a float build gets the same gains to float precision.
   const int d = p.order;
   using Md = KfMat<double>;
-  const Md F = integrator_transition<double>(d, double(p.nominal_dt));
-  const Md Q = integrator_process_noise<double>(d, double(p.process_noise), double(p.nominal_dt));
-  const Md R = p.R.template cast<double>();
-  const Md I = Md::Identity(d, d);
-  Md P = R;
-  bool converged = false;
-  for (int it = 0; it < 1000000; ++it) {
-    const SmallCholesky<double> s_llt(P + R);
-    if (!s_llt.ok) return Status::fail("kalman: Riccati iteration lost positive definiteness");
-    const Md K = s_llt.solve(P).transpose();  // K = P (P+R)^-1 (P, P+R symmetric)
-    const Md Pp = (I - K) * P * (I - K).transpose() + K * R * K.transpose();
-    Md Pn = F * Pp * F.transpose() + Q;
-    Pn = (0.5 * (Pn + Pn.transpose())).eval();
-    const double change = (Pn - P).cwiseAbs().maxCoeff();
-    const double scale = Pn.cwiseAbs().maxCoeff();
-    P = Pn;
-    if (!(scale > 0.0) || !P.allFinite()) return Status::fail("kalman: Riccati iteration diverged");
-    if (change <= 1e-14 * scale) {
-      converged = true;
-      break;
+  KalmanParams<double> pd;
+  pd.order = d;
+  pd.process_noise = double(p.process_noise);
+  pd.R = p.R.template cast<double>();
+  pd.velocity_bias = p.velocity_bias;
+  pd.bias_process_noise = double(p.bias_process_noise);
+  pd.bias_initial_sd = double(p.bias_initial_sd);
+  Md P_nominal;
+  const Status st = detail::steady_state_prior(pd, (1 << d) - 1, double(p.nominal_dt), P_nominal);
+  if (!st.ok()) return st;
+  p.P_inf = P_nominal.template cast<S>();
+  const Md H = kalman_measurement_matrix<double>(pd);
+  const Md Sm = H * P_nominal * H.transpose() + pd.R;
+  for (int i = 0; i < kMaxKalmanOrder; ++i) p.S_inf_diag[i] = i < d ? S(Sm(i, i)) : S(0);
+  for (int mask = 0; mask < kKalmanGateMasks; ++mask) {
+    for (int i = 0; i < kMaxKalmanState; ++i)
+      for (int c = 0; c < kMaxKalmanOrder; ++c) p.K_gate[mask][i][c] = S(0);
+    if (mask == 0 || mask >= (1 << d)) continue;
+    KalmanParams<double> pm = pd;  // the regime's model: without the offset when it is unobservable
+    if (pd.velocity_bias && !(mask & 2)) pm.velocity_bias = false;
+    Md Pm = P_nominal;
+    if (mask & 1) {
+      const Status sm = detail::steady_state_prior(pm, mask, double(p.nominal_dt), Pm);
+      if (!sm.ok()) return sm;
+    } else {
+      pm = pd;
     }
+    const Md Hm = kalman_measurement_matrix<double>(pm);
+    int rows[kMaxKalmanOrder], k = 0;
+    for (int c = 0; c < d; ++c)
+      if (mask & (1 << c)) rows[k++] = c;
+    const int nm = pm.states();
+    Md HA(k, nm), RA(k, k);
+    for (int a = 0; a < k; ++a) {
+      HA.row(a) = Hm.row(rows[a]);
+      for (int b = 0; b < k; ++b) RA(a, b) = pd.R(rows[a], rows[b]);
+    }
+    const SmallCholesky<double> llt(Md(HA * Pm * HA.transpose() + RA));
+    if (!llt.ok) return Status::fail("kalman: steady-state innovation covariance not positive definite");
+    const Md KA = llt.solve(Md(HA * Pm)).transpose();  // nm x k
+    for (int i = 0; i < nm; ++i)
+      for (int a = 0; a < k; ++a) p.K_gate[mask][i][rows[a]] = S(KA(i, a));
   }
-  if (!converged) return Status::fail("kalman: Riccati iteration did not converge");
-  const SmallCholesky<double> s_llt(P + R);
-  if (!s_llt.ok) return Status::fail("kalman: steady-state innovation covariance not positive definite");
-  p.P_inf = P.template cast<S>();
-  p.K_inf = s_llt.solve(P).transpose().template cast<S>();
-  p.S_inf_llt_L = s_llt.L.template cast<S>();
   return Status::success();
+}
+
+/// Starts the state from the n (1..kMaxKalmanOrder, normally the order) measured entries at z: the
+/// integrator states = z, the offset 0, P = kalman_initial_covariance().
+template <typename S>
+void kalman_reset(const KalmanParams<S>& p, KalmanState<S>& s, const S* z, Eigen::Index n) {
+  if (n == p.order && p.R.rows() == n && p.R.cols() == n) {
+    const int ns = p.states();
+    s.x = KfVec<S>::Zero(ns);
+    s.P = kalman_initial_covariance(p);
+  } else {  // a measurement that does not match the configuration: the entries given, no offset
+    s.x = KfVec<S>::Zero(n);
+    s.P = KfMat<S>::Identity(n, n);
+  }
+  for (Eigen::Index i = 0; i < n; ++i) s.x(i) = z[i];
+  s.initialised = true;
+  s.consecutive_gated = 0;
 }
 
 template <typename S>
 void kalman_reset(const KalmanParams<S>& p, KalmanState<S>& s, const KfVec<S>& z) {
-  s.x = z;
-  s.P = p.R;
-  s.initialised = true;
-  s.consecutive_gated = 0;
+  kalman_reset(p, s, z.data(), z.size());
 }
 
-/// kalman_reset() from the n (1..kMaxKalmanOrder) entries at z.
+/// The angle restarts from its measurement z0 (the reset after a run of angle rejections): x_0 = z0,
+/// P's row and column 0 = (R_00, 0, ...); the other states keep their estimates.
 template <typename S>
-void kalman_reset(const KalmanParams<S>& p, KalmanState<S>& s, const S* z, Eigen::Index n) {
-  s.x.resize(n);
-  for (Eigen::Index i = 0; i < n; ++i) s.x(i) = z[i];
-  s.P = p.R;
-  s.initialised = true;
+void kalman_restart_angle(const KalmanParams<S>& p, KalmanState<S>& s, S z0) {
+  s.x(0) = z0;
+  for (Eigen::Index i = 0; i < s.P.rows(); ++i) s.P(0, i) = s.P(i, 0) = S(0);
+  s.P(0, 0) = p.R(0, 0);
   s.consecutive_gated = 0;
 }
 
-/// Reference implementation of kalman_predict() on the generic (max-size, dynamic) matrices. Same
-/// results as kalman_predict() (tests/core/kalman_fast_path_test.cpp: KalmanFastPath*); kept as the
-/// definition the fixed-size path is checked against.
+/// Bounds the state to the joint's range (see the file comment). Returns kFaultReferenceLimited when
+/// anything was bounded. NaN entries are left alone (the non-finite checks catch them).
+template <typename S>
+std::uint32_t kalman_bound(const KalmanParams<S>& p, KalmanState<S>& s) {
+  if (s.x.size() < 2) return 0;
+  bool limited = false;
+  S& a = s.x(0);
+  S& v = s.x(1);
+  if (v > p.velocity_abs_max) {
+    v = p.velocity_abs_max;
+    limited = true;
+  } else if (v < -p.velocity_abs_max) {
+    v = -p.velocity_abs_max;
+    limited = true;
+  }
+  if (a > p.angle_max) {
+    a = p.angle_max;
+    if (v > S(0)) v = S(0);
+    limited = true;
+  } else if (a < p.angle_min) {
+    a = p.angle_min;
+    if (v < S(0)) v = S(0);
+    limited = true;
+  }
+  if (p.velocity_bias && s.x.size() == p.order + 1) {
+    S& b = s.x(p.order);
+    if (b > p.velocity_abs_max) {
+      b = p.velocity_abs_max;
+      limited = true;
+    } else if (b < -p.velocity_abs_max) {
+      b = -p.velocity_abs_max;
+      limited = true;
+    }
+  }
+  return limited ? std::uint32_t(kFaultReferenceLimited) : 0u;
+}
+
+/// Reference implementation of kalman_predict() on the generic (max-size, dynamic) matrices; the
+/// definition the fixed-size path is checked against (tests/core/kalman_fast_path_test.cpp).
 template <typename S>
 void kalman_predict_generic(const KalmanParams<S>& p, KalmanState<S>& s, S dt) {
-  const KfMat<S> F = integrator_transition<S>(p.order, dt);
+  const KfMat<S> F = kalman_transition<S>(p, dt);
   s.x = F * s.x;
   if (p.mode == KalmanGainMode::kTimeVarying) {
-    s.P = F * s.P * F.transpose() + integrator_process_noise<S>(p.order, p.process_noise, dt);
+    s.P = F * s.P * F.transpose() + kalman_process_noise<S>(p, dt);
     s.P = (S(0.5) * (s.P + s.P.transpose())).eval();
   }
 }
 
-/// Reference implementation of kalman_step() on the generic (max-size, dynamic) matrices (see
-/// kalman_predict_generic).
+/// Reference implementation of kalman_step() on the generic (max-size, dynamic) matrices: marginal
+/// gates, then the textbook joint update with the accepted rows (Cholesky solve, Joseph form); in
+/// steady-state mode the accepted subset's stored gain.
 template <typename S>
 [[nodiscard]] std::uint32_t kalman_step_generic(const KalmanParams<S>& p, KalmanState<S>& s, const KfVec<S>& z, S dt) {
-  std::uint32_t faults = 0;
+  const int d = p.order, n = p.states();
+  if (z.size() != d || (d != 2 && d != 3)) {
+    KfVec<S> zz = KfVec<S>::Zero(d < 1 ? 1 : (d > kMaxKalmanOrder ? kMaxKalmanOrder : d));
+    for (Eigen::Index i = 0; i < zz.size() && i < z.size(); ++i) zz(i) = z(i);
+    kalman_reset(p, s, zz);
+    return kFaultFilterReset | kalman_bound(p, s);
+  }
   if (!s.initialised) {
     kalman_reset(p, s, z);
-    return faults;
+    return kalman_bound(p, s);
   }
+  if (s.x.size() != n || s.P.rows() != n || s.P.cols() != n) {
+    kalman_reset(p, s, z);
+    return kFaultFilterReset | kalman_bound(p, s);
+  }
+  std::uint32_t faults = 0;
   kalman_predict_generic(p, s, dt);
-  const KfVec<S> y = z - s.x;
-  const int d = p.order;
-  S d2;
-  if (p.mode == KalmanGainMode::kTimeVarying) {
-    const KfMat<S> Sm = s.P + p.R;
-    const SmallCholesky<S> llt(Sm);
-    if (!llt.ok) {
-      kalman_reset(p, s, z);
-      return kFaultFilterReset;
-    }
-    d2 = y.dot(llt.solve(y));
-    if (d2 <= p.gate_chi2) {
-      const KfMat<S> K = llt.solve(s.P).transpose();
-      const KfMat<S> IK = KfMat<S>::Identity(d, d) - K;
-      s.x += K * y;
-      s.P = IK * s.P * IK.transpose() + K * p.R * K.transpose();
-      s.P = (S(0.5) * (s.P + s.P.transpose())).eval();
-    }
-  } else {
-    d2 = SmallCholesky<S>::forward(p.S_inf_llt_L, y).squaredNorm();
-    if (d2 <= p.gate_chi2) s.x += p.K_inf * y;
+  const KfMat<S> H = kalman_measurement_matrix(p);
+  const KfVec<S> y = z - H * s.x;
+  const bool tv = p.mode == KalmanGainMode::kTimeVarying;
+  const KfMat<S> Sm = H * (tv ? s.P : p.P_inf) * H.transpose() + p.R;
+  int mask = 0;
+  bool cov_ok = true;
+  for (int i = 0; i < d; ++i) {
+    if (!(Sm(i, i) > S(0))) cov_ok = false;
+    if (y(i) * y(i) <= p.gate_chi2 * Sm(i, i)) mask |= 1 << i;
   }
-  if (!(d2 <= p.gate_chi2)) {  // also catches a NaN distance
-    faults |= kFaultInnovationGated;
-    if (++s.consecutive_gated >= p.max_consecutive_gated) {
-      kalman_reset(p, s, z);
-      faults |= kFaultFilterReset;
+  if (!cov_ok) {
+    kalman_reset(p, s, z);
+    return kFaultFilterReset | kalman_bound(p, s);
+  }
+  if (mask != 0) {
+    int rows[kMaxKalmanOrder], k = 0;
+    for (int c = 0; c < d; ++c)
+      if (mask & (1 << c)) rows[k++] = c;
+    KfMat<S> HA(k, n), RA(k, k);
+    KfVec<S> yA(k);
+    for (int a = 0; a < k; ++a) {
+      HA.row(a) = H.row(rows[a]);
+      yA(a) = y(rows[a]);
+      for (int b = 0; b < k; ++b) RA(a, b) = p.R(rows[a], rows[b]);
     }
-  } else {
+    if (tv) {
+      const SmallCholesky<S> llt(KfMat<S>(HA * s.P * HA.transpose() + RA));
+      if (!llt.ok) {
+        kalman_reset(p, s, z);
+        return kFaultFilterReset | kalman_bound(p, s);
+      }
+      const KfMat<S> K = llt.solve(KfMat<S>(HA * s.P)).transpose();  // n x k
+      s.x += K * yA;
+      const KfMat<S> IK = KfMat<S>::Identity(n, n) - K * HA;
+      s.P = IK * s.P * IK.transpose() + K * RA * K.transpose();
+      s.P = (S(0.5) * (s.P + s.P.transpose())).eval();
+    } else {  // the subset's steady-state gain (kalman_configure; checked against the DARE in tests)
+      KfMat<S> K(n, k);
+      for (int i = 0; i < n; ++i)
+        for (int a = 0; a < k; ++a) K(i, a) = p.K_gate[mask][i][rows[a]];
+      s.x += K * yA;
+    }
+  }
+  if (mask != (1 << d) - 1) faults |= kFaultInnovationGated;
+  if (mask & 1) {
     s.consecutive_gated = 0;
+  } else if (++s.consecutive_gated >= p.max_consecutive_gated) {
+    kalman_restart_angle(p, s, z(0));
+    faults |= kFaultFilterReset;
   }
   if (!s.x.allFinite() || !s.P.allFinite()) {
     kalman_reset(p, s, z);
     faults |= kFaultFilterReset | kFaultNonFiniteOutput;
   }
-  return faults;
+  return faults | kalman_bound(p, s);
 }
 
 namespace detail {
 
-// Fixed-size kernels for a compile-time order D (2 or 3): the filter's vectors and matrices as
-// plain arrays, loops of constant trip count that the compiler unrolls (no dynamic-size Eigen
-// kernels, no max-size temporaries). Same algorithm and the same sums in the same order as the
-// generic reference (kalman_*_generic: Eigen's coefficient-based small products sum over
-// k = 0..D-1). The one difference: the innovation covariance is factorised square-root free
-// (LDL', fixed_ldl) instead of by SmallCholesky, with the same positive-definiteness test; the
-// solves agree up to rounding (tests/core/kalman_fast_path_test.cpp: KalmanFastPath* checks the two paths
-// against each other over a recorded gait trial).
-template <typename S, int D>
+// Fixed-size kernels for a compile-time order D (2 or 3) and state size N (D, or D + 1 with the
+// velocity offset at index D): the filter's vectors and matrices as plain arrays, loops of constant
+// trip count that the compiler unrolls, the structure of F and H written into the loops (no products
+// with their constant zeros). The same filter as kalman_step_generic, computed differently (sequential
+// scalar updates, see the file comment): tests/core/kalman_fast_path_test.cpp checks the two against
+// each other over recorded gait (same fault bits at every sample, state and covariance equal to
+// rounding).
+template <typename S, int N>
 struct KfFixed {
-  S x[D];
-  S P[D][D];
+  S x[N];
+  S P[N][N];
   void load(const KalmanState<S>& s) {
-    for (int i = 0; i < D; ++i) {
+    for (int i = 0; i < N; ++i) {
       x[i] = s.x(i);
-      for (int j = 0; j < D; ++j) P[i][j] = s.P(i, j);
+      for (int j = 0; j < N; ++j) P[i][j] = s.P(i, j);
     }
   }
   void store_x(KalmanState<S>& s) const {
-    for (int i = 0; i < D; ++i) s.x(i) = x[i];
+    for (int i = 0; i < N; ++i) s.x(i) = x[i];
   }
   void store_P(KalmanState<S>& s) const {
-    for (int i = 0; i < D; ++i)
-      for (int j = 0; j < D; ++j) s.P(i, j) = P[i][j];
+    for (int i = 0; i < N; ++i)
+      for (int j = 0; j < N; ++j) s.P(i, j) = P[i][j];
   }
 };
 
-template <typename S, int D>
-inline void fixed_product(const S (&A)[D][D], const S (&B)[D][D], S (&C)[D][D]) {
-  for (int i = 0; i < D; ++i)
-    for (int j = 0; j < D; ++j) {
-      S acc = A[i][0] * B[0][j];
-      for (int k = 1; k < D; ++k) acc += A[i][k] * B[k][j];
-      C[i][j] = acc;
-    }
-}
-// C = A * B'
-template <typename S, int D>
-inline void fixed_product_bt(const S (&A)[D][D], const S (&B)[D][D], S (&C)[D][D]) {
-  for (int i = 0; i < D; ++i)
-    for (int j = 0; j < D; ++j) {
-      S acc = A[i][0] * B[j][0];
-      for (int k = 1; k < D; ++k) acc += A[i][k] * B[j][k];
-      C[i][j] = acc;
-    }
-}
-template <typename S, int D>
-inline void fixed_symmetrise(S (&P)[D][D]) {
-  for (int i = 0; i < D; ++i)
-    for (int j = i + 1; j < D; ++j) P[i][j] = P[j][i] = S(0.5) * (P[i][j] + P[j][i]);
-  for (int i = 0; i < D; ++i) P[i][i] = S(0.5) * (P[i][i] + P[i][i]);
-}
-
-// integrator_transition + integrator_process_noise for order D, same arithmetic.
-template <typename S, int D>
-inline void fixed_transition(S dt, S (&F)[D][D]) {
+// x = F x; time-varying: P = F P F' + Q (the upper triangle, mirrored: exactly symmetric).
+template <typename S, int D, int N>
+inline void fixed_predict(const KalmanParams<S>& p, KfFixed<S, N>& f, S dt) {
+  // c[k] = dt^k / k!, F_ij = c[j - i] on the integrator states
+  S c[D];
+  c[0] = S(1);
+  for (int k = 1; k < D; ++k) c[k] = c[k - 1] * dt / S(k);
   for (int i = 0; i < D; ++i) {
-    for (int j = 0; j < D; ++j) F[i][j] = i == j ? S(1) : S(0);
-    S term = S(1);
-    for (int j = i + 1; j < D; ++j) {
-      term = term * dt / S(j - i);
-      F[i][j] = term;
-    }
+    S acc = f.x[i];
+    for (int j = i + 1; j < D; ++j) acc += c[j - i] * f.x[j];
+    f.x[i] = acc;
   }
-}
-template <typename S, int D>
-inline void fixed_process_noise(S q, S dt, S (&Q)[D][D]) {
+  if (p.mode != KalmanGainMode::kTimeVarying) return;
+  S FP[N][N];  // F P
+  for (int i = 0; i < N; ++i)
+    for (int j = 0; j < N; ++j) {
+      S acc = f.P[i][j];
+      if (i < D)
+        for (int k = i + 1; k < D; ++k) acc += c[k - i] * f.P[k][j];
+      FP[i][j] = acc;
+    }
   constexpr int kFact[] = {1, 1, 2, 6, 24};
-  S dtp[2 * D];  // dt^k by repeated multiplication, as in integrator_process_noise
+  S dtp[2 * D];  // dt^k
   dtp[0] = S(1);
   for (int k = 1; k < 2 * D; ++k) dtp[k] = dtp[k - 1] * dt;
-  for (int i = 0; i < D; ++i)
-    for (int j = i; j < D; ++j) {
-      const int pw = 2 * D - 1 - i - j;
-      Q[i][j] = Q[j][i] = q * dtp[pw] / (S(kFact[D - 1 - i]) * S(kFact[D - 1 - j]) * S(pw));
+  const S q = p.process_noise;
+  for (int i = 0; i < N; ++i)
+    for (int j = i; j < N; ++j) {
+      S acc = FP[i][j];  // (F P F')_ij = sum_k FP_ik F_jk
+      if (j < D)
+        for (int k = j + 1; k < D; ++k) acc += FP[i][k] * c[k - j];
+      if (i < D && j < D) {
+        const int pw = 2 * D - 1 - i - j;
+        acc += q * dtp[pw] / (S(kFact[D - 1 - i]) * S(kFact[D - 1 - j]) * S(pw));
+      } else if (i == D && j == D) {
+        acc += p.bias_process_noise * dt;
+      }
+      f.P[i][j] = f.P[j][i] = acc;
     }
 }
 
-template <typename S, int D>
-inline void fixed_predict(const KalmanParams<S>& p, KfFixed<S, D>& f, S dt) {
-  S F[D][D];
-  fixed_transition<S, D>(dt, F);
-  S xn[D];
-  for (int i = 0; i < D; ++i) {
-    S acc = F[i][0] * f.x[0];
-    for (int k = 1; k < D; ++k) acc += F[i][k] * f.x[k];
-    xn[i] = acc;
-  }
-  for (int i = 0; i < D; ++i) f.x[i] = xn[i];
-  if (p.mode == KalmanGainMode::kTimeVarying) {
-    S FP[D][D], FPF[D][D], Q[D][D];
-    fixed_product<S, D>(F, f.P, FP);
-    fixed_product_bt<S, D>(FP, F, FPF);
-    fixed_process_noise<S, D>(p.process_noise, dt, Q);
-    for (int i = 0; i < D; ++i)
-      for (int j = 0; j < D; ++j) f.P[i][j] = FPF[i][j] + Q[i][j];
-    fixed_symmetrise<S, D>(f.P);
-  }
-}
-
-// Square-root-free Cholesky (LDL') A = L diag(d) L' with a unit lower-triangular L and the
-// reciprocals dinv[j] = 1 / d[j] (= 1 / l_jj^2 of the Cholesky factor l). Positive definite iff
-// every d[j] > 0, the same test as SmallCholesky's. Shorter dependency chain than Cholesky (no
-// square roots, one division per pivot); the solves equal SmallCholesky's up to rounding.
-template <typename S, int D>
-inline bool fixed_ldl(const S (&A)[D][D], S (&L)[D][D], S (&dinv)[D]) {
-  S dd[D];
-  for (int j = 0; j < D; ++j) {
-    S d = A[j][j];
-    for (int k = 0; k < j; ++k) d -= L[j][k] * (L[j][k] * dd[k]);
-    if (!(d > S(0))) return false;
-    dd[j] = d;
-    dinv[j] = S(1) / d;
-    L[j][j] = S(1);
-    for (int i = j + 1; i < D; ++i) {
-      S v = A[i][j];
-      for (int k = 0; k < j; ++k) v -= L[i][k] * (L[j][k] * dd[k]);
-      L[i][j] = v * dinv[j];
+// The Kalman update with the accepted channels `mask` (bit i = channel i), exactly, as sequential
+// scalar updates on the decorrelated accepted measurements (the file comment). Each scalar update
+// uses the Joseph form written out for one measurement row h with noise variance r and innovation
+// variance s = h P h' + r, gain k = P h' / s:
+//     P <- (I - k h) P (I - k h)' + r k k' = P - k (P h')' - (P h') k' + s k k'
+// computed on the upper triangle and mirrored. Returns false when an innovation variance is not
+// positive (the caller resets).
+template <typename S, int D, int N>
+inline bool fixed_sequential_update(const KalmanParams<S>& p, KfFixed<S, N>& f, const S* z, unsigned mask) {
+  constexpr bool kBias = N == D + 1;
+  S ht[D][N];  // decorrelated rows of the accepted channels processed so far
+  S zt[D];     // their decorrelated measurements
+  S dd[D];     // their noise variances (D of the LDL')
+  S L[D][D];   // the LDL' factor of R_AA (rows and columns of accepted channels)
+  for (int k = 0; k < D; ++k) {
+    if (!(mask & (1u << k))) continue;
+    S h[N];
+    for (int c = 0; c < N; ++c) h[c] = c == k ? S(1) : S(0);
+    if (kBias && k == 1) h[D] = S(1);
+    S zk = z[k], dk = p.R(k, k);
+    for (int j = 0; j < k; ++j) {
+      if (!(mask & (1u << j))) continue;
+      S l = p.R(k, j);
+      for (int m = 0; m < j; ++m)
+        if (mask & (1u << m)) l -= L[k][m] * L[j][m] * dd[m];
+      l /= dd[j];
+      L[k][j] = l;
+      dk -= l * l * dd[j];
+      zk -= l * zt[j];
+      for (int c = 0; c < N; ++c) h[c] -= l * ht[j][c];
     }
+    for (int c = 0; c < N; ++c) ht[k][c] = h[c];
+    zt[k] = zk;
+    dd[k] = dk;
+    // scalar update with (h, zk, dk)
+    S ph[N];
+    for (int i = 0; i < N; ++i) {
+      S acc = f.P[i][0] * h[0];
+      for (int c = 1; c < N; ++c) acc += f.P[i][c] * h[c];
+      ph[i] = acc;
+    }
+    S s = dk;
+    for (int c = 0; c < N; ++c) s += h[c] * ph[c];
+    if (!(s > S(0))) return false;
+    S e = zk;
+    for (int c = 0; c < N; ++c) e -= h[c] * f.x[c];
+    const S inv = S(1) / s;
+    S kg[N];
+    for (int i = 0; i < N; ++i) kg[i] = ph[i] * inv;
+    for (int i = 0; i < N; ++i) f.x[i] += kg[i] * e;
+    for (int i = 0; i < N; ++i)
+      for (int j = i; j < N; ++j) f.P[i][j] = f.P[j][i] = f.P[i][j] - kg[i] * ph[j] - ph[i] * kg[j] + s * kg[i] * kg[j];
   }
   return true;
 }
-// x = A^-1 b = L'^-1 diag(dinv) L^-1 b
-template <typename S, int D>
-inline void fixed_ldl_solve(const S (&L)[D][D], const S (&dinv)[D], const S (&b)[D], S (&x)[D]) {
-  for (int i = 0; i < D; ++i) {
-    S v = b[i];
-    for (int k = 0; k < i; ++k) v -= L[i][k] * x[k];
-    x[i] = v;
-  }
-  for (int i = 0; i < D; ++i) x[i] *= dinv[i];
-  for (int i = D - 1; i >= 0; --i) {
-    S v = x[i];
-    for (int k = i + 1; k < D; ++k) v -= L[k][i] * x[k];
-    x[i] = v;
-  }
-}
-// w = L^-1 b for a general lower-triangular L (the steady-state innovation factor)
-template <typename S, int D>
-inline void fixed_forward(const S (&L)[D][D], const S (&inv)[D], const S (&b)[D], S (&w)[D]) {
-  for (int i = 0; i < D; ++i) {
-    S v = b[i];
-    for (int k = 0; k < i; ++k) v -= L[i][k] * w[k];
-    w[i] = v * inv[i];
-  }
-}
 
-template <typename S, int D>
-inline bool fixed_all_finite(const KfFixed<S, D>& f) {
+template <typename S, int N>
+inline bool fixed_all_finite(const KfFixed<S, N>& f) {
   bool ok = true;
-  for (int i = 0; i < D; ++i) {
+  for (int i = 0; i < N; ++i) {
     ok = ok && is_finite(f.x[i]);
-    for (int j = 0; j < D; ++j) ok = ok && is_finite(f.P[i][j]);
+    for (int j = 0; j < N; ++j) ok = ok && is_finite(f.P[i][j]);
   }
   return ok;
 }
 
-// Order 2, time-varying gain: fixed_predict + the update of kalman_step_fixed<S, 2> written out on
-// named scalars: the same operations in the same order (the constant entries of F kept as operands,
-// as the unrolled loops have them), so bit-identical results (tests/core/kalman_fast_path_test.cpp:
-// KalmanFastPath.Order2NamedScalarsEqualTheLoopKernelBitForBit). Why: with the loop kernel's arrays
-// GCC keeps the covariance in stack slots that it writes as scalars and reads back as vectors
-// (store-to-load forwarding stalls on the filter's step-to-step dependency chain); here it stays in
-// registers (replay: CLME about 1.5x faster, docs/replay.md). Returns false when the innovation
-// covariance is not positive definite (x and P then hold the prediction; the caller resets).
-template <typename S>
-inline bool order2_time_varying_update(const KalmanParams<S>& p, S (&x)[2], S (&P)[2][2], const S* z, S dt, S& d2) {
-  const S F00 = S(1), F01 = S(1) * dt / S(1), F10 = S(0), F11 = S(1);
-  const S x0 = F00 * x[0] + F01 * x[1], x1 = F10 * x[0] + F11 * x[1];
-  const S FP00 = F00 * P[0][0] + F01 * P[1][0], FP01 = F00 * P[0][1] + F01 * P[1][1];
-  const S FP10 = F10 * P[0][0] + F11 * P[1][0], FP11 = F10 * P[0][1] + F11 * P[1][1];
-  const S q = p.process_noise, dt1 = S(1) * dt, dt2 = dt1 * dt, dt3 = dt2 * dt;
-  const S Q00 = q * dt3 / (S(1) * S(1) * S(3)), Q01 = q * dt2 / (S(1) * S(1) * S(2)), Q11 = q * dt1 / (S(1) * S(1) * S(1));
-  S a00 = (FP00 * F00 + FP01 * F01) + Q00, a01 = (FP00 * F10 + FP01 * F11) + Q01;
-  S a10 = (FP10 * F00 + FP11 * F01) + Q01, a11 = (FP10 * F10 + FP11 * F11) + Q11;
-  a01 = a10 = S(0.5) * (a01 + a10);
-  a00 = S(0.5) * (a00 + a00);
-  a11 = S(0.5) * (a11 + a11);
-  x[0] = x0;
-  x[1] = x1;
-  P[0][0] = a00;
-  P[0][1] = a01;
-  P[1][0] = a10;
-  P[1][1] = a11;
-  const S y0 = z[0] - x0, y1 = z[1] - x1;
-  const S R00 = p.R(0, 0), R01 = p.R(0, 1), R10 = p.R(1, 0), R11 = p.R(1, 1);
-  const S s00 = a00 + R00, s10 = a10 + R10, s11 = a11 + R11;
-  // LDL' of the innovation covariance (fixed_ldl)
-  const S e0 = s00;
-  if (!(e0 > S(0))) return false;
-  const S dinv0 = S(1) / e0, L10 = s10 * dinv0;
-  const S e1 = s11 - L10 * (L10 * e0);
-  if (!(e1 > S(0))) return false;
-  const S dinv1 = S(1) / e1;
-  auto solve = [&](S b0, S b1, S& r0, S& r1) {  // fixed_ldl_solve
-    S v0 = b0, v1 = b1 - L10 * v0;
-    v0 *= dinv0;
-    v1 *= dinv1;
-    r1 = v1;
-    r0 = v0 - L10 * v1;
-  };
-  S w0, w1;
-  solve(y0, y1, w0, w1);
-  d2 = y0 * w0 + y1 * w1;
-  if (d2 <= p.gate_chi2) {
-    S K00, K01, K10, K11;
-    solve(a00, a10, K00, K01);
-    solve(a01, a11, K10, K11);
-    const S I00 = S(1) - K00, I01 = S(0) - K01, I10 = S(0) - K10, I11 = S(1) - K11;
-    x[0] += K00 * y0 + K01 * y1;
-    x[1] += K10 * y0 + K11 * y1;
-    const S T00 = I00 * a00 + I01 * a10, T01 = I00 * a01 + I01 * a11;
-    const S T10 = I10 * a00 + I11 * a10, T11 = I10 * a01 + I11 * a11;
-    const S U00 = K00 * R00 + K01 * R10, U01 = K00 * R01 + K01 * R11;
-    const S U10 = K10 * R00 + K11 * R10, U11 = K10 * R01 + K11 * R11;
-    S b00 = (T00 * I00 + T01 * I01) + (U00 * K00 + U01 * K01);
-    S b01 = (T00 * I10 + T01 * I11) + (U00 * K10 + U01 * K11);
-    S b10 = (T10 * I00 + T11 * I01) + (U10 * K00 + U11 * K01);
-    S b11 = (T10 * I10 + T11 * I11) + (U10 * K10 + U11 * K11);
-    b01 = b10 = S(0.5) * (b01 + b10);
-    P[0][0] = S(0.5) * (b00 + b00);
-    P[0][1] = b01;
-    P[1][0] = b10;
-    P[1][1] = S(0.5) * (b11 + b11);
-  }
-  return true;
-}
-
-// Predict + update of kalman_step_fixed on the D x D arrays (loops of constant trip count). d2 is
-// the innovation's squared Mahalanobis distance; false when the innovation covariance is not
-// positive definite (the caller resets).
-template <typename S, int D>
-inline bool fixed_update(const KalmanParams<S>& p, KfFixed<S, D>& f, const S* z, S dt, S& d2) {
-  fixed_predict<S, D>(p, f, dt);
-  S y[D];
-  for (int i = 0; i < D; ++i) y[i] = z[i] - f.x[i];
-  if (p.mode == KalmanGainMode::kTimeVarying) {
-    S R[D][D], Sm[D][D], L[D][D], dinv[D];
-    for (int i = 0; i < D; ++i)
-      for (int j = 0; j < D; ++j) {
-        R[i][j] = p.R(i, j);
-        Sm[i][j] = f.P[i][j] + R[i][j];
-      }
-    if (!fixed_ldl<S, D>(Sm, L, dinv)) return false;
-    S w[D];
-    fixed_ldl_solve<S, D>(L, dinv, y, w);
-    d2 = y[0] * w[0];
-    for (int i = 1; i < D; ++i) d2 += y[i] * w[i];
-    if (d2 <= p.gate_chi2) {
-      // K = (Sm^-1 P)' column by column: column c of Sm^-1 P is row c of K.
-      S K[D][D];
-      for (int c = 0; c < D; ++c) {
-        S col[D], sol[D];
-        for (int i = 0; i < D; ++i) col[i] = f.P[i][c];
-        fixed_ldl_solve<S, D>(L, dinv, col, sol);
-        for (int i = 0; i < D; ++i) K[c][i] = sol[i];
-      }
-      S IK[D][D];
-      for (int i = 0; i < D; ++i)
-        for (int j = 0; j < D; ++j) IK[i][j] = (i == j ? S(1) : S(0)) - K[i][j];
-      S Ky[D];
-      for (int i = 0; i < D; ++i) {
-        S acc = K[i][0] * y[0];
-        for (int k = 1; k < D; ++k) acc += K[i][k] * y[k];
-        Ky[i] = acc;
-      }
-      for (int i = 0; i < D; ++i) f.x[i] += Ky[i];
-      S T1[D][D], T2[D][D], T3[D][D], T4[D][D];
-      fixed_product<S, D>(IK, f.P, T1);
-      fixed_product_bt<S, D>(T1, IK, T2);
-      fixed_product<S, D>(K, R, T3);
-      fixed_product_bt<S, D>(T3, K, T4);
-      for (int i = 0; i < D; ++i)
-        for (int j = 0; j < D; ++j) f.P[i][j] = T2[i][j] + T4[i][j];
-      fixed_symmetrise<S, D>(f.P);
-    }
-  } else {
-    S L[D][D], inv[D], w[D];
-    for (int i = 0; i < D; ++i) {
-      for (int j = 0; j < D; ++j) L[i][j] = p.S_inf_llt_L(i, j);
-      inv[i] = S(1) / L[i][i];  // (constant: a compiler may hoist it; the reference divides too)
-    }
-    fixed_forward<S, D>(L, inv, y, w);
-    d2 = w[0] * w[0];
-    for (int i = 1; i < D; ++i) d2 += w[i] * w[i];
-    if (d2 <= p.gate_chi2) {
-      S Ky[D];
-      for (int i = 0; i < D; ++i) {
-        S acc = p.K_inf(i, 0) * y[0];
-        for (int k = 1; k < D; ++k) acc += p.K_inf(i, k) * y[k];
-        Ky[i] = acc;
-      }
-      for (int i = 0; i < D; ++i) f.x[i] += Ky[i];
-    }
-  }
-  return true;
-}
-
-/// kNamedOrder2: order 2 with the time-varying gain runs order2_time_varying_update (false: the
-/// loop kernel, kept as its reference).
-template <typename S, int D, bool kNamedOrder2 = true>
+/// One predict + update on the fixed-size arrays (the state must be initialised, of size N).
+template <typename S, int D, int N>
 [[nodiscard]] std::uint32_t kalman_step_fixed(const KalmanParams<S>& p, KalmanState<S>& s, const S* z, S dt) {
-  std::uint32_t faults = 0;
-  KfFixed<S, D> f;
+  static_assert(N == D || N == D + 1, "state: the integrator chain, optionally + the velocity offset");
+  constexpr bool kBias = N == D + 1;
+  const bool tv = p.mode == KalmanGainMode::kTimeVarying;
+  KfFixed<S, N> f;
   f.load(s);
-  S d2;
-  bool ok;
-  if constexpr (D == 2 && kNamedOrder2)
-    ok = p.mode == KalmanGainMode::kTimeVarying ? order2_time_varying_update<S>(p, f.x, f.P, z, dt, d2)
-                                                : fixed_update<S, D>(p, f, z, dt, d2);
-  else
-    ok = fixed_update<S, D>(p, f, z, dt, d2);
+  fixed_predict<S, D, N>(p, f, dt);
+  // marginal innovations and their variances (S = H P H' + R, its diagonal)
+  S y[D], sd[D];
+  for (int i = 0; i < D; ++i) y[i] = z[i] - f.x[i];
+  if (kBias) y[1] -= f.x[N - 1];
+  if (tv) {
+    for (int i = 0; i < D; ++i) sd[i] = f.P[i][i] + p.R(i, i);
+    if (kBias) sd[1] = ((f.P[1][1] + f.P[N - 1][1]) + (f.P[1][N - 1] + f.P[N - 1][N - 1])) + p.R(1, 1);
+  } else {
+    for (int i = 0; i < D; ++i) sd[i] = p.S_inf_diag[i];
+  }
+  unsigned mask = 0;
+  bool cov_ok = true;
+  for (int i = 0; i < D; ++i) {
+    cov_ok = cov_ok && sd[i] > S(0);
+    if (y[i] * y[i] <= p.gate_chi2 * sd[i]) mask |= 1u << i;
+  }
+  bool ok = cov_ok;
+  if (ok && mask != 0) {
+    if (tv) {
+      ok = fixed_sequential_update<S, D, N>(p, f, z, mask);
+    } else {
+      const S (&K)[kMaxKalmanState][kMaxKalmanOrder] = p.K_gate[mask];
+      S Ky[N];
+      for (int i = 0; i < N; ++i) {
+        S acc = S(0);
+        for (int k = 0; k < D; ++k)
+          if (mask & (1u << k)) acc += K[i][k] * y[k];
+        Ky[i] = acc;
+      }
+      for (int i = 0; i < N; ++i) f.x[i] += Ky[i];
+    }
+  }
   if (!ok) {
     kalman_reset(p, s, z, D);
-    return kFaultFilterReset;
+    return kFaultFilterReset | kalman_bound(p, s);
   }
+  std::uint32_t faults = 0;
+  const bool finite = fixed_all_finite<S, N>(f);
   f.store_x(s);
-  if (p.mode == KalmanGainMode::kTimeVarying) f.store_P(s);
-  bool was_reset = false;
-  if (!(d2 <= p.gate_chi2)) {  // also catches a NaN distance
-    faults |= kFaultInnovationGated;
-    if (++s.consecutive_gated >= p.max_consecutive_gated) {
-      kalman_reset(p, s, z, D);
-      faults |= kFaultFilterReset;
-      was_reset = true;
-    }
-  } else {
+  if (tv) f.store_P(s);
+  if (mask != (1u << D) - 1u) faults |= kFaultInnovationGated;
+  if (mask & 1u) {
     s.consecutive_gated = 0;
+  } else if (++s.consecutive_gated >= p.max_consecutive_gated) {
+    kalman_restart_angle(p, s, z[0]);
+    faults |= kFaultFilterReset;
   }
-  // f holds the stored state (f.P = s.P in both modes) unless the filter was just reset
-  if (was_reset ? !(s.x.allFinite() && s.P.allFinite()) : !fixed_all_finite<S, D>(f)) {
+  if (!finite || !(is_finite(s.x(0)) && is_finite(s.P(0, 0)))) {
     kalman_reset(p, s, z, D);
     faults |= kFaultFilterReset | kFaultNonFiniteOutput;
   }
-  return faults;
+  return faults | kalman_bound(p, s);
+}
+
+template <typename S, int D, int N>
+inline void kalman_predict_fixed(const KalmanParams<S>& p, KalmanState<S>& s, S dt) {
+  KfFixed<S, N> f;
+  f.load(s);
+  fixed_predict<S, D, N>(p, f, dt);
+  f.store_x(s);
+  if (p.mode == KalmanGainMode::kTimeVarying) f.store_P(s);
 }
 
 }  // namespace detail
 
-/// Predict only (no measurement): used while inputs are invalid. dt in s, >= 0. Fixed-size path
-/// for the configured order (the result of kalman_predict_generic). A state that does not match the
-/// order (not initialised) has nothing to predict and is left alone.
+/// Predict only (no measurement). dt in s, >= 0. Fixed-size path for the configured order (the
+/// result of kalman_predict_generic). A state that does not match the configuration (not
+/// initialised) has nothing to predict and is left alone.
 template <typename S>
 void kalman_predict(const KalmanParams<S>& p, KalmanState<S>& s, S dt) {
-  if (s.x.size() != p.order || s.P.rows() != p.order || s.P.cols() != p.order) return;
+  const int n = p.states();
+  if (s.x.size() != n || s.P.rows() != n || s.P.cols() != n) return;
   if (p.order == 2) {
-    detail::KfFixed<S, 2> f;
-    f.load(s);
-    detail::fixed_predict<S, 2>(p, f, dt);
-    f.store_x(s);
-    if (p.mode == KalmanGainMode::kTimeVarying) f.store_P(s);
+    if (p.velocity_bias)
+      detail::kalman_predict_fixed<S, 2, 3>(p, s, dt);
+    else
+      detail::kalman_predict_fixed<S, 2, 2>(p, s, dt);
   } else if (p.order == 3) {
-    detail::KfFixed<S, 3> f;
-    f.load(s);
-    detail::fixed_predict<S, 3>(p, f, dt);
-    f.store_x(s);
-    if (p.mode == KalmanGainMode::kTimeVarying) f.store_P(s);
+    if (p.velocity_bias)
+      detail::kalman_predict_fixed<S, 3, 4>(p, s, dt);
+    else
+      detail::kalman_predict_fixed<S, 3, 3>(p, s, dt);
   }
 }
 
-/// One predict + update. Returns the fault bits raised (gated innovation, reset, non-finite).
-/// Fixed-size path for the configured order (the result of kalman_step_generic). A measurement or
-/// a state whose size is not the configured order (2 or 3) resets the filter to the measurement's
-/// first entries, zero-padded, with kFaultFilterReset (the generic code's behaviour there was
-/// undefined: Eigen dimension mismatch). The measurement is the nz (0..kMaxKalmanOrder) entries at z.
+/// One predict + update. Returns the fault bits raised (gated innovation, reset, non-finite, state
+/// bounded). Fixed-size path for the configured order (the result of kalman_step_generic). A
+/// measurement whose size is not the configured order (2 or 3), or a state whose size does not match,
+/// resets the filter to the measurement's first entries, zero-padded, with kFaultFilterReset. The
+/// measurement is the nz (0..kMaxKalmanOrder) entries at z.
 template <typename S>
 [[nodiscard]] std::uint32_t kalman_step(const KalmanParams<S>& p, KalmanState<S>& s, const S* z, Eigen::Index nz, S dt) {
   const Eigen::Index d = p.order;
@@ -657,18 +779,20 @@ template <typename S>
     const Eigen::Index nzz = d < 1 ? 1 : (d > kMaxKalmanOrder ? kMaxKalmanOrder : d);
     for (Eigen::Index i = 0; i < nzz && i < nz; ++i) zz[i] = z[i];
     kalman_reset(p, s, zz, nzz);
-    return kFaultFilterReset;
+    return kFaultFilterReset | kalman_bound(p, s);
   }
   if (!s.initialised) {
     kalman_reset(p, s, z, d);
-    return 0;
+    return kalman_bound(p, s);
   }
-  if (s.x.size() != d || s.P.rows() != d || s.P.cols() != d) {  // a corrupted state
+  const int n = p.states();
+  if (s.x.size() != n || s.P.rows() != n || s.P.cols() != n) {  // a corrupted state
     kalman_reset(p, s, z, d);
-    return kFaultFilterReset;
+    return kFaultFilterReset | kalman_bound(p, s);
   }
-  if (d == 2) return detail::kalman_step_fixed<S, 2>(p, s, z, dt);
-  return detail::kalman_step_fixed<S, 3>(p, s, z, dt);
+  if (d == 2)
+    return p.velocity_bias ? detail::kalman_step_fixed<S, 2, 3>(p, s, z, dt) : detail::kalman_step_fixed<S, 2, 2>(p, s, z, dt);
+  return p.velocity_bias ? detail::kalman_step_fixed<S, 3, 4>(p, s, z, dt) : detail::kalman_step_fixed<S, 3, 3>(p, s, z, dt);
 }
 
 /// kalman_step() with the measurement as a vector.
