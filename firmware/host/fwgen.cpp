@@ -120,11 +120,22 @@ EntryCode emit_clme(const std::string& path, Emit& e) {
     e.f(kj + ".nominal_dt", k.nominal_dt);
     e.f(kj + ".gate_chi2", k.gate_chi2);
     e.i(kj + ".max_consecutive_gated", k.max_consecutive_gated);
+    e.i(kj + ".velocity_bias", k.velocity_bias ? 1 : 0);
+    e.f(kj + ".bias_process_noise", k.bias_process_noise);
+    e.f(kj + ".bias_initial_sd", k.bias_initial_sd);
+    e.f(kj + ".angle_min", k.angle_min);
+    e.f(kj + ".angle_max", k.angle_max);
+    e.f(kj + ".velocity_abs_max", k.velocity_abs_max);
     // Derived on the host by ClmeParams::configure() (Riccati iteration in double), cast to float.
     e.derived_begin();
     if (k.P_inf.size() > 0) e.mat(kj + ".P_inf", k.P_inf);
-    if (k.K_inf.size() > 0) e.mat(kj + ".K_inf", k.K_inf);
-    if (k.S_inf_llt_L.size() > 0) e.mat(kj + ".S_inf_llt_L", k.S_inf_llt_L);
+    if (k.mode == tandem::KalmanGainMode::kSteadyState) {
+      e.arr(kj + ".S_inf_diag", k.S_inf_diag, tandem::kMaxKalmanOrder);
+      for (int m = 0; m < tandem::kKalmanGateMasks; ++m)
+        for (int r = 0; r < tandem::kMaxKalmanState; ++r)
+          e.arr(kj + ".K_gate[" + std::to_string(m) + "][" + std::to_string(r) + "]", k.K_gate[m][r],
+                tandem::kMaxKalmanOrder);
+    }
     e.derived_end();
   }
   e.arr("p.angle_min", p.angle_min, tandem::kMaxHumanJoints);

@@ -156,7 +156,7 @@ LoadedClme<S> load_clme(const std::string& path) {
     rn.fail("one " + std::to_string(m.output_order) + " x " + std::to_string(m.output_order) +
             " covariance per prosthetic joint");
   const double nominal_dt = kal["nominal_dt"].positive();
-  const double gate = kal.has("gate_chi2") ? kal["gate_chi2"].positive() : default_gate_chi2<double>(m.output_order);
+  const double gate = kal.has("gate_chi2") ? kal["gate_chi2"].positive() : default_gate_chi2<double>();
   const int max_gated = kal.int_or("max_consecutive_gated", 50);
   if (max_gated < 1) kal["max_consecutive_gated"].fail("an integer >= 1");
   for (int jj = 0; jj < m.n_prosthetic; ++jj) {
@@ -178,6 +178,25 @@ LoadedClme<S> load_clme(const std::string& path) {
     if (llt.info() != Eigen::Success) rj.fail_msg("covariance matrix is not positive definite");
     kp.R = (R * ang * ang).template cast<S>();
   }
+  // Optional velocity-offset state: {"enabled": bool, "process_noise": angle^2/s^3 (one number or one
+  // per prosthetic joint), "initial_sd": angle/s (likewise)}.
+  if (kal.has("velocity_bias")) {
+    const Field vb = kal["velocity_bias"];
+    const Field en = vb["enabled"];
+    if (!en.value().is_boolean()) en.fail("true or false");
+    const bool enabled = en.value().get<bool>();
+    auto per_joint = [&](const char* key, int jj) {
+      const Field f = vb[key];
+      return (f.value().is_array() ? f.at(static_cast<std::size_t>(jj)) : f).positive();
+    };
+    for (int jj = 0; jj < m.n_prosthetic; ++jj) {
+      KalmanParams<S>& kp = p.kalman[jj];
+      kp.velocity_bias = enabled;
+      if (!enabled && !vb.has("process_noise") && !vb.has("initial_sd")) continue;
+      kp.bias_process_noise = S(per_joint("process_noise", jj) * ang * ang);
+      kp.bias_initial_sd = S(per_joint("initial_sd", jj) * ang);
+    }
+  }
 
   if (root.has("limits")) {
     const Field lim = root["limits"];
@@ -194,6 +213,23 @@ LoadedClme<S> load_clme(const std::string& path) {
     if (lim.has("velocity_abs_max")) p.velocity_abs_max = S(lim["velocity_abs_max"].positive() * ang);
     if (lim.has("accel_abs_max")) p.accel_abs_max = S(lim["accel_abs_max"].positive() * ang);
     if (lim.has("max_dt")) p.max_dt = S(lim["max_dt"].positive());
+    // The prosthetic joints' range: the Kalman state and the reference are bounded to it.
+    if (lim.has("output_angle_min") || lim.has("output_angle_max")) {
+      const std::vector<double> lo = lim["output_angle_min"].vec(static_cast<std::size_t>(m.n_prosthetic));
+      const std::vector<double> hi = lim["output_angle_max"].vec(static_cast<std::size_t>(m.n_prosthetic));
+      for (int jj = 0; jj < m.n_prosthetic; ++jj) {
+        if (!(lo[static_cast<std::size_t>(jj)] < hi[static_cast<std::size_t>(jj)]))
+          lim["output_angle_max"].fail("output_angle_max > output_angle_min for every prosthetic joint");
+        p.kalman[jj].angle_min = S(lo[static_cast<std::size_t>(jj)] * ang);
+        p.kalman[jj].angle_max = S(hi[static_cast<std::size_t>(jj)] * ang);
+      }
+    }
+    if (lim.has("output_velocity_abs_max")) {
+      const Field ov = lim["output_velocity_abs_max"];
+      for (int jj = 0; jj < m.n_prosthetic; ++jj)
+        p.kalman[jj].velocity_abs_max =
+            S((ov.value().is_array() ? ov.at(static_cast<std::size_t>(jj)) : ov).positive() * ang);
+    }
   }
   if (root.has("safe")) {
     const Field sf = root["safe"];
@@ -280,17 +316,36 @@ void save_clme(const std::string& path, const ClmeParams<double>& p, const ClmeF
   }
   j["kalman"]["process_noise"] = q;
   j["kalman"]["measurement_noise"] = rn;
+  if (k0.velocity_bias) {
+    json bq = json::array(), bs = json::array();
+    for (int jj = 0; jj < m.n_prosthetic; ++jj) {
+      bq.push_back(p.kalman[jj].bias_process_noise / (ang * ang));
+      bs.push_back(p.kalman[jj].bias_initial_sd / ang);
+    }
+    j["kalman"]["velocity_bias"] = {{"enabled", true}, {"process_noise", bq}, {"initial_sd", bs}};
+  } else {
+    j["kalman"]["velocity_bias"] = {{"enabled", false}};
+  }
   json lo = json::array(), hi = json::array(), safe = json::array();
   for (int i = 0; i < m.n_human; ++i) {
     lo.push_back(p.angle_min[i] / ang);
     hi.push_back(p.angle_max[i] / ang);
   }
-  for (int jj = 0; jj < m.n_prosthetic; ++jj) safe.push_back(p.safe_angle[jj] / ang);
+  json olo = json::array(), ohi = json::array(), ov = json::array();
+  for (int jj = 0; jj < m.n_prosthetic; ++jj) {
+    safe.push_back(p.safe_angle[jj] / ang);
+    olo.push_back(p.kalman[jj].angle_min / ang);
+    ohi.push_back(p.kalman[jj].angle_max / ang);
+    ov.push_back(p.kalman[jj].velocity_abs_max / ang);
+  }
   j["limits"] = {{"angle_min", lo},
                  {"angle_max", hi},
                  {"velocity_abs_max", p.velocity_abs_max / ang},
                  {"accel_abs_max", p.accel_abs_max / ang},
-                 {"max_dt", p.max_dt}};
+                 {"max_dt", p.max_dt},
+                 {"output_angle_min", olo},
+                 {"output_angle_max", ohi},
+                 {"output_velocity_abs_max", ov}};
   j["safe"] = {{"angle", safe}, {"hold_time", p.hold_time}, {"tau", p.safe_tau}, {"velocity_hold_tau", p.velocity_hold_tau}};
   j["controller"] = {{"kp", p.joint.kp * ang},
                      {"kd", p.joint.kd * ang},

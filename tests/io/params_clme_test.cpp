@@ -108,6 +108,53 @@ TEST(ClmeParamFile, EveryMalformedFieldIsNamed) {
   EXPECT_EQ(load_error([](json&) {}), "");  // the unmodified copy loads
 }
 
+// The joint range (limits.output_*) and the velocity-offset state (kalman.velocity_bias): read in
+// the file's units to SI, defaults when absent, every malformed field named.
+TEST(ClmeParamFile, OutputRangeAndVelocityBiasLoadAndAreValidated) {
+  const LoadedClme<double> l = load_clme<double>(test::repo_path("params/clme/vallery2009_level.json"));
+  EXPECT_NEAR(l.params.kalman[0].angle_min, -5 * M_PI / 180, 1e-12);
+  EXPECT_NEAR(l.params.kalman[0].angle_max, 120 * M_PI / 180, 1e-12);
+  EXPECT_NEAR(l.params.kalman[0].velocity_abs_max, 1000 * M_PI / 180, 1e-12);
+  EXPECT_EQ(l.params.kalman[0].gate_chi2, 10.828);
+  // absent: the knee defaults; present: read in deg
+  std::ifstream f(test::repo_path("params/clme/vallery2009_level.json"));
+  json doc = json::parse(f);
+  doc["limits"].erase("output_angle_min");
+  doc["limits"].erase("output_angle_max");
+  doc["limits"].erase("output_velocity_abs_max");
+  doc["kalman"]["velocity_bias"] = {{"enabled", true}, {"process_noise", 2500.0}, {"initial_sd", json::array({150.0})}};
+  const std::string path = test::temp_path("defaults.json");
+  std::ofstream(path) << doc.dump(2);
+  const LoadedClme<float> d = load_clme<float>(path);
+  EXPECT_EQ(d.params.kalman[0].angle_min, kKneeAngleMin<float>);
+  EXPECT_EQ(d.params.kalman[0].angle_max, kKneeAngleMax<float>);
+  EXPECT_EQ(d.params.kalman[0].velocity_abs_max, kKneeVelocityAbsMax<float>);
+  EXPECT_TRUE(d.params.kalman[0].velocity_bias);
+  EXPECT_NEAR(d.params.kalman[0].bias_process_noise, 2500 * std::pow(M_PI / 180, 2), 1e-6);
+  EXPECT_NEAR(d.params.kalman[0].bias_initial_sd, 150 * M_PI / 180, 1e-6);
+  EXPECT_EQ(d.params.kalman[0].states(), 3);
+
+  expect_contains(load_error([](json& j) { j["limits"]["output_angle_max"] = json::array({-10}); }),
+                  "field limits.output_angle_max: expected output_angle_max > output_angle_min");
+  expect_contains(load_error([](json& j) { j["limits"].erase("output_angle_min"); }),
+                  "field limits.output_angle_min: missing");
+  expect_contains(load_error([](json& j) { j["limits"]["output_angle_min"] = json::array({-5, 0}); }),
+                  "field limits.output_angle_min: expected an array of 1 numbers");
+  expect_contains(load_error([](json& j) { j["limits"]["output_velocity_abs_max"] = json::array({0}); }),
+                  "field limits.output_velocity_abs_max[0]: expected a number > 0, got 0");
+  expect_contains(load_error([](json& j) { j["safe"]["angle"] = json::array({-20}); }),
+                  "safe.angle: expected a value inside limits.output_angle_min..max");
+  expect_contains(load_error([](json& j) { j["kalman"]["velocity_bias"] = {{"enabled", 1}}; }),
+                  "field kalman.velocity_bias.enabled: expected true or false, got 1");
+  expect_contains(load_error([](json& j) { j["kalman"]["velocity_bias"] = {{"enabled", true}, {"initial_sd", 100}}; }),
+                  "field kalman.velocity_bias.process_noise: missing");
+  expect_contains(load_error([](json& j) {
+                    j["kalman"]["velocity_bias"] = {{"enabled", true}, {"process_noise", 100}, {"initial_sd", -1}};
+                  }),
+                  "field kalman.velocity_bias.initial_sd: expected a number > 0, got -1");
+  EXPECT_EQ(load_error([](json& j) { j["kalman"]["velocity_bias"] = {{"enabled", false}}; }), "");
+}
+
 TEST(ClmeParamFile, SaveThenLoadRoundTrips) {
   const LoadedClme<double> a = load_clme<double>(test::repo_path("params/clme/vallery2009_stair_descent.json"));
   ClmeFileMeta meta;
@@ -126,7 +173,30 @@ TEST(ClmeParamFile, SaveThenLoadRoundTrips) {
     EXPECT_LT((Eigen::MatrixXd(a.params.kalman[0].R) - Eigen::MatrixXd(b.params.kalman[0].R)).cwiseAbs().maxCoeff(), 1e-12);
     EXPECT_NEAR(a.params.joint.kp, b.params.joint.kp, 1e-9);
     EXPECT_NEAR(a.params.angle_max[1], b.params.angle_max[1], 1e-12);
+    EXPECT_NEAR(a.params.kalman[0].angle_min, b.params.kalman[0].angle_min, 1e-12);
+    EXPECT_NEAR(a.params.kalman[0].angle_max, b.params.kalman[0].angle_max, 1e-12);
+    EXPECT_NEAR(a.params.kalman[0].velocity_abs_max, b.params.kalman[0].velocity_abs_max, 1e-12);
+    EXPECT_EQ(a.params.kalman[0].velocity_bias, b.params.kalman[0].velocity_bias);
   }
+  // with the velocity offset and a non-default range
+  ClmeParams<double> p = a.params;
+  p.kalman[0].velocity_bias = true;
+  p.kalman[0].bias_process_noise = 0.3;
+  p.kalman[0].bias_initial_sd = 4.0;
+  p.kalman[0].angle_min = -0.05;
+  p.kalman[0].angle_max = 1.9;
+  p.kalman[0].velocity_abs_max = 12.0;
+  ASSERT_TRUE(p.configure().ok());
+  meta.unit = AngleUnit::kDeg;
+  const std::string path = test::temp_path("roundtrip_bias.json");
+  save_clme(path, p, meta);
+  const LoadedClme<double> b = load_clme<double>(path);
+  EXPECT_TRUE(b.params.kalman[0].velocity_bias);
+  EXPECT_NEAR(b.params.kalman[0].bias_process_noise, 0.3, 1e-12);
+  EXPECT_NEAR(b.params.kalman[0].bias_initial_sd, 4.0, 1e-12);
+  EXPECT_NEAR(b.params.kalman[0].angle_min, -0.05, 1e-12);
+  EXPECT_NEAR(b.params.kalman[0].angle_max, 1.9, 1e-12);
+  EXPECT_NEAR(b.params.kalman[0].velocity_abs_max, 12.0, 1e-12);
 }
 
 TEST(ClmeParamFile, LoadControllerDispatchesOnMethod) {
