@@ -9,6 +9,8 @@
 //       following the recorded trial. One run directory per run under --out, side-by-side tables, and
 //       the HTML report of `tandem report` (gnuplot figures) in --out/report/.
 //  2. The offline CLME estimate on the bundled recordings (paper preset vs. leave-one-trial-out fit).
+//  3. `tandem eval` on the bundled Schreiber C3D trials (5 subjects): every estimator fitted on the
+//     other subjects and scored on the held-out one, with its HTML page in --out/eval/.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -18,6 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
+#include "eval_job.hpp"
 #include "sim_job.hpp"
 #include "tandem/eval/offline.hpp"
 #include "tandem/eval/report.hpp"
@@ -32,9 +35,9 @@ namespace tandem::app {
 namespace {
 
 struct DemoOptions {
-  std::string params = "params/clme/vallery2009_level.json";
-  std::vector<std::string> trials = {"data/btk_plugingait/PiG_Motion3_FF_angles.csv",
-                                     "data/btk_plugingait/PiG_Motion-FlatFoot-Full_angles.csv"};
+  std::string params = "preset:clme/vallery2009_level";
+  std::vector<std::string> trials = {"data:btk_plugingait/PiG_Motion3_FF_angles.csv",
+                                     "data:btk_plugingait/PiG_Motion-FlatFoot-Full_angles.csv"};
   std::string out = "demo_out";
   std::string scenario = "steady";
   std::string fault = "missed_heel_strike@8.5-9.6";
@@ -42,7 +45,32 @@ struct DemoOptions {
   bool json = false;
   bool offline = true;
   bool walker = true;
+  bool evaluation = true;
+  bool force = false;
 };
+
+// ---- 3. leave-one-subject-out evaluation on the bundled Schreiber trials ----------------------
+
+constexpr const char* kEvalTrials[] = {"2014001_C4_05", "2014001_C5_01", "2014004_C4_02", "2014004_C5_01",
+                                       "2014007_C4_04", "2014007_C5_04", "2014014_C4_05", "2014014_C5_04",
+                                       "2014015_C4_04", "2014015_C5_03"};
+
+void run_evaluation(const DemoOptions& o, nlohmann::json& out) {
+  EvalJob job;
+  for (const char* t : kEvalTrials) job.c3d.push_back(std::string("data/schreiber2019_subset/") + t + ".c3d");
+  job.report = (std::filesystem::path(o.out) / "eval").string();
+  job.command = "tandem eval --c3d data/schreiber2019_subset/<10 trials>.c3d --report " + job.report + " (run by tandem demo)";
+  const EvalJobResult r = run_eval_job(job);
+  out["evaluation"] = r.to_json();
+  if (o.json) return;
+  std::printf("\n3. Knee estimators on unseen subjects (tandem eval): leave one subject out over the %zu bundled\n"
+              "  Schreiber 2019 subjects (%zu C3D marker trials, both sides, %zu whole strides); each method fitted on\n"
+              "  the other subjects, the held-out one replayed through step()\n\n",
+              r.result.subjects.size(), job.c3d.size(), r.result.strides);
+  std::printf("%s", eval::benchmark_table(r.result).c_str());
+  for (const auto& w : r.report_warnings) std::fprintf(stderr, "tandem demo: eval report: %s\n", w.c_str());
+  std::printf("  Page: %s (docs/evaluation.md)\n", r.report_html.c_str());
+}
 
 // ---- 2. offline CLME (the demo before the simulation existed) ----------------------------------
 
@@ -116,16 +144,19 @@ void run_offline(const DemoOptions& o, const io::LoadedClme<double>& loaded,
 
 /// The demo's report: `tandem report` over every run directory of the demo (gnuplot figures, metrics
 /// side by side, parameter hashes, commands). Returns the path of index.html.
-std::string write_demo_report(const std::vector<std::string>& run_dirs, const std::string& out_dir, bool quiet) {
+std::string write_demo_report(const std::vector<std::string>& run_dirs, const std::string& out_dir, bool quiet,
+                              io::Overwrite ow) {
   std::vector<std::pair<std::string, io::RunRecord>> runs;
   for (const std::string& d : run_dirs) runs.emplace_back(std::filesystem::path(d).filename().string(), io::read_run(d));
+  io::StagedDirectory staged(out_dir, ow, "index.html");
   eval::ReportOptions ro;
-  ro.out_dir = out_dir;
+  ro.out_dir = staged.path();
   ro.command = invocation().empty() ? "tandem demo" : invocation();
   const eval::ReportResult rr = eval::write_report(runs, ro);
+  staged.commit();
   if (!quiet)
     for (const std::string& w : rr.warnings) std::fprintf(stderr, "tandem demo: report: %s\n", w.c_str());
-  return rr.html;
+  return (std::filesystem::path(staged.target()) / "index.html").string();
 }
 
 // ---- 1. the simulation comparison ---------------------------------------------------------------
@@ -156,11 +187,17 @@ constexpr Row kRows[] = {
 int run_demo(const DemoOptions& o) {
   const auto t_start = std::chrono::steady_clock::now();
   namespace fs = std::filesystem;
-  const io::LoadedClme<double> loaded = io::load_clme<double>(resource_path(o.params));
+  // The demo's folder: refused when it exists, unless --force (then each run directory, the report and
+  // the fitted file inside are replaced, each only if tandem wrote it; nothing else is removed).
+  const io::Overwrite ow = o.force ? io::Overwrite::kReplace : io::Overwrite::kRefuse;
+  io::check_output_free(o.out, ow);
+  const std::string params = resolve_input(o.params);
+  const io::LoadedClme<double> loaded = io::load_clme<double>(params);
   std::vector<std::vector<eval::SagittalTrial>> per_file;
-  for (const std::string& rel : o.trials)
-    per_file.push_back({eval::sagittal_trial_from_csv(resource_path(rel), "l"),
-                        eval::sagittal_trial_from_csv(resource_path(rel), "r")});
+  for (const std::string& spec : o.trials) {
+    const std::string path = resolve_input(spec);
+    per_file.push_back({eval::sagittal_trial_from_csv(path, "l"), eval::sagittal_trial_from_csv(path, "r")});
+  }
 
   // CLME for the simulation: fitted on every bundled trial except the first (the scenario's).
   std::vector<eval::SagittalTrial> train;
@@ -172,7 +209,7 @@ int run_demo(const DemoOptions& o) {
   io::ClmeFileMeta meta;
   meta.name = "clme_fitted_btk";
   meta.source = "tandem demo: fitted (BLUE, Eq. 2-6) on the bundled trial(s) other than the scenario's; "
-                "filter, limits and controller from " + o.params;
+                "filter, limits and controller from " + io::absolute_path(params) + " (hash " + loaded.info.hash + ")";
   meta.inputs = loaded.inputs;
   meta.outputs = loaded.outputs;
   io::save_clme(clme_path, fitted, meta);
@@ -181,8 +218,8 @@ int run_demo(const DemoOptions& o) {
     std::string name, params;
   };
   const std::vector<Entry> controllers = {{"clme", clme_path},
-                                          {"mlcm", resource_path(default_params("mlcm"))},
-                                          {"fsm", resource_path(default_params("fsm"))}};
+                                          {"mlcm", resolve_input(default_params("mlcm"))},
+                                          {"fsm", resolve_input(default_params("fsm"))}};
   std::vector<SimJobResult> results, fault_results;
   std::vector<std::string> dirs;
   // The fault run of each controller: level 1 only (the walker has no fault injector), and only when the
@@ -195,7 +232,7 @@ int run_demo(const DemoOptions& o) {
   } else if (with_fault) {
     const sim::FaultSpec f = sim::parse_fault(o.fault);
     const sim::Scenario sc = sim::make_scenario(o.scenario, sim::ScenarioOptions{},
-                                                [](const std::string& p) { return resource_path(p); });
+                                                [](const std::string& p) { return bundled(p); });
     if (f.t0 > sc.t(sc.t.size() - 1)) {
       with_fault = false;
       fault_skipped = "fault runs skipped: '" + o.fault + "' starts after scenario '" + o.scenario + "' ends";
@@ -207,6 +244,7 @@ int run_demo(const DemoOptions& o) {
     job.scenario = o.scenario;
     job.level = o.level;
     job.out = (fs::path(o.out) / ("sim_" + e.name)).string();
+    job.force = o.force;
     results.push_back(run_sim_job(job));
     dirs.push_back(job.out);
     if (with_fault) {
@@ -225,11 +263,12 @@ int run_demo(const DemoOptions& o) {
       job.scenario = "recorded";
       job.level = 2;
       job.out = (fs::path(o.out) / ("walker_" + e.name)).string();
+      job.force = o.force;
       walker_results.push_back(run_sim_job(job));
       dirs.push_back(job.out);
     }
   }
-  const std::string report = write_demo_report(dirs, (fs::path(o.out) / "report").string(), o.json);
+  const std::string report = write_demo_report(dirs, (fs::path(o.out) / "report").string(), o.json, ow);
 
   nlohmann::json out;
   if (!o.json) {
@@ -331,6 +370,7 @@ int run_demo(const DemoOptions& o) {
   if (!fault_skipped.empty()) out["fault_skipped"] = fault_skipped;
   out["report"] = report;
   if (o.offline) run_offline(o, loaded, per_file, out);
+  if (o.evaluation) run_evaluation(o, out);
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   out["elapsed_s"] = secs;
   if (o.json)
@@ -343,16 +383,20 @@ int run_demo(const DemoOptions& o) {
 const RegisterCommand reg("demo", [](CLI::App& app) -> std::function<int()> {
   auto opts = std::make_shared<DemoOptions>();
   CLI::App* sub = app.add_subcommand("demo", "Run the main job on bundled data (no hardware needed)");
-  sub->add_option("--out", opts->out, "Output folder (run directories, fitted CLME, report.html)")->capture_default_str();
+  sub->add_option("--out", opts->out, "Output folder (run directories, fitted CLME, report.html); refused if it exists, unless --force")
+      ->capture_default_str();
+  sub->add_flag("--force", opts->force, "Replace the outputs of an earlier demo in --out (only what the demo writes)");
   sub->add_option("--scenario", opts->scenario, "Scenario of the comparison (see tandem sim --help)")->capture_default_str();
   sub->add_option("--fault", opts->fault, "Fault of the second run of each controller (empty: none)")->capture_default_str();
   sub->add_option("--level", opts->level, "Simulation level of the comparison (1: knee plant; 2: MuJoCo walker)")
       ->capture_default_str();
   sub->add_flag("!--no-walker", opts->walker, "At level 1, skip the extra level-2 (MuJoCo walker) runs");
-  sub->add_option("--params", opts->params, "CLME preset (filter, limits, controller) for the fit and section 2")
+  sub->add_option("--params", opts->params, "CLME preset (filter, limits, controller) for the fit and section 2 (a file or preset:<name>)")
       ->capture_default_str();
-  sub->add_option("--trial", opts->trials, "Angle CSV trial(s): time_s, hip/knee_flexion_{l,r}_deg (section 2)");
+  sub->add_option("--trial", opts->trials,
+                  "Angle CSV trial(s): time_s, hip/knee_flexion_{l,r}_deg (section 2; files or data:<path>)");
   sub->add_flag("!--no-offline", opts->offline, "Skip section 2 (offline CLME)");
+  sub->add_flag("!--no-eval", opts->evaluation, "Skip section 3 (leave-one-subject-out evaluation)");
   sub->add_flag("--json", opts->json, "Machine-readable output");
   return [opts] { return run_demo(*opts); };
 });
