@@ -16,8 +16,9 @@ endif()
 target_link_libraries(tandem_tests PRIVATE ${TANDEM_EXPORTED_TARGETS} GTest::gtest GTest::gmock GTest::gtest_main tandem_warnings)
 target_include_directories(tandem_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 get_filename_component(_shared_data "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
+set(TANDEM_SHARED_DATA_DIR "${_shared_data}" CACHE PATH "the optional shared data folder of the optional tests (default ../shared/data)")
 target_compile_definitions(tandem_tests PRIVATE TANDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-                                                TANDEM_SHARED_DATA_DIR="${_shared_data}"
+                                                TANDEM_SHARED_DATA_DIR="${TANDEM_SHARED_DATA_DIR}"
                                                 TANDEM_BINARY_DIR="${PROJECT_BINARY_DIR}")
 if(TANDEM_SANITIZE)
   target_compile_definitions(tandem_tests PRIVATE TANDEM_TEST_SANITIZED=1)

@@ -98,7 +98,7 @@ EvalJobResult run_eval_job(const EvalJob& job) {
 
   // Methods: the standard ones chosen (eval::standard_methods, in its order), then the fixed files.
   eval::MethodTemplates tp;
-  const std::string ct = resource_path(job.clme_template), mt = resource_path(job.mlcm_template);
+  const std::string ct = resolve_input(job.clme_template), mt = resolve_input(job.mlcm_template);
   tp.clme = io::load_clme<double>(ct).params;
   tp.clme_name = job.clme_template;
   tp.mlcm = io::load_mlcm<double>(mt).params;
@@ -113,14 +113,14 @@ EvalJobResult run_eval_job(const EvalJob& job) {
   std::vector<eval::EvalMethod> fixed;
   std::vector<std::string> fixed_paths;
   for (const auto& p : job.params) {
-    fixed_paths.push_back(resource_path(p));
+    fixed_paths.push_back(resolve_input(p));
     fixed.push_back(eval::fixed_params_method(fixed_paths.back()));
   }
 
   EvalJobResult res;
   eval::EvalInputOptions io_opt;
-  for (const auto& m : job.manifests) io_opt.manifests.push_back(resource_path(m));
-  for (const auto& c : job.c3d) io_opt.c3d.push_back(resource_path(c));
+  for (const auto& m : job.manifests) io_opt.manifests.push_back(resolve_input(m));
+  for (const auto& c : job.c3d) io_opt.c3d.push_back(resolve_input(c));
   io_opt.markers = eval::sagittal_marker_set(job.leg_markers, job.side_prefixes, job.pelvis_markers);
   io_opt.prosthetic_side = job.prosthetic_side;
   io_opt.hip_angle_def = io::parse_hip_angle_def(job.hip_angle_def, "--hip-angle-def");

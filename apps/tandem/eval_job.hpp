@@ -21,8 +21,8 @@ struct EvalJob {
   double velocity_cutoff_hz = 0;
   std::vector<std::string> methods;     ///< standard method ids; empty: all
   std::vector<std::string> params;      ///< fixed parameter files, scored without fitting
-  std::string clme_template = "params/clme/vallery2009_level.json";
-  std::string mlcm_template = "params/mlcm/lv2024_subject1.json";
+  std::string clme_template = "preset:clme/vallery2009_level";
+  std::string mlcm_template = "preset:mlcm/lv2024_subject1";
   std::string report;                   ///< HTML page folder ("": none)
   std::string command;                  ///< shown in the page and the JSON
   bool progress = false;                ///< progress bars on stderr (terminals only)
