@@ -131,9 +131,9 @@ EntryCode emit_clme(const std::string& path, Emit& e) {
     if (k.P_inf.size() > 0) e.mat(kj + ".P_inf", k.P_inf);
     if (k.mode == tandem::KalmanGainMode::kSteadyState) {
       e.arr(kj + ".S_inf_diag", k.S_inf_diag, tandem::kMaxKalmanOrder);
-      for (int m = 0; m < tandem::kKalmanGateMasks; ++m)
+      for (int g = 0; g < tandem::kKalmanGateMasks; ++g)
         for (int r = 0; r < tandem::kMaxKalmanState; ++r)
-          e.arr(kj + ".K_gate[" + std::to_string(m) + "][" + std::to_string(r) + "]", k.K_gate[m][r],
+          e.arr(kj + ".K_gate[" + std::to_string(g) + "][" + std::to_string(r) + "]", k.K_gate[g][r],
                 tandem::kMaxKalmanOrder);
     }
     e.derived_end();

@@ -141,7 +141,7 @@ TEST(ClmeParamFile, OutputRangeAndVelocityBiasLoadAndAreValidated) {
   expect_contains(load_error([](json& j) { j["limits"]["output_angle_min"] = json::array({-5, 0}); }),
                   "field limits.output_angle_min: expected an array of 1 numbers");
   expect_contains(load_error([](json& j) { j["limits"]["output_velocity_abs_max"] = json::array({0}); }),
-                  "field limits.output_velocity_abs_max[0]: expected a number > 0, got 0");
+                  "field limits.output_velocity_abs_max[0]: expected a number in (0, 10000] deg/s, got 0");
   expect_contains(load_error([](json& j) { j["safe"]["angle"] = json::array({-20}); }),
                   "safe.angle: expected a value inside limits.output_angle_min..max");
   expect_contains(load_error([](json& j) { j["kalman"]["velocity_bias"] = {{"enabled", 1}}; }),
@@ -151,7 +151,7 @@ TEST(ClmeParamFile, OutputRangeAndVelocityBiasLoadAndAreValidated) {
   expect_contains(load_error([](json& j) {
                     j["kalman"]["velocity_bias"] = {{"enabled", true}, {"process_noise", 100}, {"initial_sd", -1}};
                   }),
-                  "field kalman.velocity_bias.initial_sd: expected a number > 0, got -1");
+                  "field kalman.velocity_bias.initial_sd: expected a number in (0, 10000] deg/s, got -1");
   EXPECT_EQ(load_error([](json& j) { j["kalman"]["velocity_bias"] = {{"enabled", false}}; }), "");
 }
 

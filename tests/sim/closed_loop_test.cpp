@@ -28,6 +28,7 @@ Fixture make_fixture() {
   fx.params.mapping.K = f.mapping.K;
   fx.params.mapping.k = f.mapping.k;
   fx.params.kalman[0].R = f.residual_cov[0];
+  fx.params.kalman[0].velocity_bias = false;  // a mapping fitted on this trial: its velocity is unbiased here
   fx.params.joint.kp = 200;  // N m/rad
   fx.params.joint.kd = 8;
   fx.params.joint.transmission_ratio = 91;
