@@ -16,6 +16,7 @@
 #include "tandem/io/params.hpp"
 #include "tandem/io/params_fsm.hpp"
 #include "tandem/io/params_mlcm.hpp"
+#include "tandem/io/params_phase.hpp"
 #include "tandem/io/params_supervisor.hpp"
 #include "tandem/io/run_record.hpp"
 #include "test_util.hpp"
@@ -182,6 +183,7 @@ TEST(JsonRules, EveryNumericFieldOfEveryPresetHasAPhysicalRange) {
       {"params/clme/vallery2009_stair_ascent.json", [](const std::string& p) { (void)load_clme<double>(p); }},
       {"params/mlcm/lv2024_subject1.json", [](const std::string& p) { (void)load_mlcm<double>(p); }},
       {"params/fsm/default_knee.json", [](const std::string& p) { (void)load_fsm<double>(p); }},
+      {"params/phase/schreiber2019.json", [](const std::string& p) { (void)load_phase<double>(p); }},
       {"params/supervisor/lv2024_knee.json", [](const std::string& p) { (void)load_supervisor<double>(p); }},
       {"data/schreiber2019_subset/2014001_C4_05_grf_map.json", [](const std::string& p) { (void)load_column_map(p); }},
   };
