@@ -346,7 +346,8 @@ void bind_readers(py::module_& m) {
       .def_readonly("activity", &io::TrialManifest::activity)
       .def_readonly("prosthetic_side", &io::TrialManifest::prosthetic_side)
       .def_readonly("trials", &io::TrialManifest::trials);
-  m.def("read_manifest", &io::read_trial_manifest, py::arg("path"));
+  m.def("read_manifest", &io::read_trial_manifest, py::arg("path"), py::arg("base") = std::string(),
+        "Reads a trial manifest; `base` overrides the manifest's \"base\" folder of the data set (as --manifest-base).");
 }
 
 }  // namespace tandem::python
