@@ -108,8 +108,9 @@ sim::ThighMotion SimBackend::motion(double t) const {
   m.dphi = eval::interpolate(t_, dphi_, q);
   m.ddphi = eval::interpolate(t_, ddphi_, q);
   // the stance load as a prescribed moment at the recorded knee (as sim::run_closed_loop by default)
-  m.knee_moment = sim::knee_load_moment(eval::interpolate(t_, grf_, q), eval::interpolate(t_, knee_, q),
-                                        cfg_.shank.thigh_length, cfg_.shank.length);
+  if (cfg_.stance_moment)
+    m.knee_moment = sim::knee_load_moment(eval::interpolate(t_, grf_, q), eval::interpolate(t_, knee_, q),
+                                          cfg_.shank.thigh_length, cfg_.shank.length);
   return m;
 }
 

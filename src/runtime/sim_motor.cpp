@@ -25,6 +25,7 @@ SimBackendConfig plant_config(const SimMotorConfig& c, const tmotor::AkModel& m)
   SimBackendConfig p = c.plant;
   p.control_dt = static_cast<double>(c.internal_step_ns) * 1e-9;
   p.substeps = 1;
+  p.stance_moment = false;  // the simulated motor is a bench test: the shank swings free of a wearer's load
   p.actuator.transmission_ratio = c.transmission_ratio;
   // the motor saturates itself (the model's torque range); the plant must not clip below that
   p.actuator.torque_limit = c.transmission_ratio * std::max(std::fabs(m.mit.t_min), std::fabs(m.mit.t_max));

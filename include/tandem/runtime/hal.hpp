@@ -112,6 +112,9 @@ struct SimBackendConfig {
   /// trial when that exists; without events the load is 0 N and warnings() says so.
   std::string events_csv;
   double body_mass = 75;           ///< kg, scales the synthesised load (as sim::ScenarioOptions)
+  /// The stance load acts on the knee as a moment at the recorded knee angle (a wearer's leg); false:
+  /// the load cell still reads the load but the shank swings free (a motor on a test bench).
+  bool stance_moment = true;
   std::string sound_side = "l";    ///< observed human side; the other side's hip drives the thigh
   double control_dt = 0.001;       ///< s, plant step (the loop period)
   int substeps = 1;                ///< RK4 steps per control period
