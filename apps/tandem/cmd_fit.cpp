@@ -18,6 +18,7 @@
 #include "command.hpp"
 #include "tandem/io/files.hpp"
 #include "tandem/eval/clme_training.hpp"
+#include "tandem/eval/mlcm_training.hpp"
 #include "tandem/eval/phase_training.hpp"
 #include "tandem/eval/replay_trial.hpp"
 #include "tandem/fit/cross_validation.hpp"
@@ -204,26 +205,35 @@ int run_fit_mlcm(const MlcmOptions& o) {
     groups = read_groups_from_table(o);
   }
 
-  const io::LoadedMlcm<double> base = io::load_mlcm<double>(tmpl);
-  fit::MlcmRanges ranges{base.params.mapping.hip_min, base.params.mapping.hip_max, base.params.mapping.knee_min,
-                         base.params.mapping.knee_max};
+  io::LoadedMlcm<double> base = io::load_mlcm<double>(tmpl);
   if (!o.hip_range.empty()) {
-    ranges.hip_min = deg2rad(o.hip_range.at(0));
-    ranges.hip_max = deg2rad(o.hip_range.at(1));
+    base.params.mapping.hip_min = deg2rad(o.hip_range.at(0));
+    base.params.mapping.hip_max = deg2rad(o.hip_range.at(1));
   }
   if (!o.knee_range.empty()) {
-    ranges.knee_min = deg2rad(o.knee_range.at(0));
-    ranges.knee_max = deg2rad(o.knee_range.at(1));
+    base.params.mapping.knee_min = deg2rad(o.knee_range.at(0));
+    base.params.mapping.knee_max = deg2rad(o.knee_range.at(1));
   }
-  fit::MlcmFitOptions fo;
-  fo.lag_subdivisions = o.lag_subdivisions;
-  fo.fit_lag_model = !o.no_lag_model;
-  fo.lag_template = base.params.lag;
+  // The same training as `tandem eval` and Python's fit_mlcm (eval::train_mlcm): a fitted Eq. 9
+  // that is no valid parameter set (a lag <= 0 somewhere in the speed and period ranges) is
+  // replaced by the template's A0..A2, and the notes say so.
+  eval::MlcmTrainingOptions mo;
+  mo.lag_subdivisions = o.lag_subdivisions;
+  mo.fit_lag_model = !o.no_lag_model;
+  mo.lag_fallback_to_template = true;
+  mo.hip_range_from_data = o.hip_range.empty();
   Progress bar("lag search");
-  fo.progress = [&bar](std::size_t d, std::size_t n) { bar(d, n); };
-  const fit::MlcmFitResult r = fit::fit_mlcm(groups, ranges, fo);
+  mo.progress = [&bar](std::size_t d, std::size_t n) { bar(d, n); };
+  const eval::MlcmTrainingResult trained = eval::train_mlcm(groups, base.params, mo);
+  notes.insert(notes.end(), trained.notes.begin(), trained.notes.end());
+  const fit::MlcmFitResult& r = trained.fit;
+  const fit::MlcmRanges ranges = eval::mlcm_ranges(trained.params);
   fit::MlcmCvResult cv;
   if (o.cv) {
+    fit::MlcmFitOptions fo;
+    fo.lag_subdivisions = o.lag_subdivisions;
+    fo.fit_lag_model = !o.no_lag_model;
+    fo.lag_template = base.params.lag;
     Progress cvbar("leave-one-group-out");
     fo.progress = [&cvbar](std::size_t d, std::size_t n) { cvbar(d, n); };
     cv = fit::cross_validate_mlcm(groups, ranges, fo, o.cv_by == "group" ? nullptr : &fold_keys);
@@ -232,9 +242,9 @@ int run_fit_mlcm(const MlcmOptions& o) {
 
   std::string source = "tandem fit mlcm on " + input_desc + " (" + std::to_string(groups.size()) +
                        " groups; lag search at dt/" + std::to_string(o.lag_subdivisions) + "; Eq. 9 " +
-                       (r.lag_fitted ? "fitted" : "from the template") + "); untrained fields from the template; files: " +
-                       provenance_text;
-  if (!o.output.empty()) io::save_mlcm(o.output, r.mapping, r.lag, tmpl, o.name, source, o.hip_angle_def);
+                       (trained.lag_from_template ? "from the template" : "fitted") +
+                       "); speed range from the training speeds; untrained fields from the template; files: " + provenance_text;
+  if (!o.output.empty()) io::save_mlcm(o.output, trained.params, tmpl, o.name, source, o.hip_angle_def);
 
   const double r2d = 180.0 / kPi<double>;
   if (o.json) {
@@ -262,7 +272,11 @@ int run_fit_mlcm(const MlcmOptions& o) {
     j["phi_si"] = {r.phi(0), r.phi(1), r.phi(2), r.phi(3), r.phi(4), r.phi(5)};
     j["phi_kmh"] = {r.phi(0), r.phi(1) / 3.6, r.phi(2), r.phi(3) / 3.6, r.phi(4), r.phi(5) / 3.6};
     j["lag_model"] = {{"fitted", r.lag_fitted}, {"A0_s", r.lag.a0}, {"A1_s_per_m", r.lag.a1},
-                      {"A1_per_kmh", r.lag.a1 / 3.6}, {"A2", r.lag.a2}, {"rmse_s", r.lag_rmse_s}};
+                      {"A1_per_kmh", r.lag.a1 / 3.6}, {"A2", r.lag.a2}, {"rmse_s", r.lag_rmse_s},
+                      {"used", trained.lag_from_template ? "template" : "fitted"}};
+    j["speed_range_ms"] = {trained.params.gait.speed_min, trained.params.gait.speed_max};
+    j["hip_range_deg"] = {rad2deg(trained.params.mapping.hip_min), rad2deg(trained.params.mapping.hip_max)};
+    j["leg_length_m"] = trained.params.gait.leg_length;
     j["rmse_deg"] = r.rmse_deg;
     if (o.cv) {
       nlohmann::json jc;
@@ -297,6 +311,17 @@ int run_fit_mlcm(const MlcmOptions& o) {
   std::printf("  Eq. 9 (%s): A0 = %.4f s, A1 = %.4f per km/h (%.4f s/m), A2 = %.4f; RMSE vs searched lags %.4f s\n",
               r.lag_fitted ? "fitted" : "template, not fitted", r.lag.a0, r.lag.a1 / 3.6, r.lag.a1, r.lag.a2,
               r.lag_rmse_s);
+  if (trained.lag_from_template && r.lag_fitted)
+    std::printf("  Eq. 9 used: the template's A0 = %.4f s, A1 = %.4f per km/h, A2 = %.4f (the fitted one is refused, see "
+                "the note)\n",
+                trained.params.lag.a0, trained.params.lag.a1 / 3.6, trained.params.lag.a2);
+  std::printf("  written ranges: speed %.3f..%.3f m/s (the training speeds inside the template's), hip %.1f..%.1f deg (%s), leg length %.3f m "
+              "(%s)\n",
+              trained.params.gait.speed_min, trained.params.gait.speed_max, rad2deg(trained.params.mapping.hip_min),
+              rad2deg(trained.params.mapping.hip_max), o.hip_range.empty() ? "the training hip angles" : "--hip-range",
+              trained.params.gait.leg_length,
+              trained.params.gait.leg_length != base.params.gait.leg_length ? "the training trials' metadata"
+                                                                             : "the template's; set the wearer's");
   std::printf("  knee RMSE of the mapping over all groups: %.2f deg; %.3f s\n", r.rmse_deg, seconds);
   if (o.cv) {
     std::printf("\n  Leave-one-%s-out: each group's knee predicted by the fit on the groups of the other %ss (their\n"
@@ -348,7 +373,7 @@ FitAction setup_mlcm(CLI::App& fit) {
   s->add_option("--knee-column", o->knee_col, "Knee angle column, deg");
   s->add_flag("--negate-hip", o->negate_hip, "Negate the hip column (to make flexion positive)");
   s->add_flag("--negate-knee", o->negate_knee, "Negate the knee column (e.g. OpenSim knee_angle)");
-  s->add_option("--hip-range", o->hip_range, "Eq. 2 normalisation range MIN,MAX deg (default: the template's)")
+  s->add_option("--hip-range", o->hip_range, "Eq. 2 normalisation range MIN,MAX deg (default: the training hip angles' smallest and largest)")
       ->expected(2)
       ->delimiter(',')
       ->check(finite_range(-360, 360, "deg"));

@@ -269,7 +269,7 @@ void bind_training(py::module_& m) {
                                                          (t.r.lag_from_template ? "from the template" : "fitted") +
                                                          "); untrained fields from " + t.template_path
                                                    : source;
-            io::save_mlcm(path, t.r.params.mapping, t.r.params.lag, t.template_path, name, src, hip_angle_def);
+            io::save_mlcm(path, t.r.params, t.template_path, name, src, hip_angle_def);
           },
           py::arg("path"), py::arg("hip_angle_def"), py::arg("name") = "mlcm_fit", py::arg("source") = "",
           py::kw_only(), py::arg("force") = false,
@@ -284,6 +284,7 @@ void bind_training(py::module_& m) {
         o.lag_subdivisions = lag_subdivisions;
         o.fit_lag_model = fit_lag_model;
         o.lag_fallback_to_template = lag_fallback_to_template;
+        o.hip_range_from_data = hip_range_deg.is_none();
         MlcmTraining t;
         t.r = eval::train_mlcm(groups, mlcm_template(template_path, hip_range_deg, knee_range_deg), o);
         t.template_path = template_path;

@@ -287,13 +287,16 @@ def fit_clme(trials: Union[PathLike, Sequence[Trial]], subjects: Optional[Sequen
 
 
 def fit_mlcm(groups: Sequence[MlcmGroup], *, template: PathLike = "params/mlcm/lv2024_subject1.json",
-             lag_subdivisions: int = 1, fit_lag_model: bool = True, lag_fallback_to_template: bool = False,
+             lag_subdivisions: int = 1, fit_lag_model: bool = True, lag_fallback_to_template: bool = True,
              hip_range_deg: Optional[tuple[float, float]] = None,
              knee_range_deg: Optional[tuple[float, float]] = None) -> MlcmTraining:
     """``tandem fit mlcm``: MLCM (Lv et al., Eq. 1-9) from training groups (mlcm_groups_from_markers,
     read_mlcm_groups, or MlcmGroup): per group the motion lag (Fig. 4), Phi over all groups, and Eq. 9's
-    A0..A2; the normalisation ranges and every untrained field from `template` (hip_range_deg /
-    knee_range_deg override the ranges). MlcmTraining.save(path, hip_angle_def) writes the file."""
+    A0..A2 (the template's, with a note, when the fitted ones give a lag <= 0 somewhere in the speed and
+    period ranges, unless lag_fallback_to_template=False); the hip range from the groups' hip angles
+    (hip_range_deg overrides it), the speed range from their speeds, the leg length from their
+    metadata; the knee range and every untrained field from `template`. MlcmTraining.save(path,
+    hip_angle_def) writes the file."""
     return _tandem._fit_mlcm(list(groups), resource_path(template), int(lag_subdivisions), bool(fit_lag_model),
                              bool(lag_fallback_to_template), hip_range_deg, knee_range_deg)
 

@@ -62,17 +62,30 @@ HeelStrikeOutput heel_strike_step(const HeelStrikeParams<S>& p, HeelStrikeState<
   s.has_fz = true;
   out.valid = true;
 
-  if (!s.calibrated) {  // startup calibration of Fz0, foot off the ground (no detection meanwhile)
+  if (!s.calibrated) {  // startup calibration of Fz0, foot off the ground (no detection while it lasts)
     if (s.calib_n == 0) s.calib_min = s.calib_max = fz;
     s.calib_sum += fz;
     ++s.calib_n;
     s.calib_min = fz < s.calib_min ? fz : s.calib_min;
     s.calib_max = fz > s.calib_max ? fz : s.calib_max;
-    if (t - s.t_start >= p.calibration_time) {
+    // The spread only grows: once it is over the limit the foot is evidently on the ground and the
+    // calibration cannot succeed, so it ends now rather than at the end of the window (a short
+    // recording would otherwise lose its first heel strike to the window). The configured Fz0 is
+    // used; an unloaded phase seen during the window arms the detector, and this sample is detected
+    // against the configured threshold below.
+    if (s.calib_max - s.calib_min > p.calibration_max_spread) {
+      s.fz0 = p.fz0;
+      s.calibration_failed = true;
+      out.faults |= kFaultInputOutOfRange;
+      s.calibrated = true;
+      s.t_ready = t;
+      s.t_last_transition = t;
+      if (s.calib_min < p.fz0 + p.off_delta) s.armed = true;
+    } else {
+      if (t - s.t_start < p.calibration_time) return out;  // still calibrating: no detection
       const S mean = s.calib_sum / S(s.calib_n);
-      if (s.calib_max - s.calib_min > p.calibration_max_spread || mean > p.calibration_max_abs ||
-          mean < -p.calibration_max_abs) {
-        s.fz0 = p.fz0;  // the foot was not off the ground: the configured value is used
+      if (mean > p.calibration_max_abs || mean < -p.calibration_max_abs) {
+        s.fz0 = p.fz0;  // a steady load: the foot was not off the ground, the configured value is used
         s.calibration_failed = true;
         out.faults |= kFaultInputOutOfRange;
       } else {
@@ -82,8 +95,8 @@ HeelStrikeOutput heel_strike_step(const HeelStrikeParams<S>& p, HeelStrikeState<
       s.calibrated = true;
       s.t_ready = t;
       s.t_last_transition = t;
+      return out;
     }
-    return out;
   }
 
   const S on = s.fz0 + p.on_delta;

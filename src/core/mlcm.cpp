@@ -296,6 +296,10 @@ Command<S> mlcm_step(const MlcmParams<S>& p, MlcmState<S>& s, const Sample<S>& i
     lag_samples = lag_cap;
     faults |= kFaultLimitViolation;
   }
+  // Until the delay line holds the lag (the first lag after a start or reset) the delayed hip
+  // would be its oldest sample, a constant: the reference is the mapping of that sample, flagged
+  // not ready (evaluation does not score it).
+  if (S(s.delay.max_lag()) < lag_samples + S(1)) faults |= kFaultNotReady;
   const S h_prev = s.delay.at(lag_samples + S(1));
   const S h_now = s.delay.at(lag_samples);
   const S h_next = s.delay.at(lag_samples - S(1));
@@ -303,8 +307,11 @@ Command<S> mlcm_step(const MlcmParams<S>& p, MlcmState<S>& s, const Sample<S>& i
   const MlcmMapping<S>& m = p.mapping;
   const S c0 = m.b0[0] + m.b1[0] * s.speed, c1 = m.b0[1] + m.b1[1] * s.speed, c2 = m.b0[2] + m.b1[2] * s.speed;
   const S hs_scale = S(2) / (m.hip_max - m.hip_min), ks_scale = S(0.5) * (m.knee_max - m.knee_min);
+  // The normalised hip is held inside [-1, 1] (the normalisation range, Eq. 2): the quadratic is
+  // never extrapolated (a thigh of -33 deg with the paper's -20..35 deg range would be h = -1.47 and
+  // a knee of 131 deg before the reference limit).
   auto map3 = [&](S hip_angle) {
-    const S h = (hip_angle - m.hip_min) * hs_scale - S(1);
+    const S h = clamp((hip_angle - m.hip_min) * hs_scale - S(1), S(-1), S(1));
     return clamp(m.knee_min + (c0 + h * (c1 + h * c2) + S(1)) * ks_scale, p.ref_min, p.ref_max);
   };
   const S r_prev = map3(h_prev);

@@ -1,5 +1,6 @@
 #include "tandem/eval/mlcm_training.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -115,6 +116,7 @@ std::vector<fit::MlcmGroup> mlcm_groups_from_inputs(const ReplayInputs& in, cons
       continue;
     }
     g.speed_ms = v;
+    g.leg_length_m = in.leg_length;
     Eigen::VectorXd tq(n);
     for (int i = 0; i < n; ++i) tq(i) = c.start + c.duration() * i / n;
     g.hip_rad = fit::interpolate(in.t, in.thigh, tq);
@@ -130,9 +132,27 @@ MlcmParams<double> mlcm_params_from_fit(const MlcmParams<double>& base, const fi
   p.lag.a0 = r.lag.a0;
   p.lag.a1 = r.lag.a1;
   p.lag.a2 = r.lag.a2;
+  // C_m(v) of Eq. 1 is fitted over the training speeds only: the speed estimate is held inside
+  // them as well as inside the template's limits (Eq. 12), so the mapping is not extrapolated in v.
+  // (Not wider than the template's: Eq. 9 must stay > 0 over the speed and period ranges, and the
+  // template's limits are the estimator's design range.)
+  if (!r.groups.empty()) {
+    double lo = r.groups.front().speed_ms, hi = lo;
+    for (const fit::MlcmGroupResult& g : r.groups) {
+      lo = std::min(lo, g.speed_ms);
+      hi = std::max(hi, g.speed_ms);
+    }
+    lo = std::max(lo, base.gait.speed_min);
+    hi = std::min(hi, base.gait.speed_max);
+    if (hi > lo) {
+      p.gait.speed_min = lo;
+      p.gait.speed_max = hi;
+    }
+  }
   // The file loader's rule (load_mlcm, save_mlcm): parameters a file could not hold are not used.
-  if (!(p.lag.a0 > 0))
-    throw std::invalid_argument("fitted MLCM parameters: lag.A0: expected a number > 0, got " + std::to_string(p.lag.a0));
+  if (!(std::isfinite(p.lag.a0) && std::abs(p.lag.a0) <= 10))
+    throw std::invalid_argument("fitted MLCM parameters: lag.A0: expected a number in -10..10 s, got " +
+                                std::to_string(p.lag.a0));
   const Status st = p.configure();
   if (!st.ok()) throw std::invalid_argument(std::string("fitted MLCM parameters: ") + st.error);
   return p;
@@ -144,16 +164,40 @@ MlcmTrainingResult train_mlcm(const std::vector<fit::MlcmGroup>& groups, const M
   fo.lag_subdivisions = o.lag_subdivisions;
   fo.fit_lag_model = o.fit_lag_model;
   fo.lag_template = base.lag;
+  fo.progress = o.progress;
   MlcmTrainingResult res;
-  res.fit = fit::fit_mlcm(groups, mlcm_ranges(base), fo);
+  MlcmParams<double> b = base;
+  if (o.hip_range_from_data && !groups.empty()) {
+    double lo = 0, hi = 0;
+    bool any = false;
+    for (const fit::MlcmGroup& g : groups)
+      if (g.hip_rad.size() > 0) {
+        lo = any ? std::min(lo, g.hip_rad.minCoeff()) : g.hip_rad.minCoeff();
+        hi = any ? std::max(hi, g.hip_rad.maxCoeff()) : g.hip_rad.maxCoeff();
+        any = true;
+      }
+    if (any && std::isfinite(lo) && std::isfinite(hi) && hi > lo) {  // else fit_mlcm names the bad group
+      b.mapping.hip_min = lo;
+      b.mapping.hip_max = hi;
+    }
+  }
+  double leg = 0;
+  int legs = 0;
+  for (const fit::MlcmGroup& g : groups)
+    if (std::isfinite(g.leg_length_m)) {
+      leg += g.leg_length_m;
+      ++legs;
+    }
+  if (legs > 0) b.gait.leg_length = leg / legs;
+  res.fit = fit::fit_mlcm(groups, mlcm_ranges(b), fo);
   res.lag_from_template = !res.fit.lag_fitted;
   try {
-    res.params = mlcm_params_from_fit(base, res.fit);
+    res.params = mlcm_params_from_fit(b, res.fit);
   } catch (const std::invalid_argument& e) {
     if (!o.lag_fallback_to_template || !res.fit.lag_fitted) throw;
     fit::MlcmFitResult r = res.fit;
     r.lag = base.lag;
-    res.params = mlcm_params_from_fit(base, r);
+    res.params = mlcm_params_from_fit(b, r);
     res.lag_from_template = true;
     std::string why = e.what();
     if (why.rfind("fitted MLCM parameters: ", 0) == 0) why = why.substr(24);

@@ -139,6 +139,11 @@ ReplayInputs build_inputs(const io::Trial& tr, const ReplayTrialOptions& o, std:
   in.source = tr.source;
   in.prosthetic_side = pros;
   in.t = tr.time;
+  {
+    const auto it = tr.metadata.find(pros == 'L' ? "leg_length_left_m" : "leg_length_right_m");
+    if (it != tr.metadata.end() && std::isfinite(it->second) && it->second >= 0.2 && it->second <= 2)
+      in.leg_length = it->second;
+  }
   in.warnings = io::check_angle_units(tr);  // throws on a knee in the wrong unit
 
   // Event labels: the vocabulary's heel strikes and toe offs; nothing ignored without a warning.

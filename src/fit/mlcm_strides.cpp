@@ -1,5 +1,6 @@
 #include "tandem/fit/mlcm_strides.hpp"
 
+#include <cmath>
 #include <filesystem>
 #include <sstream>
 
@@ -36,6 +37,11 @@ std::vector<MlcmGroup> mlcm_groups_from_strides(const SagittalKinematics& k, con
       g.label = label;
       g.period_s = c.duration();
       g.speed_ms = progression_speed(k, c.start, c.end);
+      {
+        const auto it = t.metadata.find(side == io::Side::kLeft ? "leg_length_left_m" : "leg_length_right_m");
+        if (it != t.metadata.end() && std::isfinite(it->second) && it->second >= 0.2 && it->second <= 2)
+          g.leg_length_m = it->second;
+      }
       g.hip_rad = interpolate(t.time, hip.values, tq);
       g.knee_rad = interpolate(t.time, knee.values, tq);
       out.push_back(std::move(g));

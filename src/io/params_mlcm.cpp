@@ -1,5 +1,7 @@
 #include "tandem/io/params_mlcm.hpp"
 
+#include <cmath>
+
 #include "json_fields.hpp"
 
 namespace tandem::io {
@@ -85,7 +87,9 @@ LoadedMlcm<S> load_mlcm(const std::string& path) {
 
   // ---- Eq. 9 ------------------------------------------------------------------------------
   const Field lag = root["lag"];
-  p.lag.a0 = S(lag["A0"].num(Range::positive(10, "s")));
+  // A0 is Eq. 9's intercept: any sign, as long as the lag is > 0 over the speed and period ranges
+  // (configure() checks the corners).
+  p.lag.a0 = S(lag["A0"].num(Range::closed(-10, 10, "s")));
   p.lag.a1 = S(lag["A1"].num(Range::closed(-10, 10, "s/m").in_unit(1 / spd, "per " + spd_unit)) / spd);  // s per (speed unit x s) -> s/m
   p.lag.a2 = S(lag["A2"].num(Range::closed(-10, 10, "")));
   if (lag.has("rate_max")) {
@@ -180,13 +184,30 @@ LoadedMlcm<S> load_mlcm(const std::string& path) {
 void save_mlcm(const std::string& path, const MlcmMapping<double>& mapping, const MlcmLagParams<double>& lag,
                const std::string& template_path, const std::string& name, const std::string& source,
                const std::string& hip_angle_def) {
+  MlcmParams<double> p = load_mlcm<double>(template_path).params;
+  p.mapping = mapping;
+  p.lag.a0 = lag.a0;
+  p.lag.a1 = lag.a1;
+  p.lag.a2 = lag.a2;
+  save_mlcm(path, p, template_path, name, source, hip_angle_def);
+}
+
+void save_mlcm(const std::string& path, const MlcmParams<double>& trained, const std::string& template_path,
+               const std::string& name, const std::string& source, const std::string& hip_angle_def) {
   // The template must itself be a valid MLCM file; its fields other than the trained ones are kept.
   LoadedMlcm<double> base = load_mlcm<double>(template_path);
-  base.params.mapping = mapping;
-  base.params.lag.a0 = lag.a0;
-  base.params.lag.a1 = lag.a1;
-  base.params.lag.a2 = lag.a2;
-  if (!(lag.a0 > 0)) throw ParamError(path + ": field lag.A0: expected a number > 0, got " + std::to_string(lag.a0));
+  const bool new_speeds = trained.gait.speed_min != base.params.gait.speed_min ||
+                          trained.gait.speed_max != base.params.gait.speed_max;
+  const bool new_leg = trained.gait.leg_length != base.params.gait.leg_length;
+  base.params.mapping = trained.mapping;
+  base.params.lag.a0 = trained.lag.a0;
+  base.params.lag.a1 = trained.lag.a1;
+  base.params.lag.a2 = trained.lag.a2;
+  base.params.gait.speed_min = trained.gait.speed_min;
+  base.params.gait.speed_max = trained.gait.speed_max;
+  base.params.gait.leg_length = trained.gait.leg_length;
+  if (!(std::isfinite(trained.lag.a0) && std::abs(trained.lag.a0) <= 10))
+    throw ParamError(path + ": field lag.A0: expected a number in -10..10 s, got " + std::to_string(trained.lag.a0));
   const Status st = base.params.configure();
   if (!st.ok()) throw ParamError(path + ": " + st.error);
 
@@ -200,6 +221,7 @@ void save_mlcm(const std::string& path, const MlcmMapping<double>& mapping, cons
   j["source"] = source;
   if (!hip_angle_def.empty())
     j["hip_angle_def"] = to_string(parse_hip_angle_def(hip_angle_def, path + ": field hip_angle_def"));
+  const MlcmMapping<double>& mapping = trained.mapping;
   json& m = j["mapping"];
   m["_phi_order"] = "B00 B10 B01 B11 B02 B12 (Eq. 6); B1m per " + vu;
   // Loader: b1(SI) = phi / spd, so phi = b1(SI) spd.
@@ -208,9 +230,11 @@ void save_mlcm(const std::string& path, const MlcmMapping<double>& mapping, cons
   m["knee_range"] = {mapping.knee_min / ang, mapping.knee_max / ang};
   json& l = j["lag"];
   l["_eq"] = "tau = A0 + A1 v T + A2 T (Eq. 9), v in " + vu;
-  l["A0"] = lag.a0;
-  l["A1"] = lag.a1 * spd;
-  l["A2"] = lag.a2;
+  l["A0"] = trained.lag.a0;
+  l["A1"] = trained.lag.a1 * spd;
+  l["A2"] = trained.lag.a2;
+  if (new_speeds) j["gait"]["speed_range"] = {trained.gait.speed_min / spd, trained.gait.speed_max / spd};
+  if (new_leg) j["gait"]["leg_length"] = trained.gait.leg_length;  // units.length is m (the loader's rule)
   detail::write_file_atomic(path, j.dump(2) + "\n");
 }
 

@@ -107,7 +107,7 @@ TYPED_TEST(MlcmControl, ReferenceIsTheMappingOfTheLaggedHipAtAnySampleRate) {
     std::uint32_t seq = 0;
     const std::vector<Rec> r = run<S>(c, g, 0.0, 12.0, rate, seq);
     expect_bounded(r, "walk");
-    EXPECT_EQ(faults_in(r) & ~std::uint32_t(kFaultTorqueLimited), 0u) << rate;
+    EXPECT_EQ(faults_in(r, 0.4) & ~std::uint32_t(kFaultTorqueLimited), 0u) << rate << " Hz (after the first lag)";
     double worst = 0;
     for (const Rec& x : r) {
       if (x.t < 6.0) continue;  // the rate estimate and the gait estimates have settled
@@ -119,6 +119,54 @@ TYPED_TEST(MlcmControl, ReferenceIsTheMappingOfTheLaggedHipAtAnySampleRate) {
     const Rec& last = r.back();
     EXPECT_NEAR(last.period, 1.1, 1.5 / rate + 1e-3) << rate;
     EXPECT_NEAR(last.lag, 0.2681 - 0.1116 * last.speed * last.period + 0.1077 * last.period, 2e-3) << rate;
+  }
+}
+
+TYPED_TEST(MlcmControl, TheFirstLagIsFlaggedNotReadyAndNothingElseIs) {
+  using S = TypeParam;
+  const MlcmParams<S> p = subject1<S>(S(0));  // no averaging filter: the lag is the delay line's alone
+  MlcmController<S> c(p);
+  test::GaitSim g;
+  g.hip_amp = 17;
+  std::uint32_t seq = 0;
+  const std::vector<Rec> r = run<S>(c, g, 0.0, 6.0, 100.0, seq);
+  // Before the first cycle the lag is Eq. 9 of the start values (T = 0.9 s, v of the limit hip
+  // extremes): 0.2681 - 0.1116 v 0.9 + 0.1077 0.9. The delayed hip needs lag / dt + 1 stored samples
+  // behind the newest (the previous sample of the velocity difference).
+  const GaitEstimate<S> fb = gait_fallback(p.gait);
+  const double lag0 = 0.2681 - 0.1116 * double(fb.speed) * 0.9 + 0.1077 * 0.9;
+  const int need = static_cast<int>(std::ceil(lag0 * 100.0 + 1.0 - 1e-4));
+  int flagged = 0;
+  for (std::size_t k = 0; k < r.size(); ++k) {
+    const bool nr = (r[k].faults & kFaultNotReady) != 0;
+    flagged += nr;
+    EXPECT_EQ(nr, static_cast<int>(k) < need) << "sample " << k << " of a lag of " << lag0 << " s";
+  }
+  EXPECT_EQ(flagged, need);
+  EXPECT_EQ(faults_in(r) & ~std::uint32_t(kFaultNotReady | kFaultTorqueLimited), 0u);
+  // a reset starts over: the first lag is not ready again
+  c.reset();
+  const std::vector<Rec> again = run<S>(c, g, 6.0, 1.0, 100.0, seq);
+  EXPECT_TRUE(again.front().faults & kFaultNotReady);
+}
+
+TYPED_TEST(MlcmControl, AThighOutsideTheNormalisationRangeIsNotExtrapolated) {
+  using S = TypeParam;
+  const MlcmParams<S> p = subject1<S>();
+  const MlcmMapping<double> m;  // the paper's Phi, hip range -20..35 deg
+  for (double hip : {-33.0, 50.0}) {
+    MlcmController<S> c(p);
+    test::GaitSim still;
+    still.hip_amp = 0;
+    still.hip_mean = hip;
+    still.stance = 1.0;
+    std::uint32_t seq = 0;
+    const std::vector<Rec> r = run<S>(c, still, 0.0, 2.0, 100.0, seq);
+    const double v = r.back().speed_used;
+    // the mapping at the nearest end of the range (h = -1 or +1), not the quadratic's extrapolation
+    const double edge = map_deg(m, hip < 0 ? -20.0 : 35.0, v);
+    EXPECT_NEAR(r.back().ref, edge, test::tol<S>(1e-6, 1e-3)) << hip;
+    EXPECT_GT(std::abs(map_deg(m, hip, v) - edge), 5.0) << "the extrapolation would differ: " << hip;
   }
 }
 
@@ -222,7 +270,7 @@ TYPED_TEST(MlcmControl, StandingStillBeforeTheFirstCycleGivesLimitValuesAndACons
   EXPECT_NEAR(ms2kmh(r.back().speed), 4.1253, 1e-3);
   EXPECT_LT(range_in(r, 0.0, 5.0), 1e-3);
   EXPECT_NEAR(r.back().ref, map_deg(MlcmMapping<double>{}, 5.0, double(fb.speed)), test::tol<S>(1e-6, 1e-3));
-  EXPECT_EQ(faults_in(r), 0u);
+  EXPECT_EQ(faults_in(r, 0.4), 0u) << "after the first lag (not ready before it)";
 }
 
 TYPED_TEST(MlcmControl, AfterWalkingStopsTheEstimatesFallBackAndTheKneeStaysNearlyConstant) {

@@ -132,6 +132,38 @@ TYPED_TEST(MlcmGait, CalibrationWithTheFootLoadedFallsBackToTheConfiguredFz0) {
   EXPECT_TRUE(faults & kFaultInputOutOfRange);
 }
 
+TYPED_TEST(MlcmGait, ALoadedSampleEndsTheCalibrationAtOnceAndItsHeelStrikeCounts) {
+  using S = TypeParam;
+  HeelStrikeParams<S> p;  // kStartup, 1 s window, spread limit 40 N, Fz0 fallback 0 N
+  HeelStrikeState<S> s;
+  // a short recording that starts in swing: 0.3 s unloaded, then the heel strike at 0.3 s
+  int strikes = 0;
+  std::uint32_t k = 0;
+  for (; k < 30; ++k) strikes += heel_strike_step(p, s, S(k * 0.01), S(2.0 + test::ripple(k))).heel_strike;
+  EXPECT_EQ(strikes, 0);
+  EXPECT_FALSE(s.calibrated) << "0.3 s of a 1 s window: still calibrating";
+  const HeelStrikeOutput o = heel_strike_step(p, s, S(0.30), S(300));
+  // 298 N of spread cannot be a foot held off the ground: the window ends here, Fz0 = the configured
+  // 0 N, and 300 N > 0 + 50 N after an unloaded phase is the heel strike of this very sample
+  EXPECT_TRUE(s.calibrated);
+  EXPECT_TRUE(s.calibration_failed);
+  EXPECT_EQ(s.fz0, S(0));
+  EXPECT_TRUE(o.heel_strike);
+  EXPECT_TRUE(o.faults & kFaultInputOutOfRange) << "the failed calibration is reported";
+  // a recording that starts in stance: the first contact seen is no heel strike (no swing before
+  // it), the one after the swing is
+  HeelStrikeState<S> st;
+  strikes = 0;
+  double t = 0;
+  for (int i = 0; i < 40; ++i, t += 0.01) strikes += heel_strike_step(p, st, S(t), S(600.0 + i)).heel_strike;
+  EXPECT_FALSE(st.calibrated) << "a steady load has a small spread: the window goes on";
+  for (int i = 0; i < 40; ++i, t += 0.01) strikes += heel_strike_step(p, st, S(t), S(1.0 + 0.1 * i)).heel_strike;
+  EXPECT_TRUE(st.calibration_failed);
+  EXPECT_EQ(strikes, 0);
+  const HeelStrikeOutput o2 = heel_strike_step(p, st, S(t), S(500));
+  EXPECT_TRUE(o2.heel_strike);
+}
+
 TYPED_TEST(MlcmGait, HysteresisAndMinimumIntervalCountABouncingContactOnce) {
   using S = TypeParam;
   HeelStrikeParams<S> p;

@@ -415,8 +415,8 @@ TEST(EvalMlcmTraining, GroupsFromReplayInputsEqualTheMarkerStrideGroups) {
   }
 }
 
-TEST(EvalMlcmTraining, RefusedEq9FallsBackToTheTemplateOnlyWhenAsked) {
-  // On these five subjects Eq. 9 fits with A0 < 0, which no parameter file may hold.
+TEST(EvalMlcmTraining, Eq9WithANegativeInterceptIsUsedWhileItsLagStaysPositiveElseTheTemplates) {
+  // On these five subjects Eq. 9 fits with A0 < 0 (the lags are nearly proportional to T).
   eval::EvalInputOptions o;
   o.c3d = vendored_c3d();
   const std::vector<EvalTrial> trials = eval::load_eval_trials(o);
@@ -428,21 +428,59 @@ TEST(EvalMlcmTraining, RefusedEq9FallsBackToTheTemplateOnlyWhenAsked) {
   }
   ASSERT_EQ(groups.size(), 20u);
   const io::LoadedMlcm<double> base = io::load_mlcm<double>(test::repo_path("params/mlcm/lv2024_subject1.json"));
-  EXPECT_THROW(eval::train_mlcm(groups, base.params), std::invalid_argument);
+  const eval::MlcmTrainingResult r = eval::train_mlcm(groups, base.params);
+  EXPECT_LT(r.fit.lag.a0, 0);
+  ASSERT_TRUE(r.fit.lag_fitted);
+  EXPECT_FALSE(r.lag_from_template);
+  EXPECT_TRUE(r.notes.empty());
+  EXPECT_EQ(r.params.lag.a0, r.fit.lag.a0);
+  // the written ranges: the training speeds inside the template's 1.5..4.5 km/h, the training hips
+  double v_lo = 1e9, v_hi = -1e9, h_lo = 1e9, h_hi = -1e9;
+  for (const auto& g : groups) {
+    v_lo = std::min(v_lo, g.speed_ms);
+    v_hi = std::max(v_hi, g.speed_ms);
+    h_lo = std::min(h_lo, g.hip_rad.minCoeff());
+    h_hi = std::max(h_hi, g.hip_rad.maxCoeff());
+  }
+  EXPECT_EQ(r.params.gait.speed_min, std::max(v_lo, base.params.gait.speed_min));
+  EXPECT_EQ(r.params.gait.speed_max, std::min(v_hi, base.params.gait.speed_max));
+  EXPECT_EQ(r.params.mapping.hip_min, h_lo);
+  EXPECT_EQ(r.params.mapping.hip_max, h_hi);
+  // Eq. 9 at the four corners of the speed and period ranges, by hand: all > 0
+  double lo = 1e9;
+  for (double v : {r.params.gait.speed_min, r.params.gait.speed_max})
+    for (double T : {r.params.gait.period_min, r.params.gait.period_max})
+      lo = std::min(lo, r.fit.lag.a0 + r.fit.lag.a1 * v * T + r.fit.lag.a2 * T);
+  EXPECT_GT(lo, 0);
+  EXPECT_NEAR(r.params.lag_min, lo, 1e-12);
+  // With a template that accepts periods below T0 = -A0 / (A1 v + A2) (where the fitted Eq. 9 crosses
+  // 0) the same Eq. 9 gives a lag < 0 there: refused, and replaced by the template's A0..A2 only when
+  // asked.
+  const double slope = std::max(r.fit.lag.a1 * r.params.gait.speed_min, r.fit.lag.a1 * r.params.gait.speed_max) + r.fit.lag.a2;
+  ASSERT_GT(slope, 0);
+  MlcmParams<double> wide = base.params;
+  wide.gait.period_min = 0.5 * (-r.fit.lag.a0 / slope);
+  ASSERT_TRUE(wide.configure().ok()) << wide.gait.period_min;
+  EXPECT_THROW(eval::train_mlcm(groups, wide), std::invalid_argument);
   eval::MlcmTrainingOptions mo;
   mo.lag_fallback_to_template = true;
-  const eval::MlcmTrainingResult r = eval::train_mlcm(groups, base.params, mo);
-  EXPECT_LT(r.fit.lag.a0, 0);
-  EXPECT_TRUE(r.lag_from_template);
-  ASSERT_EQ(r.notes.size(), 1u);
-  EXPECT_NE(r.notes[0].find("lag.A0"), std::string::npos) << r.notes[0];
-  EXPECT_EQ(r.params.lag.a0, base.params.lag.a0);
-  EXPECT_EQ(r.params.mapping.b0[2], r.fit.mapping.b0[2]);  // the fitted Phi is kept
+  const eval::MlcmTrainingResult f = eval::train_mlcm(groups, wide, mo);
+  EXPECT_TRUE(f.lag_from_template);
+  ASSERT_EQ(f.notes.size(), 1u);
+  EXPECT_NE(f.notes[0].find("lag <= 0"), std::string::npos) << f.notes[0];
+  EXPECT_EQ(f.params.lag.a0, base.params.lag.a0);
+  EXPECT_EQ(f.params.mapping.b0[2], f.fit.mapping.b0[2]);  // the fitted Phi is kept
   // the same as fit mlcm --no-lag-model
   mo.fit_lag_model = false;
-  const eval::MlcmTrainingResult t2 = eval::train_mlcm(groups, base.params, mo);
+  const eval::MlcmTrainingResult t2 = eval::train_mlcm(groups, wide, mo);
   EXPECT_TRUE(t2.notes.empty());
-  for (int k = 0; k < 3; ++k) EXPECT_NEAR(t2.params.mapping.b0[k], r.params.mapping.b0[k], 1e-12);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(t2.params.mapping.b0[k], f.params.mapping.b0[k], 1e-12);
+  // the leg length of Eq. 11: these files do not give one (the template's); where groups know
+  // theirs, the mean of the known ones
+  EXPECT_EQ(r.params.gait.leg_length, base.params.gait.leg_length);
+  std::vector<fit::MlcmGroup> legs = groups;
+  for (std::size_t i = 0; i < legs.size(); ++i) legs[i].leg_length_m = i < 5 ? 0.80 : i < 10 ? 0.90 : std::nan("");
+  EXPECT_NEAR(eval::train_mlcm(legs, base.params).params.gait.leg_length, 0.85, 1e-12);
 }
 
 TEST(EvalMlcmTraining, MarkerSetOptionsAndSubjectKeys) {
@@ -480,7 +518,11 @@ TEST(EvalBenchmark, StandardMethodsOnTheVendoredSubjectsScoreEveryStride) {
   for (const auto& os : r.outputs) {
     EXPECT_EQ(os.subjects_scored, 5) << os.output.key;
     EXPECT_EQ(os.pooled.strides, 20u) << os.output.key;
-    EXPECT_GT(os.pooled.samples, 1900u) << os.output.key;
+    EXPECT_GT(os.pooled.samples + os.pooled.not_ready, 1900u) << os.output.key;
+    if (os.output.key == "mlcm") {  // the first lag of each trial side, where it falls inside a stride
+      EXPECT_GT(os.pooled.not_ready, 0u);
+      EXPECT_LT(os.pooled.not_ready, 20u * 30u) << "at most one lag (< 0.3 s at 100 Hz) per trial side";
+    }
     EXPECT_EQ(os.curves.measured.rows(), static_cast<Eigen::Index>(os.pooled.peak_strides));
     if (os.output.key != "oracle" && os.output.key != "phase") {
       EXPECT_GT(os.mean.rmse_deg, oracle + 2) << os.output.key;
@@ -496,16 +538,9 @@ TEST(EvalBenchmark, StandardMethodsOnTheVendoredSubjectsScoreEveryStride) {
   EXPECT_LE(ph.pooled.not_ready, 80u);
   EXPECT_GT(oracle, 3.0);
   EXPECT_LT(oracle, 8.0);
-  // where a fold's Eq. 9 came out with A0 <= 0 (3 of the 5 folds), MLCM fell back to the template's
-  // A0..A2 and the fold says so; nothing else is noted
-  int fallbacks = 0;
-  for (const auto& f : r.folds)
-    for (const auto& n : f.notes) {
-      EXPECT_EQ(n.find("mlcm: Eq. 9 fitted as A0 = -"), 0u) << n;
-      EXPECT_NE(n.find("template's A0..A2 used"), std::string::npos) << n;
-      ++fallbacks;
-    }
-  EXPECT_EQ(fallbacks, 3);
+  // Eq. 9 comes out with A0 < 0 in 3 of the 5 folds, but its lag stays > 0 over the speed and period
+  // ranges, so every fold uses its own fit and no fold has a note
+  for (const auto& f : r.folds) EXPECT_TRUE(f.notes.empty()) << f.notes.front();
 }
 
 TEST(EvalBenchmark, PhaseRowEqualsTheTrainersOwnLeaveOneSubjectOut) {

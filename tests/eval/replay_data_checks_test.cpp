@@ -118,5 +118,16 @@ TEST(ReplayDataChecks, AC3dWithForcePlatesGivesTheMeasuredLoad) {
   EXPECT_TRUE(synth2);
 }
 
+// The leg length of the prosthetic side comes from the file's PROCESSING parameters (Plug-in Gait
+// LLegLength / RLegLength, 920 mm in the bundled C3D); a file without them leaves it unknown.
+TEST(ReplayDataChecks, TheLegLengthComesFromTheC3dProcessingParameters) {
+  ReplayTrialOptions o;
+  o.trial = test::repo_path("data/btk_plugingait/PiG_Motion3_FF.c3d");
+  o.sound_side = 'R';
+  EXPECT_DOUBLE_EQ(load_replay_trial(o).leg_length, 0.92);
+  o.trial = test::repo_path("data/btk_plugingait/PiG_Motion3_FF_angles.csv");
+  EXPECT_TRUE(std::isnan(load_replay_trial(o).leg_length));
+}
+
 }  // namespace
 }  // namespace tandem::eval

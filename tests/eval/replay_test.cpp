@@ -194,9 +194,16 @@ TEST(ReplayEngine, MlcmDetectsTheSynthesisedHeelStrikesAtTheEvents) {
   std::vector<double> detected, expected;
   for (Eigen::Index i = 0; i < t.size(); ++i)
     if (hs(i) > 0.5) detected.push_back(t(i));
-  // the default Fz0 calibration takes the first second; heel strikes after it are detected
+  // The preset's start-up Fz0 calibration sees the synthesised stance load at once (spread > 40 N)
+  // and ends there with the configured Fz0: every heel strike after an unloaded phase is detected,
+  // also those in the first second of the recording.
+  bool early = false;
   for (const auto& e : in.events)
-    if (e.side == 'L' && e.kind == GaitEvent::kHeelStrike && e.t > t(0) + 1.0) expected.push_back(e.t);
+    if (e.side == 'L' && e.kind == GaitEvent::kHeelStrike && e.t > t(0)) {
+      expected.push_back(e.t);
+      early = early || e.t < t(0) + 1.0;
+    }
+  EXPECT_TRUE(early) << "the trial has a heel strike in its first second";
   ASSERT_FALSE(expected.empty());
   ASSERT_EQ(detected.size(), expected.size());
   for (std::size_t k = 0; k < expected.size(); ++k) EXPECT_NEAR(detected[k], expected[k], 0.035) << k;

@@ -330,7 +330,10 @@ TEST(MlcmFitCli, CsvToParameterFileRecoversPaperValues) {
   EXPECT_EQ(run_cli("fit mlcm --help"), 0);
   EXPECT_NE(run_cli("fit mlcm --input " + csv + cols + " --output " + out), 0);  // no --hip-angle-def
   EXPECT_FALSE(fs::exists(out));
-  EXPECT_EQ(run_cli("fit mlcm --input " + csv + cols + " --hip-angle-def thigh_inclination --output " + out), 0);
+  // Phi in the paper's normalisation: the paper's hip range given
+  EXPECT_EQ(run_cli("fit mlcm --input " + csv + cols + " --hip-angle-def thigh_inclination --hip-range -20,35 --output " +
+                    out),
+            0);
   const io::LoadedMlcm<double> got = io::load_mlcm<double>(out);
   for (int k = 0; k < 3; ++k) {
     EXPECT_NEAR(got.params.mapping.b0[k], kPhi[2 * k], 1e-6);
@@ -339,6 +342,26 @@ TEST(MlcmFitCli, CsvToParameterFileRecoversPaperValues) {
   EXPECT_NEAR(got.params.lag.a0, kA0, 1e-6);
   EXPECT_NEAR(got.params.lag.a1, kA1, 1e-6);
   EXPECT_NEAR(got.params.lag.a2, kA2, 1e-6);
+  // By default the hip range is the training data's and the speed range the training speeds (inside
+  // the template's 1.5..4.5 km/h): other numbers in Phi, the same knee mapping (Eq. 2 is affine).
+  double hip_lo = 1e9, hip_hi = -1e9, v_lo = 1e9, v_hi = -1e9;
+  for (const auto& g : paper_groups()) {
+    hip_lo = std::min(hip_lo, g.hip_rad.minCoeff());
+    hip_hi = std::max(hip_hi, g.hip_rad.maxCoeff());
+    v_lo = std::min(v_lo, g.speed_ms);
+    v_hi = std::max(v_hi, g.speed_ms);
+  }
+  fs::remove(out);
+  EXPECT_EQ(run_cli("fit mlcm --input " + csv + cols + " --hip-angle-def thigh_inclination --output " + out), 0);
+  const MlcmParams<double> d = io::load_mlcm<double>(out).params;
+  EXPECT_NEAR(d.mapping.hip_min, hip_lo, 1e-9);
+  EXPECT_NEAR(d.mapping.hip_max, hip_hi, 1e-9);
+  EXPECT_NEAR(d.gait.speed_min, std::max(v_lo, 1.5 / 3.6), 1e-9);
+  EXPECT_NEAR(d.gait.speed_max, std::min(v_hi, 4.5 / 3.6), 1e-9);
+  for (double hip_deg : {-15.0, 0.0, 12.5, 30.0})
+    for (double v : {0.6, 1.0})
+      EXPECT_NEAR(mlcm_map(d.mapping, deg2rad(hip_deg), v), mlcm_map(paper_mapping(), deg2rad(hip_deg), v), 1e-6)
+          << hip_deg << " deg, " << v << " m/s";
   // Errors: non-zero exit, no file.
   fs::remove(out);
   EXPECT_NE(run_cli("fit mlcm --input " + csv + base + " --hip-column nope --output " + out), 0);

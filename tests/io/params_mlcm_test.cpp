@@ -143,7 +143,8 @@ TEST_F(MlcmParamsErrors, EveryMalformedFieldIsNamed) {
   expect_error("mapping.phi[2]", [](json& j) { j["mapping"]["phi"][2] = "x"; });
   expect_error("mapping.hip_range", [](json& j) { j["mapping"]["hip_range"] = {35, -20}; });
   expect_error("mapping.knee_range", [](json& j) { j["mapping"].erase("knee_range"); });
-  expect_error("lag.A0", [](json& j) { j["lag"]["A0"] = -0.1; });
+  expect_error("lag.A0", [](json& j) { j["lag"]["A0"] = 11.0; });
+  expect_error("lag", [](json& j) { j["lag"]["A0"] = -0.1; });  // tau = -0.1 - 0.1116 v T + 0.1077 T < 0: configure()
   expect_error("lag.A1", [](json& j) { j["lag"]["A1"] = nullptr; });
   expect_error("lag.rate_max", [](json& j) { j["lag"]["rate_max"] = 1.5; });
   expect_error("lag", [](json& j) { j["lag"]["A2"] = -1.0; });  // Eq. 9 negative: configure()
@@ -166,6 +167,19 @@ TEST_F(MlcmParamsErrors, EveryMalformedFieldIsNamed) {
   expect_error("controller.torque_limit", [](json& j) { j["controller"]["torque_limit"] = 0; });
   expect_error("controller.transmission_ratio", [](json& j) { j["controller"]["transmission_ratio"] = 0; });
   expect_error("hip_angle_def", [](json& j) { j["hip_angle_def"] = "thigh"; });
+}
+
+TEST_F(MlcmParamsErrors, ANegativeInterceptIsAcceptedWhenEq9StaysPositive) {
+  // Eq. 9 is a regression: its intercept A0 may be negative as long as tau > 0 over the speed and
+  // period ranges. A0 = -0.05 s, A1 = -0.0310 per km/h, A2 = 0.4 over 1.5..4.5 km/h and 0.9..2.0 s:
+  // the smallest corner is v = 4.5 km/h, T = 0.9 s: -0.05 - 0.0310 * 4.5 * 0.9 + 0.4 * 0.9 = 0.18445 s.
+  json j = base();
+  j["lag"]["A0"] = -0.05;
+  j["lag"]["A2"] = 0.4;
+  const auto p = io::load_mlcm<double>(write(j)).params;
+  EXPECT_DOUBLE_EQ(p.lag.a0, -0.05);
+  EXPECT_NEAR(p.lag_min, -0.05 - 0.0310 * 4.5 * 0.9 + 0.4 * 0.9, 1e-12);
+  EXPECT_NEAR(p.lag_max, -0.05 - 0.0310 * 1.5 * 2.0 + 0.4 * 2.0, 1e-12);
 }
 
 TEST_F(MlcmParamsErrors, SpeedInMetresPerSecondFilesGiveTheSameSIParameters) {

@@ -80,6 +80,7 @@ TEST(SimMotor, TorqueThroughTheCodecDrivesThePlantLikeTheDirectSimulation) {
   pc.control_dt = static_cast<double>(250000) * 1e-9;  // as the motor computes it from ns
   pc.actuator.transmission_ratio = kRatio;
   pc.actuator.torque_limit = kRatio * 18.0;
+  pc.stance_moment = false;  // the motor is a bench test: no wearer's moment on the shank
   SimBackend ref(pc);
   const double tau_q = tmotor::decode(tmotor::encode(tau, -18, 18, 12), -18, 18, 12);
   for (int k = 1; k <= 800; ++k) {

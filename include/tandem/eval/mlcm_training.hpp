@@ -6,6 +6,8 @@
 // Not real-time code: allocates and throws (std::invalid_argument, io::DataError).
 #pragma once
 
+#include <cstddef>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -48,7 +50,9 @@ std::vector<fit::MlcmGroup> mlcm_groups_from_inputs(const ReplayInputs& in, cons
                                                     const std::string& label, int samples_per_stride = 100,
                                                     std::vector<std::string>* rejected = nullptr);
 
-/// The template `base` with the fit's mapping (Phi and ranges) and lag model (A0..A2), configured.
+/// The template `base` with the fit's mapping (Phi and ranges), lag model (A0..A2) and speed range
+/// (gait.speed_min/max: the training groups' slowest and fastest speeds inside the template's range, when they
+/// differ), configured.
 /// std::invalid_argument naming the field when the result is not a valid parameter set.
 MlcmParams<double> mlcm_params_from_fit(const MlcmParams<double>& base, const fit::MlcmFitResult& r);
 
@@ -59,6 +63,13 @@ struct MlcmTrainingOptions {
   /// speed and period ranges), use the template's A0..A2 and say so in MlcmTrainingResult::notes
   /// (false: std::invalid_argument).
   bool lag_fallback_to_template = false;
+  /// The hip normalisation range of Eq. 2 (mapping.hip_range) from the training groups' smallest and
+  /// largest hip angle, as the paper defines it (else the template's). The fitted knee mapping is the
+  /// same either way (Eq. 2 is affine, the least squares fit is invariant to it); the range is where
+  /// the controller holds the hip so that the quadratic is never extrapolated.
+  bool hip_range_from_data = true;
+  /// fit::MlcmFitOptions::progress (may be empty).
+  std::function<void(std::size_t, std::size_t)> progress;
 };
 
 struct MlcmTrainingResult {
@@ -68,7 +79,9 @@ struct MlcmTrainingResult {
   std::vector<std::string> notes;
 };
 
-/// fit::fit_mlcm on `groups` with the ranges and lag template of `base`, then mlcm_params_from_fit.
+/// fit::fit_mlcm on `groups` with the knee range and lag template of `base` and the hip range of the
+/// options, then mlcm_params_from_fit; the leg length of Eq. 11 is the mean of the groups' known leg
+/// lengths (the template's when none is known).
 MlcmTrainingResult train_mlcm(const std::vector<fit::MlcmGroup>& groups, const MlcmParams<double>& base,
                               const MlcmTrainingOptions& options = {});
 

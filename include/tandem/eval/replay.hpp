@@ -43,6 +43,9 @@ struct ReplayInputs {
   Eigen::VectorXd knee, knee_velocity;  ///< rad, rad/s: the measured prosthetic-side knee
   Eigen::VectorXd progression;        ///< m, forward position of the pelvis; empty if unknown
   double reference_speed = std::nan("");  ///< m/s, walking speed of the trial; NaN if unknown
+  /// m, the prosthetic side's leg length from the trial's metadata (C3D PROCESSING LLegLength /
+  /// RLegLength); NaN if the file does not give it.
+  double leg_length = std::nan("");
   std::vector<GaitEvent> events;      ///< heel strikes and toe offs, both sides when known
   std::vector<std::string> notes;     ///< where the data or their preparation differ from a device
   /// What the user must know about the data (ignored events, no progression, doubtful units): also

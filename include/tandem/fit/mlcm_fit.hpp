@@ -24,6 +24,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cmath>
 #include <cstddef>
 #include <functional>
 #include <string>
@@ -42,6 +43,7 @@ struct MlcmGroup {
   Eigen::VectorXd hip_rad;    ///< rad, hip (thigh) angle, flexion positive
   Eigen::VectorXd knee_rad;   ///< rad, knee angle, flexion positive, same samples as hip_rad
   int cycles = 1;             ///< whole gait cycles in the record (its length must divide by this)
+  double leg_length_m = std::nan("");  ///< m, the subject's leg length (Eq. 11) if known, else NaN
   std::string label;          ///< for messages and the report
 };
 

@@ -33,5 +33,10 @@ LoadedMlcm<S> load_mlcm(const std::string& path);
 void save_mlcm(const std::string& path, const MlcmMapping<double>& mapping, const MlcmLagParams<double>& lag,
                const std::string& template_path, const std::string& name, const std::string& source,
                const std::string& hip_angle_def = "");
+/// The same with a whole trained parameter set (eval::train_mlcm): its mapping, lag model and, when
+/// they differ from the template's, its speed range (gait.speed_range, the training speeds) and leg
+/// length (gait.leg_length).
+void save_mlcm(const std::string& path, const MlcmParams<double>& trained, const std::string& template_path,
+               const std::string& name, const std::string& source, const std::string& hip_angle_def = "");
 
 }  // namespace tandem::io
