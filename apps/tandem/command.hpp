@@ -45,9 +45,9 @@ std::string data_root();
 /// Sets the --data-dir override ("" clears it).
 void set_data_dir(const std::string& dir);
 
-/// A file argument as the user wrote it, resolved: "preset:<method>/<name>" is the bundled
-/// parameter file <root>/params/<method>/<name>.json, "data:<path>" the bundled data file
-/// <root>/data/<path>; anything else is a path as given (a relative path is relative to the current
+/// A file argument as the user wrote it, resolved under data_root() by io::resolve_input
+/// (tandem/io/input_names.hpp): "preset:<method>/<name>" is <root>/params/<method>/<name>.json,
+/// "data:<path>" <root>/data/<path>; anything else a path as given (relative to the current
 /// directory, always). An unknown preset is a UsageError listing the presets. "" stays "".
 std::string resolve_input(const std::string& spec);
 

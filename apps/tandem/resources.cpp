@@ -1,15 +1,15 @@
-// Where the command line finds files: plain paths as given, bundled presets and data by an explicit
-// name (docs/parameter_files.md, "Naming files"). The one resolver of the program: an install
-// layout change touches data_root() only.
+// Where the command line finds files: the naming rule is io::resolve_input (tandem/io/input_names.hpp,
+// shared with the Python module); this file knows where the program's bundled files are
+// (data_root(): an install layout change touches it only).
 #include <unistd.h>
 
-#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <system_error>
 
 #include "command.hpp"
 #include "tandem/io/files.hpp"
+#include "tandem/io/input_names.hpp"
 
 namespace tandem::app {
 
@@ -19,30 +19,11 @@ namespace {
 
 std::string g_data_dir;
 
-constexpr const char* kPreset = "preset:";
-constexpr const char* kData = "data:";
-
-bool starts_with(const std::string& s, const char* p) { return s.rfind(p, 0) == 0; }
-
 /// The folder of the running executable ("" if unknown).
 fs::path exe_dir() {
   std::error_code ec;
   const fs::path p = fs::read_symlink("/proc/self/exe", ec);
   return ec ? fs::path() : p.parent_path();
-}
-
-/// The bundled presets, "clme/vallery2009_level", ..., for messages.
-std::string preset_list(const fs::path& params) {
-  std::vector<std::string> names;
-  std::error_code ec;
-  for (auto it = fs::recursive_directory_iterator(params, ec); !ec && it != fs::recursive_directory_iterator();
-       it.increment(ec))
-    if (it->path().extension() == ".json")
-      names.push_back(fs::relative(it->path(), params, ec).replace_extension().string());
-  std::sort(names.begin(), names.end());
-  std::string s;
-  for (const auto& n : names) s += (s.empty() ? "" : ", ") + n;
-  return s.empty() ? "none found" : s;
 }
 
 }  // namespace
@@ -65,24 +46,11 @@ std::string data_root() {
 std::string bundled(const std::string& relative) { return (fs::path(data_root()) / relative).string(); }
 
 std::string resolve_input(const std::string& spec) {
-  if (starts_with(spec, kPreset)) {
-    std::string name = spec.substr(std::string(kPreset).size());
-    if (name.size() > 5 && name.compare(name.size() - 5, 5, ".json") == 0) name.resize(name.size() - 5);
-    const fs::path params = fs::path(data_root()) / "params";
-    const fs::path p = params / (name + ".json");
-    std::error_code ec;
-    if (name.empty() || name.find("..") != std::string::npos || !fs::is_regular_file(p, ec))
-      throw UsageError(spec + ": no such bundled preset (looked for " + p.string() + "; bundled presets: " +
-                       preset_list(params) + ")");
-    return p.string();
+  try {
+    return io::resolve_input(spec, data_root());
+  } catch (const io::InputNameError& e) {
+    throw UsageError(e.what());
   }
-  if (starts_with(spec, kData)) {
-    const std::string name = spec.substr(std::string(kData).size());
-    if (name.empty() || name.find("..") != std::string::npos)
-      throw UsageError(spec + ": expected data:<folder>/<file> naming a bundled data file");
-    return (fs::path(data_root()) / "data" / name).string();
-  }
-  return spec;
 }
 
 CLI::Validator finite_range(double lo, double hi, const std::string& unit, bool lo_open) {

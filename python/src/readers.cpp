@@ -1,5 +1,6 @@
 // Gait data readers (tandem::io): trials from CSV with a column map, OpenSim .mot/.sto and C3D; the
-// C3D file itself; sagittal angles from markers; events; manifests; column maps.
+// C3D file itself; sagittal angles from markers; events; manifests; column maps; file names
+// (preset:, data:).
 #include <algorithm>
 #include <cctype>
 #include <filesystem>
@@ -8,6 +9,7 @@
 #include "bindings.hpp"
 #include "tandem/io/c3d.hpp"
 #include "tandem/io/csv_reader.hpp"
+#include "tandem/io/input_names.hpp"
 #include "tandem/io/manifest.hpp"
 #include "tandem/io/markers.hpp"
 #include "tandem/io/opensim.hpp"
@@ -93,6 +95,14 @@ py::object parameter_value(const io::C3dParameter& p) {
 }  // namespace
 
 void bind_readers(py::module_& m) {
+  m.def(
+      "_resolve_input",
+      [](const std::string& name, const std::string& data_root, bool plain_or_bundled) {
+        return io::resolve_input(name, data_root, plain_or_bundled ? io::PlainPath::kOrBundled : io::PlainPath::kAsGiven);
+      },
+      py::arg("name"), py::arg("data_root"), py::arg("plain_or_bundled"),
+      "A file argument resolved by the program's rule (io::resolve_input): preset:<method>/<name>, "
+      "data:<path> under data_root; an unknown preset or a bad bundled name is a ValueError.");
   py::class_<io::Channel>(m, "Channel", "One channel of a trial on its time vector: SI, tandem's sign convention.")
       .def(py::init([](const std::string& joint, const std::string& side, const std::string& quantity,
                        const Eigen::VectorXd& values, const std::string& source) {

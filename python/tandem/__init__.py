@@ -126,33 +126,24 @@ SupervisorMode.__doc__ = "Modes of the safety supervisor (Command.supervisor_mod
 
 # ---- where parameter files are found ---------------------------------------------------------------
 
+def _data_root() -> str:
+    """The folder of the bundled presets (params/) and data (data/): <prefix>/share/tandem for an
+    installed package, the source tree for the build tree's package."""
+    if _location.SHARE_DIR:
+        return os.path.normpath(str(Path(__file__).resolve().parent / _location.SHARE_DIR))
+    return str(_location.SOURCE_DIR or "")
+
+
 def resource_path(relative: PathLike) -> str:
-    """A file argument resolved: "preset:<method>/<name>" is the bundled parameter file
-    params/<method>/<name>.json, "data:<path>" the bundled data file data/<path> (the names of the
-    tandem program, docs/parameter_files.md); any other path as given when it exists (from the
+    """A file argument resolved by the tandem program's rule (io::resolve_input in C++,
+    docs/parameter_files.md): "preset:<method>/<name>" is the bundled parameter file
+    params/<method>/<name>.json (an unknown preset is a ValueError listing the bundled ones),
+    "data:<path>" the bundled data file data/<path>; any other path as given when it exists (from the
     working directory, or absolute), else the same path inside the installed share/tandem (after
     ``cmake --install``) or the source tree (from a build), else unchanged (the error that follows
     names it). Parameter-file arguments go through this, so "params/fsm/default_knee.json" works
     from any folder."""
-    text = str(relative)
-    bundled = text.startswith(("preset:", "data:"))
-    if text.startswith("preset:"):
-        relative = "params/" + text[len("preset:"):] + ".json"
-    elif text.startswith("data:"):
-        relative = "data/" + text[len("data:"):]
-    p = Path(relative)
-    if p.is_absolute() or (p.exists() and not bundled):
-        return str(p)
-    roots = []
-    if _location.SHARE_DIR:
-        roots.append(Path(__file__).resolve().parent / _location.SHARE_DIR)
-    if _location.SOURCE_DIR:
-        roots.append(Path(_location.SOURCE_DIR))
-    for r in roots:
-        c = r / p
-        if c.exists():
-            return os.path.normpath(str(c))
-    return str(p)
+    return _tandem._resolve_input(str(relative), _data_root(), True)
 
 
 # ---- controllers -------------------------------------------------------------------------------------
