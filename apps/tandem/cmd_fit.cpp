@@ -13,9 +13,9 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
-#include <unistd.h>
 
 #include "command.hpp"
+#include "progress.hpp"
 #include "tandem/io/files.hpp"
 #include "tandem/eval/clme_training.hpp"
 #include "tandem/eval/phase_training.hpp"
@@ -35,30 +35,6 @@ namespace {
 
 using FitAction = std::function<int()>;
 using FitMethod = FitAction (*)(CLI::App& fit);
-
-/// A progress bar on stderr, shown only once an operation has taken more than a second and only on
-/// a terminal (so --json output and logs stay clean).
-class Progress {
- public:
-  explicit Progress(std::string what) : what_(std::move(what)), t0_(std::chrono::steady_clock::now()) {}
-  void operator()(std::size_t done, std::size_t total) {
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
-    if (s < 1.0 || !isatty(STDERR_FILENO)) return;
-    const int width = 30, fill = static_cast<int>(width * static_cast<double>(done) / static_cast<double>(total));
-    std::fprintf(stderr, "\r%s [%s%s] %zu/%zu", what_.c_str(), std::string(static_cast<std::size_t>(fill), '#').c_str(),
-                 std::string(static_cast<std::size_t>(width - fill), '.').c_str(), done, total);
-    shown_ = true;
-    if (done == total) std::fprintf(stderr, "\n");
-  }
-  ~Progress() {
-    if (shown_) std::fflush(stderr);
-  }
-
- private:
-  std::string what_;
-  std::chrono::steady_clock::time_point t0_;
-  bool shown_ = false;
-};
 
 /// The marker set of `--c3d` trials from --leg-markers, --side-prefixes, --pelvis-markers (each empty:
 /// the ISB defaults of io::SagittalMarkerSet).
@@ -154,6 +130,24 @@ void check_fit_output(const std::string& output, bool force, const std::vector<s
   if (output.empty()) return;
   refuse_output_is_input("--output", output, inputs);
   io::check_output_free(output, force ? io::Overwrite::kReplace : io::Overwrite::kRefuse);
+}
+
+// --output, --force and --name of a fit whose file is validated and re-read by `loader` before it is
+// renamed into place (fit clme, fit phase).
+void add_reread_output_options(CLI::App* s, std::string& output, bool& force, std::string& name, const std::string& loader) {
+  s->add_option("--output", output,
+                "Parameter file to write (validated, re-read by " + loader +
+                    ", then renamed into place; nothing on error; refused if it exists, unless --force, and if it is "
+                    "one of the inputs)");
+  s->add_flag("--force", force, kForceHelp);
+  s->add_option("--name", name, "\"name\" of the written parameter file")->capture_default_str();
+}
+
+// The last lines of a fit's text report: its time and the file it wrote. Returns the exit code 0.
+int print_fit_footer(double seconds, const std::string& output) {
+  std::printf("\n  %.3f s\n", seconds);
+  if (!output.empty()) std::printf("  wrote %s\n", output.c_str());
+  return 0;
 }
 
 // "<role> <absolute path> (hash <h>)" for the source field of a fitted file.
@@ -608,9 +602,7 @@ int run_fit_clme(const ClmeOptions& o) {
   } else {
     std::printf("  (no cross-validation: %s)\n", o.no_cv ? "--no-cv" : "one subject only");
   }
-  std::printf("\n  %.3f s\n", seconds);
-  if (!o.output.empty()) std::printf("  wrote %s\n", o.output.c_str());
-  return 0;
+  return print_fit_footer(seconds, o.output);
 }
 
 FitAction setup_clme(CLI::App& fit) {
@@ -647,11 +639,7 @@ FitAction setup_clme(CLI::App& fit) {
                 "difference); files' own velocity columns are used as they are")
       ->check(finite_range(0, 1000, "Hz"))
       ->capture_default_str();
-  s->add_option("--output", o->output,
-                "Parameter file to write (validated, re-read by load_clme, then renamed into place; nothing on error; "
-                "refused if it exists, unless --force, and if it is one of the inputs)");
-  s->add_flag("--force", o->force, kForceHelp);
-  s->add_option("--name", o->name, "\"name\" of the written parameter file")->capture_default_str();
+  add_reread_output_options(s, o->output, o->force, o->name, "load_clme");
   s->add_flag("--no-cv", o->no_cv, "Skip leave-one-subject-out (done by default with >= 2 subjects)");
   s->add_flag("--json", o->json, "Machine-readable output");
   return [o, s]() -> int {
@@ -881,9 +869,7 @@ int run_fit_phase(const PhaseOptions& o) {
     std::printf("  mean over %zu held-out %ss: knee %.2f deg, velocity %.1f deg/s\n", cv.subjects.size(),
                 o.cv_by.c_str(), cv.mean_rmse_angle_deg, cv.mean_rmse_velocity_degps);
   }
-  std::printf("\n  %.3f s\n", seconds);
-  if (!o.output.empty()) std::printf("  wrote %s\n", o.output.c_str());
-  return 0;
+  return print_fit_footer(seconds, o.output);
 }
 
 FitAction setup_phase(CLI::App& fit) {
@@ -914,11 +900,7 @@ FitAction setup_phase(CLI::App& fit) {
       ->capture_default_str();
   s->add_flag("--no-load-cell", o->no_load_cell, "Train for a device without a load cell (thigh only)");
   s->add_flag("--no-toe-off", o->no_toe_off, "Align the phase at heel strikes only, not at toe offs");
-  s->add_option("--output", o->output,
-                "Parameter file to write (validated, re-read by load_phase, then renamed into place; nothing on error; "
-                "refused if it exists, unless --force, and if it is one of the inputs)");
-  s->add_flag("--force", o->force, kForceHelp);
-  s->add_option("--name", o->name, "\"name\" of the written parameter file")->capture_default_str();
+  add_reread_output_options(s, o->output, o->force, o->name, "load_phase");
   s->add_option("--data-source", o->data_source,
                 "Where the training data come from and their licence, appended to the file's \"source\"");
   s->add_flag("--cv", o->cv, "Also cross-validate through the real-time step");

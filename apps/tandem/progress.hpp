@@ -1,6 +1,6 @@
-// A progress bar on stderr for the long offline commands (`tandem eval`), shown only once an
-// operation has taken more than a second and only on a terminal (so --json output and logs stay
-// clean). The same behaviour as `tandem fit`'s bar.
+// A progress bar on stderr for the long offline commands (`tandem fit`, `tandem eval`, `tandem
+// replay`), shown only once an operation has taken more than a second and only on a terminal (so
+// --json output and logs stay clean).
 #pragma once
 
 #include <unistd.h>
