@@ -6,6 +6,20 @@
 #include "tandem/fit/signal.hpp"
 
 namespace tandem::python {
+namespace {
+
+/// The contact thresholds of detect_contacts() and events_from_grf(), from their keyword arguments.
+fit::ContactParams contact_params(double on_n, double off_n, double min_contact_s, double min_swing_s, double smooth_hz) {
+  fit::ContactParams p;
+  p.on_n = on_n;
+  p.off_n = off_n;
+  p.min_contact_s = min_contact_s;
+  p.min_swing_s = min_swing_s;
+  p.smooth_hz = smooth_hz;
+  return p;
+}
+
+}  // namespace
 
 void bind_gait(py::module_& m) {
   m.def("interpolate", &fit::interpolate, py::arg("t"), py::arg("x"), py::arg("tq"),
@@ -36,13 +50,7 @@ void bind_gait(py::module_& m) {
       "detect_contacts",
       [](const Eigen::VectorXd& t, const Eigen::VectorXd& fz, const std::string& side, double on_n, double off_n,
          double min_contact_s, double min_swing_s, double smooth_hz) {
-        fit::ContactParams p;
-        p.on_n = on_n;
-        p.off_n = off_n;
-        p.min_contact_s = min_contact_s;
-        p.min_swing_s = min_swing_s;
-        p.smooth_hz = smooth_hz;
-        return fit::detect_contacts(t, fz, parse_side(side), p);
+        return fit::detect_contacts(t, fz, parse_side(side), contact_params(on_n, off_n, min_contact_s, min_swing_s, smooth_hz));
       },
       py::arg("t"), py::arg("fz"), py::arg("side"), py::arg("on_n") = 150.0, py::arg("off_n") = 30.0,
       py::arg("min_contact_s") = 0.1, py::arg("min_swing_s") = 0.1, py::arg("smooth_hz") = 0.0,
@@ -50,13 +58,7 @@ void bind_gait(py::module_& m) {
   m.def(
       "events_from_grf",
       [](const io::Trial& t, double on_n, double off_n, double min_contact_s, double min_swing_s, double smooth_hz) {
-        fit::ContactParams p;
-        p.on_n = on_n;
-        p.off_n = off_n;
-        p.min_contact_s = min_contact_s;
-        p.min_swing_s = min_swing_s;
-        p.smooth_hz = smooth_hz;
-        return fit::events_from_grf(t, p);
+        return fit::events_from_grf(t, contact_params(on_n, off_n, min_contact_s, min_swing_s, smooth_hz));
       },
       py::arg("trial"), py::arg("on_n") = 150.0, py::arg("off_n") = 30.0, py::arg("min_contact_s") = 0.1,
       py::arg("min_swing_s") = 0.1, py::arg("smooth_hz") = 0.0, "Both sides' events from the trial's grf channels.");
