@@ -7,8 +7,8 @@
 //   tandem_adversarial [--samples N] [--stream-length L] [--seed K] [--threads T]
 //                      [--min-rate HZ] [--max-rate HZ] [--root DIR]
 //
-// Stream i uses controller i mod 4 (CLME level preset, MLCM subject 1, FSM default knee, and the
-// chain MLCM -> FSM behind one supervisor), supervisor variant (i / 4) mod 5 (the default rule
+// Stream i uses controller i mod 5 (CLME level preset, MLCM subject 1, FSM default knee, the phase
+// estimator preset, and the chain MLCM -> FSM behind one supervisor), supervisor variant (i / 5) mod 5 (the default rule
 // without a supervisor file; the preset supervisor file of the controller's hardware; that file with
 // the hold safe state and the safe-state estop action; with the zero-torque safe state; with the
 // damping safe state and the safe-state estop action) and a rate drawn log-uniformly in
@@ -38,9 +38,10 @@ namespace {
 using namespace tandem;
 namespace fs = std::filesystem;
 
-constexpr int kControllers = 4;
+constexpr int kControllers = 5;
+constexpr int kChain = 4;  // the chain MLCM -> FSM
 constexpr int kVariants = 5;
-const char* const kControllerNames[kControllers] = {"clme", "mlcm", "fsm", "chain mlcm->fsm"};
+const char* const kControllerNames[kControllers] = {"clme", "mlcm", "fsm", "phase", "chain mlcm->fsm"};
 const char* const kVariantNames[kVariants] = {"default rule", "preset file", "hold + estop safe state",
                                               "zero-torque safe state", "damping + estop safe state"};
 
@@ -67,7 +68,8 @@ Files make_files(const std::string& root, const fs::path& tmp, double lo, double
   F.params[0] = adversarial::with_rate_range(root + "/params/clme/vallery2009_level.json", tmp, lo, hi);
   F.params[1] = adversarial::with_rate_range(root + "/params/mlcm/lv2024_subject1.json", tmp, lo, hi);
   F.params[2] = adversarial::with_rate_range(root + "/params/fsm/default_knee.json", tmp, lo, hi);
-  F.params[3] = F.params[1];
+  F.params[3] = adversarial::with_rate_range(root + "/params/phase/schreiber2019.json", tmp, lo, hi);
+  F.params[kChain] = F.params[1];
   F.fallback = F.params[2];
   for (int c = 0; c < kControllers; ++c) {
     const std::string base = root + (c == 0 ? "/params/supervisor/vallery2009_knee.json" : "/params/supervisor/lv2024_knee.json");
@@ -92,7 +94,7 @@ void run_stream(const Files& F, int ctl, int var, double rate, std::uint64_t see
   auto stack = runtime::make_controller_stack(F.params[ctl], rate, F.sup[ctl][var]);
   adversarial::Stream g(seed, rate, stack->transmission_ratio);
   adversarial::Violation v;
-  if (ctl < 3) {
+  if (ctl != kChain) {
     adversarial::run(stack->supervised, g, n, 1.0 / rate, cell.k, &v);
   } else {
     std::unique_ptr<Controller<double>> fb = io::load_controller<double>(F.fallback);
