@@ -1,5 +1,5 @@
 // The supervisor's per-step guarantee over adversarial streams (tests/adversarial_stream.hpp) for
-// every controller as the runtime builds it: the CLME, MLCM and FSM presets and the chain
+// every controller as the runtime builds it: the CLME, MLCM, FSM and phase presets and the chain
 // MLCM -> FSM, at rates from 50 Hz to 2 kHz, with the default supervisor rule and the preset
 // supervisor files (damping, hold and zero-torque safe states, both estop actions), and once
 // through the C ABI. On every step: torque finite, |torque| <= torque_limit, and
@@ -43,6 +43,7 @@ TEST(Adversarial, EveryControllerAtEveryRateKeepsThePerStepBound) {
   const std::string clme = adversarial::with_rate_range(test::repo_path("params/clme/vallery2009_level.json"), dir, 50, 2000);
   const std::string mlcm = adversarial::with_rate_range(test::repo_path("params/mlcm/lv2024_subject1.json"), dir, 50, 2000);
   const std::string fsm = adversarial::with_rate_range(test::repo_path("params/fsm/default_knee.json"), dir, 50, 2000);
+  const std::string phase = adversarial::with_rate_range(test::repo_path("params/phase/schreiber2019.json"), dir, 50, 2000);
   const std::string clme_sup = test::repo_path("params/supervisor/vallery2009_knee.json");
   const std::string lv_sup = test::repo_path("params/supervisor/lv2024_knee.json");
   const std::string sups[2][4] = {
@@ -51,17 +52,18 @@ TEST(Adversarial, EveryControllerAtEveryRateKeepsThePerStepBound) {
   const double rates[] = {50, 100, 250, 500, 1000, 2000};
   adversarial::Counts total;
   std::uint64_t seed = 11;
-  for (int ctl = 0; ctl < 4; ++ctl) {
+  // 0 CLME, 1 MLCM, 2 FSM, 3 the phase estimator, 4 the chain MLCM -> FSM
+  for (int ctl = 0; ctl < 5; ++ctl) {
     adversarial::Counts per;
     for (int ri = 0; ri < 6; ++ri) {
       const double rate = rates[ri];
       const std::string& sup = sups[ctl == 0 ? 0 : 1][(ri + ctl) % 4];
-      const std::string& params = ctl == 0 ? clme : (ctl == 2 ? fsm : mlcm);
+      const std::string& params = ctl == 0 ? clme : ctl == 2 ? fsm : ctl == 3 ? phase : mlcm;
       SCOPED_TRACE("controller " + std::to_string(ctl) + " at " + std::to_string(rate) + " Hz, supervisor '" + sup + "'");
       auto stack = make_controller_stack(params, rate, sup);
       adversarial::Stream g(seed++, rate, stack->transmission_ratio);
       adversarial::Violation v;
-      if (ctl < 3) {
+      if (ctl < 4) {
         adversarial::run(stack->supervised, g, 12000, 1.0 / rate, per, &v);
       } else {  // the chain MLCM -> FSM behind one supervisor
         std::unique_ptr<Controller<double>> fb = io::load_controller<double>(fsm);
@@ -75,13 +77,13 @@ TEST(Adversarial, EveryControllerAtEveryRateKeepsThePerStepBound) {
     EXPECT_EQ(per.violations(), 0u);
     EXPECT_GT(per.latches_above_10nm, 5u) << "controller " << ctl << ": faults must latch while the knee is driven";
     EXPECT_GT(per.active_steps, per.samples / 4) << "controller " << ctl;
-    if (ctl == 3) {
+    if (ctl == 4) {
       EXPECT_GT(per.fallbacks, 0u) << "the chain must switch to its fallback";
     }
     total.add(per);
   }
   // the streams reach the cases the guarantee is about
-  EXPECT_EQ(total.samples, 4u * 6u * 12000u);
+  EXPECT_EQ(total.samples, 5u * 6u * 12000u);
   EXPECT_GT(total.estop_onsets, 100u);
   EXPECT_GT(total.late_samples, 1000u);
   EXPECT_GT(total.latches, 200u);
