@@ -160,6 +160,85 @@ PyCommand step_one(PyController& c, double t, py::handle seq, py::handle human_a
   return out;
 }
 
+// step() as a CPython METH_FASTCALL | METH_KEYWORDS method. pybind11's dispatcher looks every
+// keyword parameter up in a kwargs dict built per call (a new string per name), about 0.2 us per
+// keyword; this entry matches the call's keyword names against interned names (pointer compare first)
+// and calls the same step_one, with the same parameters, defaults and errors (TypeError for the
+// call's shape, ValueError for values).
+constexpr int kStepArgs = 12;
+constexpr const char* kStepArgNames[kStepArgs] = {"t",         "seq",          "human_angle",    "human_velocity",
+                                                   "human_accel", "thigh_angle", "load_fz",        "motor_angle",
+                                                   "motor_velocity", "knee_angle", "knee_velocity", "estop"};
+
+int step_arg_index(PyObject* name) {
+  static PyObject* interned[kStepArgs] = {};
+  if (!interned[0])
+    for (int i = 0; i < kStepArgs; ++i) interned[i] = PyUnicode_InternFromString(kStepArgNames[i]);  // kept for good
+  for (int i = 0; i < kStepArgs; ++i)
+    if (interned[i] == name) return i;
+  for (int i = 0; i < kStepArgs; ++i)
+    if (PyUnicode_Compare(interned[i], name) == 0) return i;
+  return -1;
+}
+
+double step_number(PyObject* o, const char* name) {
+  const double v = PyFloat_AsDouble(o);
+  if (v == -1.0 && PyErr_Occurred()) {
+    PyErr_Clear();
+    throw py::type_error(std::string("step(): ") + name + ": expected a number");
+  }
+  return v;
+}
+
+PyObject* step_fastcall(PyObject* self, PyObject* const* args, Py_ssize_t nargs, PyObject* kwnames) {
+  try {
+    PyObject* v[kStepArgs] = {};
+    if (nargs > 1) {
+      PyErr_Format(PyExc_TypeError, "step() takes 1 positional argument (t) but %zd were given", nargs);
+      return nullptr;
+    }
+    if (nargs == 1) v[0] = args[0];
+    const Py_ssize_t nk = kwnames ? PyTuple_GET_SIZE(kwnames) : 0;
+    for (Py_ssize_t k = 0; k < nk; ++k) {
+      PyObject* name = PyTuple_GET_ITEM(kwnames, k);
+      const int i = step_arg_index(name);
+      if (i < 0) {
+        PyErr_Format(PyExc_TypeError, "step() got an unexpected keyword argument '%U'", name);
+        return nullptr;
+      }
+      if (v[i]) {
+        PyErr_Format(PyExc_TypeError, "step() got multiple values for argument '%U'", name);
+        return nullptr;
+      }
+      v[i] = args[nargs + k];
+    }
+    if (!v[0]) {
+      PyErr_SetString(PyExc_TypeError, "step() missing required argument 't'");
+      return nullptr;
+    }
+    PyController& c = py::handle(self).cast<PyController&>();
+    const auto h = [&](int i) { return py::handle(v[i] ? v[i] : Py_None); };
+    bool estop = false;
+    if (v[11]) {
+      const int b = PyObject_IsTrue(v[11]);
+      if (b < 0) return nullptr;
+      estop = b != 0;
+    }
+    PyCommand out = step_one(c, step_number(v[0], "t"), h(1), h(2), h(3), h(4), v[5] ? step_number(v[5], "thigh_angle") : 0.0,
+                             v[6] ? step_number(v[6], "load_fz") : 0.0, h(7), h(8), h(9), h(10), estop);
+    return py::cast(std::move(out)).release().ptr();
+  } catch (py::error_already_set& e) {
+    e.restore();
+  } catch (const py::builtin_exception& e) {
+    e.set_error();
+  } catch (const std::invalid_argument& e) {
+    PyErr_SetString(PyExc_ValueError, e.what());
+  } catch (const std::exception& e) {
+    PyErr_SetString(PyExc_RuntimeError, e.what());
+  }
+  return nullptr;
+}
+
 using DArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
 /// A per-sample channel: None, a scalar (broadcast) or an array of n values.
@@ -426,19 +505,6 @@ void bind_controller(py::module_& m) {
                      "sequence number the next step without `seq` uses (reset() sets 0)")
       .def("reset", &PyController::reset,
            "Back to the initial state (activation); a supervisor returns to disabled (call enable()).")
-      .def("step", &step_one, py::arg("t"), py::kw_only(), py::arg("seq") = py::none(),
-           py::arg("human_angle") = py::none(), py::arg("human_velocity") = py::none(),
-           py::arg("human_accel") = py::none(), py::arg("thigh_angle") = 0.0, py::arg("load_fz") = 0.0,
-           py::arg("motor_angle") = py::none(), py::arg("motor_velocity") = py::none(),
-           py::arg("knee_angle") = py::none(), py::arg("knee_velocity") = py::none(), py::arg("estop") = false,
-           R"doc(One control step for one sample; returns a Command.
-
-t: s, timestamp. seq: sequence number (default: one more than the last step's).
-human_angle / human_velocity / human_accel: up to 6 numbers each (rad, rad/s, rad/s^2), the observed
-human joints in the parameter file's order (CLME: sound hip, sound knee). thigh_angle: rad,
-prosthetic-side hip input (MLCM). load_fz: N, prosthesis load cell, compression positive.
-motor_angle / motor_velocity: the knee encoder, motor side (rad, rad/s); or knee_angle /
-knee_velocity on the joint side (multiplied by transmission_ratio). estop: emergency stop.)doc")
       .def("step_many", &step_many, py::arg("t"), py::kw_only(), py::arg("seq") = py::none(),
            py::arg("human_angle") = py::none(), py::arg("human_velocity") = py::none(),
            py::arg("human_accel") = py::none(), py::arg("thigh_angle") = py::none(), py::arg("load_fz") = py::none(),
@@ -493,6 +559,29 @@ heel_strike (bool), and with a supervisor supervisor_mode and active (uint8).)do
         return "<tandem.Controller " + c.info().method + " '" + c.info().name + "'" +
                (c.supervised() ? " supervised at " + std::to_string(c.rate_hz()) + " Hz" : "") + ">";
       });
+
+  // step(): the fast-call entry (step_fastcall above), with the signature shown by help() and inspect.
+  static PyMethodDef step_def = {
+      "step", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(&step_fastcall)), METH_FASTCALL | METH_KEYWORDS,
+      "step($self, t, *, seq=None, human_angle=None, human_velocity=None, human_accel=None, thigh_angle=0.0, "
+      "load_fz=0.0, motor_angle=None, motor_velocity=None, knee_angle=None, knee_velocity=None, estop=False)\n--\n\n"
+      // the first line as pybind11 writes its signatures (scripts/make_python_stub.py reads it)
+      "step(self: tandem._tandem.Controller, t: float, *, seq: object = None, human_angle: object = None, "
+      "human_velocity: object = None, human_accel: object = None, thigh_angle: float = 0.0, load_fz: float = 0.0, "
+      "motor_angle: object = None, motor_velocity: object = None, knee_angle: object = None, knee_velocity: object = "
+      "None, estop: bool = False) -> tandem._tandem.Command\n\n"
+      R"doc(One control step for one sample; returns a Command.
+
+t: s, timestamp. seq: sequence number (default: one more than the last step's).
+human_angle / human_velocity / human_accel: up to 6 numbers each (rad, rad/s, rad/s^2), the observed
+human joints in the parameter file's order (CLME: sound hip, sound knee). thigh_angle: rad,
+prosthetic-side hip input (MLCM). load_fz: N, prosthesis load cell, compression positive.
+motor_angle / motor_velocity: the knee encoder, motor side (rad, rad/s); or knee_angle /
+knee_velocity on the joint side (multiplied by transmission_ratio). estop: emergency stop.)doc"};
+  py::object cls = m.attr("Controller");
+  PyObject* descr = PyDescr_NewMethod(reinterpret_cast<PyTypeObject*>(cls.ptr()), &step_def);
+  if (!descr) throw py::error_already_set();
+  cls.attr("step") = py::reinterpret_steal<py::object>(descr);
 }
 
 }  // namespace tandem::python

@@ -162,6 +162,30 @@ def test_errors_carry_the_cpp_messages(tmp_path, tandem_cli):
         ctl.step(0.0, motor_angle=0.0, knee_angle=0.0)
 
 
+def test_step_takes_its_arguments_as_a_python_function_would():
+    ctl = tandem.load_controller(src("params/fsm/default_knee.json"))
+    # t by position or by name; every other field by name only; the defaults of the signature
+    a = ctl.step(0.0, knee_angle=0.2, knee_velocity=0.0, load_fz=600.0)
+    ctl.reset()
+    b = ctl.step(t=0.0, knee_velocity=0.0, load_fz=600.0, knee_angle=0.2)
+    assert (a.torque, a.ref_angle, a.faults) == (b.torque, b.ref_angle, b.faults)
+    import inspect
+    sig = inspect.signature(ctl.step)
+    assert list(sig.parameters)[0] == "t" and sig.parameters["estop"].default is False
+    assert sig.parameters["load_fz"].kind is inspect.Parameter.KEYWORD_ONLY
+    for call, match in [(lambda: ctl.step(), "missing required argument 't'"),
+                        (lambda: ctl.step(0.0, 1.0), "1 positional argument"),
+                        (lambda: ctl.step(0.0, loadfz=1.0), "unexpected keyword argument 'loadfz'"),
+                        (lambda: ctl.step(0.0, t=1.0), "multiple values for argument 't'"),
+                        (lambda: ctl.step("now"), "t: expected a number"),
+                        (lambda: ctl.step(0.0, load_fz="heavy"), "load_fz: expected a number")]:
+        with pytest.raises(TypeError, match=match):
+            call()
+    with pytest.raises(ValueError, match="at most 6 joints"):
+        ctl.step(0.0, human_angle=[0.0] * 7)
+    assert ctl.step(0.1, knee_angle=0.2, estop=1).faults & tandem.Fault.ESTOP  # any truth value
+
+
 def test_gains_are_the_impedance_of_the_current_phase():
     # params/fsm/default_knee.json holds the Open Source Leg example's impedances converted to N m/deg:
     # early stance k = 99.372 N m/rad, b = 3.180 N m s/rad, swing flexion k = 39.749, b = 0.063
