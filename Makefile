@@ -73,10 +73,10 @@ bench: build
 
 REPORT_RUNS := clme_motion3 mlcm_motion3 fsm_motion3 mlcm_schreiber
 report: build
-	./$(BUILD)/tandem replay --params preset:clme/vallery2009_level --trial data:btk_plugingait/PiG_Motion3_FF_angles.csv --sound-side r --out $(BUILD)/runs/clme_motion3 --force
-	./$(BUILD)/tandem replay --params preset:mlcm/lv2024_subject1 --trial data:btk_plugingait/PiG_Motion3_FF.c3d --sound-side r --out $(BUILD)/runs/mlcm_motion3 --force
-	./$(BUILD)/tandem replay --params preset:fsm/default_knee --trial data:btk_plugingait/PiG_Motion3_FF_angles.csv --sound-side r --out $(BUILD)/runs/fsm_motion3 --force
-	./$(BUILD)/tandem replay --params preset:mlcm/lv2024_subject1 --trial data:schreiber2019_subset/2014001_C4_05_ik.mot --sound-side r --out $(BUILD)/runs/mlcm_schreiber --force
+	./$(BUILD)/tandem replay --params preset:clme/vallery2009_level --trial data:btk_plugingait/PiG_Motion3_FF_angles.csv --prosthetic-side left --out $(BUILD)/runs/clme_motion3 --force
+	./$(BUILD)/tandem replay --params preset:mlcm/lv2024_subject1 --trial data:btk_plugingait/PiG_Motion3_FF.c3d --prosthetic-side left --out $(BUILD)/runs/mlcm_motion3 --force
+	./$(BUILD)/tandem replay --params preset:fsm/default_knee --trial data:btk_plugingait/PiG_Motion3_FF_angles.csv --prosthetic-side left --out $(BUILD)/runs/fsm_motion3 --force
+	./$(BUILD)/tandem replay --params preset:mlcm/lv2024_subject1 --trial data:schreiber2019_subset/2014001_C4_05_ik.mot --prosthetic-side left --out $(BUILD)/runs/mlcm_schreiber --force
 	./$(BUILD)/tandem report $(addprefix $(BUILD)/runs/,$(REPORT_RUNS)) --out $(BUILD)/report --force
 
 firmware: $(BUILD)/CMakeCache.txt

@@ -213,6 +213,7 @@ int run_demo(const DemoOptions& o) {
                 "filter, limits and controller from " + io::absolute_path(params) + " (hash " + loaded.info.hash + ")";
   meta.inputs = loaded.inputs;
   meta.outputs = loaded.outputs;
+  meta.write_prosthetic_side = true;  // fitted on both legs of every trial: "any"
   io::save_clme(clme_path, fitted, meta);
 
   struct Entry {

@@ -71,10 +71,10 @@ const RegisterCommand reg("eval", [](CLI::App& app) -> std::function<int()> {
                 "(default L_IAS,R_IAS,L_IPS,R_IPS)")
       ->expected(4)
       ->delimiter(',');
-  s->add_option("--prosthetic-side", o->job.prosthetic_side,
-                "Which knee is estimated: left, right, or both (default: a manifest's prosthetic_side, else both: each "
-                "able-bodied trial serves both sides)")
-      ->check(CLI::IsMember({"left", "right", "both"}));
+  add_prosthetic_side_option(s, o->job.prosthetic_side,
+                             "Which knee is estimated: left, right (also l, r; any case), or both (default: a "
+                             "manifest's prosthetic_side, else both: each able-bodied trial serves both sides)",
+                             true);
   s->add_option("--hip-angle-def", o->job.hip_angle_def,
                 "The MLCM hip input of the fitted MLCM: thigh_inclination (the paper's thigh IMU) or hip_joint")
       ->check(CLI::IsMember({"thigh_inclination", "hip_joint"}))

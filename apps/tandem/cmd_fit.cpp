@@ -467,9 +467,8 @@ int run_fit_clme(const ClmeOptions& o) {
       man.trials.push_back(s);
     }
   }
-  const std::string side_name = !o.side.empty() ? o.side : man.prosthetic_side;
-  if (side_name.empty())
-    throw UsageError("fit clme: give --prosthetic-side left|right|both (or \"prosthetic_side\" in the manifest)");
+  // --prosthetic-side, else the manifest's, else right (the default of every command)
+  const std::string side_name = !o.side.empty() ? o.side : !man.prosthetic_side.empty() ? man.prosthetic_side : "right";
   const eval::ProstheticSide side = eval::parse_prosthetic_side(side_name);
   const std::string activity = !o.activity.empty() ? o.activity : !man.activity.empty() ? man.activity : "level";
   if (!valid_label(activity))
@@ -532,6 +531,8 @@ int run_fit_clme(const ClmeOptions& o) {
     meta.inputs = {"sound_hip", "sound_knee"};
     meta.outputs = {"prosthetic_knee"};
     meta.unit = io::AngleUnit::kDeg;
+    meta.prosthetic_side = eval::single_side(side);  // the regression is side-specific; both: "any"
+    meta.write_prosthetic_side = true;
     eval::write_clme_params(o.output, r.params, meta);
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -630,8 +631,11 @@ FitAction setup_clme(CLI::App& fit) {
   s->add_option("--map", o->maps,
                 "Column map of the --trial files: a JSON map file, or builtin:opensim_ik:+1 | builtin:opensim_ik:-1 | "
                 "builtin:plugin_gait[:SUFFIX]; one for all or one per --trial");
-  s->add_option("--prosthetic-side", o->side,
-                "Which knee is estimated: left, right, or both (each trial used in both directions)");
+  add_prosthetic_side_option(s, o->side,
+                             "Which knee is estimated: left, right (also l, r; any case), or both (each trial used in "
+                             "both directions); default: the manifest's prosthetic_side, else right. Written to the "
+                             "file as prosthetic_side (both: \"any\")",
+                             true);
   s->add_option("--activity", o->activity,
                 "Activity label written to the file: level, stair_ascent, stair_descent, ... (default: the "
                 "manifest's, else level)");
@@ -703,8 +707,7 @@ int run_fit_phase(const PhaseOptions& o) {
   }
   io::LoadedPhase<double> base = io::load_phase<double>(tmpl);  // before the trials: a bad template costs nothing
   std::vector<char> pros;  // prosthetic sides to train
-  if (o.side == "left" || o.side == "both") pros.push_back('L');
-  if (o.side == "right" || o.side == "both") pros.push_back('R');
+  for (io::Side sd : eval::sides_of(eval::parse_prosthetic_side(o.side))) pros.push_back(io::side_letter(sd));
   const io::HipAngleDef hdef = io::parse_hip_angle_def(o.hip_angle_def, "--hip-angle-def");
   std::vector<eval::ReplayInputs> trials;
   std::vector<std::string> keys, subjects, notes;
@@ -899,9 +902,10 @@ FitAction setup_phase(CLI::App& fit) {
                 "Another trial (angle CSV, OpenSim .mot, Plug-in-Gait C3D, read as tandem replay does), repeatable");
   s->add_option("--subject", o->subjects,
                 "Subject id of each --trial (or one for all); default: the file name up to its first '_'");
-  s->add_option("--prosthetic-side", o->side, "Which leg stands in for the prosthesis: left, right or both (each "
-                                              "trial used once per side; the file says \"any\")")
-      ->check(CLI::IsMember({"left", "right", "both"}))
+  add_prosthetic_side_option(s, o->side,
+                             "Which leg stands in for the prosthesis: left, right (also l, r; any case) or both (each "
+                             "trial used once per side; the file says \"any\")",
+                             true)
       ->capture_default_str();
   s->add_option("--hip-angle-def", o->hip_angle_def,
                 "The thigh input: thigh_inclination (thigh IMU) or hip_joint (motion capture); written to the file")

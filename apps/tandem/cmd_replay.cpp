@@ -28,7 +28,7 @@ struct ReplayOptions {
   std::string controller;  // "" = from the params file
   std::string params, trial, map, events, grf, grf_map, out, event_labels;
   std::string manifest, manifest_base;
-  std::string sound_side = "r";
+  std::string prosthetic_side = "right";  // add_prosthetic_side_option: "left" | "right"
   std::string scalar = "double";
   double velocity_cutoff = 0, synth_load = 700, reference_speed = std::nan("");
   bool json = false;
@@ -83,7 +83,13 @@ nlohmann::json metrics_json(const io::RunRecord& r) {
   return m;
 }
 
-char sound_side_of(const std::string& s) { return (s == "l" || s == "L") ? 'L' : 'R'; }
+// The sound leg ('L' / 'R', the eval library's form) of a prosthetic side.
+char sound_letter(io::Side prosthetic) { return io::side_letter(io::other_side(prosthetic)); }
+
+// A parameter file recorded for the other leg is refused before any work (ParamError, exit 1).
+void check_params_side(const std::string& params, io::Side side, const std::string& from) {
+  io::check_prosthetic_side(io::read_param_info(params), side, from);
+}
 
 // ---- one trial -------------------------------------------------------------------------------
 
@@ -95,7 +101,9 @@ int replay_single(const ReplayOptions& o) {
   to.events = resolve_input(o.events);
   to.grf = resolve_input(o.grf);
   to.grf_map = resolve_input(o.grf_map);
-  to.sound_side = sound_side_of(o.sound_side);
+  const io::Side side = prosthetic_side_of(o.prosthetic_side);
+  to.sound_side = sound_letter(side);
+  check_params_side(params, side, "--prosthetic-side " + o.prosthetic_side);
   refuse_output_is_input("--out", o.out,
                          {{"--params", params}, {"--trial", to.trial}, {"--map", to.map}, {"--events", to.events},
                           {"--grf", to.grf}, {"--grf-map", to.grf_map}, {"--event-labels", o.event_labels}});
@@ -189,12 +197,16 @@ int replay_manifest(const ReplayOptions& o) {
   refuse_output_is_input("--out", o.out, {{"--params", params}, {"--manifest", manifest}});
   const io::Overwrite ow = o.force ? io::Overwrite::kReplace : io::Overwrite::kRefuse;
   io::check_output_free(o.out, ow);
-  // which sides: the manifest's prosthetic_side (both: each trial twice), else --sound-side
+  // which sides: the manifest's prosthetic_side (both: each trial twice), else --prosthetic-side
   std::vector<char> sound_sides;
   if (man.prosthetic_side == "left") sound_sides = {'R'};
   else if (man.prosthetic_side == "right") sound_sides = {'L'};
   else if (man.prosthetic_side == "both") sound_sides = {'R', 'L'};
-  else sound_sides = {sound_side_of(o.sound_side)};
+  else sound_sides = {sound_letter(prosthetic_side_of(o.prosthetic_side))};
+  for (char ss : sound_sides)
+    check_params_side(params, io::other_side(io::side_of_letter(ss)),
+                      man.prosthetic_side.empty() ? "--prosthetic-side " + o.prosthetic_side
+                                                  : manifest + ": prosthetic_side " + man.prosthetic_side);
 
   io::StagedDirectory out(o.out, ow, "summary.json");
   std::vector<BatchRun> runs;
@@ -341,9 +353,10 @@ const RegisterCommand reg("replay", [](CLI::App& app) -> std::function<int()> {
                 "Event vocabulary (JSON: {\"foot_strike\": [...], \"foot_off\": [...]}) added to the built-in labels");
   s->add_option("--grf", o->grf, "Vertical GRF (.mot); default <id>_grf.mot beside <id>_ik.mot")->excludes(mf);
   s->add_option("--grf-map", o->grf_map, "Column map of the GRF file (default <id>_grf_map.json)")->excludes(mf);
-  s->add_option("--sound-side", o->sound_side,
-                "The sound leg (l or r); the other is the prosthetic side (a manifest's prosthetic_side wins)")
-      ->check(CLI::IsMember({"l", "r", "L", "R"}))
+  add_prosthetic_side_option(s, o->prosthetic_side,
+                             "The replaced leg: left or right (also l, r; any case); the other leg's hip and knee "
+                             "are the sound-side inputs, this leg's knee the ground truth (a manifest's "
+                             "prosthetic_side wins)")
       ->capture_default_str();
   s->add_option("--scalar", o->scalar, "Scalar type of the controller: double or float (the Cortex-M4F build)")
       ->check(CLI::IsMember({"double", "float"}))

@@ -23,6 +23,7 @@ extern "C" void on_signal(int) { g_stop.store(true, std::memory_order_relaxed); 
 struct RunOptions {
   runtime::RunConfig cfg;
   std::string trial = "data:btk_plugingait/PiG_Motion3_FF_angles.csv";
+  std::string prosthetic_side = "right";  // add_prosthetic_side_option: "left" | "right"
   bool json = false;
   bool no_rt = false;
   bool rate_given = false, duration_given = false;
@@ -51,6 +52,7 @@ int run_cmd(RunOptions& o) {
   cfg.input_log = resolve_input(cfg.input_log);
   cfg.trial_csv = resolve_input(o.trial);
   cfg.realtime = !o.no_rt;
+  cfg.prosthetic_side = prosthetic_side_of(o.prosthetic_side);
   // a given rate is checked as given (0, negative, NaN are errors, never "the default"); without
   // --rate: the parameter file's control_rate (replay: the log's rate)
   if (o.rate_given)
@@ -84,6 +86,7 @@ int run_cmd(RunOptions& o) {
     nlohmann::json j;
     j["controller"] = s.controller;
     j["backend"] = s.backend;
+    j["prosthetic_side"] = io::to_string(cfg.prosthetic_side);
     j["params"] = {{"path", io::absolute_path(cfg.params)}, {"hash", s.params_hash}};
     for (const auto& u : files) j["files"].push_back({{"role", u.role}, {"path", u.path}, {"hash", u.hash}});
     j["rate_hz"] = s.rate_hz;
@@ -152,6 +155,11 @@ const RegisterCommand reg("run", [](CLI::App& app) -> std::function<int()> {
       ->capture_default_str();
   sub->add_option("--input", o->cfg.input_log, "Replay backend: the log to feed");
   sub->add_option("--trial", o->trial, "Sim backend: recorded trial (angle CSV; data:<path> for bundled data)")
+      ->capture_default_str();
+  add_prosthetic_side_option(sub, o->prosthetic_side,
+                             "The prosthetic leg: left or right (also l, r; any case). Sim and can backends: its hip "
+                             "in --trial is the thigh, the other leg the sound side; recorded in the log header; a "
+                             "parameter file or --input log recorded for the other leg is refused")
       ->capture_default_str();
   sub->add_option_function<double>("--rate", [o](double v) { o->cfg.rate_hz = v; o->rate_given = true; },
                                    "Control rate, Hz (default: the parameter file's control_rate; replay: the log's)");

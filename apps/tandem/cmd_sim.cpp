@@ -53,6 +53,10 @@ const RegisterCommand reg("sim", [](CLI::App& app) -> std::function<int()> {
                   "missed_heel_strike, saturation; channels knee, thigh, load, human, all (docs/simulation.md)");
   sub->add_option("--level", o->job.level, "1: knee on a prescribed thigh; 2: MuJoCo planar walker")
       ->capture_default_str();
+  add_prosthetic_side_option(sub, o->job.prosthetic_side,
+                             "The simulated (prosthetic) leg: left or right (also l, r; any case); the recorded "
+                             "trial's other leg is the sound side")
+      ->capture_default_str();
   sub->add_option("--seed", o->job.seed, "Seed of the sensor noise")->capture_default_str();
   sub->add_option_function<double>(
       "--rate", [o](double v) { o->job.rate_hz = v; o->rate_given = true; },

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -10,6 +11,7 @@
 #include <vector>
 
 #include "tandem/core/supervisor.hpp"
+#include "tandem/io/side.hpp"
 
 namespace tandem::app {
 
@@ -64,6 +66,37 @@ inline constexpr const char* kForceHelp = "Replace existing outputs (only ones t
 /// roles for the message ("--log and --input are the same file ...").
 void refuse_output_is_input(const std::string& out_option, const std::string& out,
                             const std::vector<std::pair<std::string, std::string>>& option_and_input);
+
+/// The one --prosthetic-side option of every command (docs/glossary.md, "Prosthetic side"): left or
+/// right, also l, r, in any case (io::parse_side); with `allow_both` also both (fit, eval: each trial
+/// serves both legs). Stores the canonical name ("left", "right", "both") in `out`; any other value is
+/// a usage error (exit 2) naming the accepted values. The caller gives the default in `out`.
+inline CLI::Option* add_prosthetic_side_option(CLI::App* app, std::string& out, const std::string& help,
+                                               bool allow_both = false) {
+  const std::string accepted = std::string(io::kSideSpellings) + (allow_both ? ", or both" : "");
+  CLI::Validator v(
+      [allow_both, accepted](std::string& value) -> std::string {
+        if (const auto side = io::parse_side(value)) {
+          value = io::to_string(*side);
+          return {};
+        }
+        std::string low;
+        for (char c : value) low += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+        if (allow_both && low == "both") {
+          value = low;
+          return {};
+        }
+        return "expected " + accepted + ", got '" + value + "'";
+      },
+      allow_both ? "left|right|both" : "left|right");
+  return app->add_option("--prosthetic-side", out, help)->transform(v);
+}
+
+/// The side of a canonical name stored by add_prosthetic_side_option ("left" / "right"); "" or
+/// "both" give io::Side::kNone.
+inline io::Side prosthetic_side_of(const std::string& name) {
+  return name == "left" ? io::Side::kLeft : name == "right" ? io::Side::kRight : io::Side::kNone;
+}
 
 /// The command line this process was started with, shell-quoted (for run records and reports).
 const std::string& invocation();

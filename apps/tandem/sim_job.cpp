@@ -74,6 +74,7 @@ io::RunRecord make_record(const SimJob& job, const runtime::ControllerStack& st,
   for (const std::string& n : sc.notes) rec.notes.push_back(n);
   for (std::size_t i = 0; i < res.outcomes.size(); ++i) rec.notes.push_back("fault " + std::to_string(i + 1) + ": " + res.outcomes[i].spec);
   rec.metrics = res.metrics.values;
+  rec.prosthetic_side = io::side_of_letter(sc.prosthetic_side);
   rec.metrics["prosthetic_side_left"] = sc.prosthetic_side == 'L' ? 1 : 0;
   rec.metrics["rate_hz"] = res.rate_hz;
   for (std::size_t i = 0; i < res.outcomes.size(); ++i) {
@@ -208,9 +209,11 @@ SimJobResult run_walker_job(const SimJob& job, const std::string& params, const 
   if (std::abs(every - std::round(every)) > 1e-9 || every < 1)
     throw UsageError("--level 2: the control period must be a multiple of the 1 ms physics step, rate " +
                                 std::to_string(rate) + " Hz");
+  const io::Side side = prosthetic_side_of(job.prosthetic_side);
+  const std::string pro = side == io::Side::kLeft ? "l" : "r";
   const sim::WalkerTrial trial = std::filesystem::path(trial_file).extension() == ".c3d"
-                                     ? sim::walker_trial_from_c3d(trial_file, "r")
-                                     : sim::walker_trial_from_angles_csv(trial_file, "r");
+                                     ? sim::walker_trial_from_c3d(trial_file, pro)
+                                     : sim::walker_trial_from_angles_csv(trial_file, pro);
   auto stack = runtime::make_controller_stack(params, rate, supervisor);
   sim::WalkerConfig cfg;
   cfg.actuator = sim::actuator_preset(stack->transmission_ratio);
@@ -276,10 +279,11 @@ SimJobResult run_walker_job(const SimJob& job, const std::string& params, const 
   rec.params_name = stack->info.name;
   rec.params_hash = stack->info.hash;
   rec.input = trial_file;
+  rec.prosthetic_side = side;
   rec.files = used_files(params, supervisor, {trial_file});
   rec.command = invocation().empty() ? "tandem sim --level 2" : invocation();
-  rec.notes.push_back(std::string("level 2: MuJoCo planar walker following the recorded trial, prosthetic side right "
-                                  "(docs/simulation.md, Level 2); ") +
+  rec.notes.push_back(std::string("level 2: MuJoCo planar walker following the recorded trial, prosthetic side ") +
+                      io::to_string(side) + " (docs/simulation.md, Level 2); " +
                       (trial.prosthetic_ankle.size() > 0 ? "ankles follow the recorded ankle angles"
                                                          : "ankles held neutral (the trial has no ankle angles)"));
   rec.notes.push_back("pelvis support (PD on height and pitch) carries on average " +
@@ -287,10 +291,10 @@ SimJobResult run_walker_job(const SimJob& job, const std::string& params, const 
                       " % of body weight: the walker has no trunk balance");
   rec.notes.push_back(stack_note(res.controller, rate, res.transmission_ratio, job.seed));
   rec.metrics = v;
-  rec.metrics["prosthetic_side_left"] = 0;  // walker_trial_from_{angles_csv,c3d}(trial, "r")
+  rec.metrics["prosthetic_side_left"] = side == io::Side::kLeft ? 1 : 0;
   rec.metrics["rate_hz"] = rate;
   for (const auto& e : r.events)
-    rec.events.push_back({e.t, e.side == 'P' ? 'R' : 'L', e.kind == eval::GaitEvent::kHeelStrike ? "heel_strike" : "toe_off"});
+    rec.events.push_back({e.t, io::side_letter(e.side == 'P' ? side : io::other_side(side)), e.kind == eval::GaitEvent::kHeelStrike ? "heel_strike" : "toe_off"});
   rec.columns = {"t_s", "knee_measured_deg", "knee_velocity_degps", "knee_recorded_deg", "ref_angle_deg",
                  "ref_velocity_degps", "torque_nm", "torque_command_nm", "faults", "thigh_deg", "sound_hip_deg",
                  "sound_knee_deg", "load_n", "sound_load_n", "toe_height_prosthetic_m", "toe_height_sound_m",
@@ -335,6 +339,10 @@ SimJobResult run_sim_job(const SimJob& job) {
   if (!job.controller.empty() && job.controller != info.method)
     throw UsageError("--controller " + job.controller + " but " + params + " is a '" + info.method +
                      "' parameter file");
+  const io::Side side = prosthetic_side_of(job.prosthetic_side);
+  if (side == io::Side::kNone)
+    throw UsageError("--prosthetic-side: expected " + std::string(io::kSideSpellings) + ", got '" + job.prosthetic_side + "'");
+  io::check_prosthetic_side(info, side, "--prosthetic-side " + job.prosthetic_side);
   std::vector<sim::FaultSpec> faults;
   for (const std::string& f : job.faults) {
     try {
@@ -352,6 +360,7 @@ SimJobResult run_sim_job(const SimJob& job) {
 
   sim::ScenarioOptions so;
   so.body_mass = job.body_mass;
+  so.prosthetic_side = io::side_letter(side);
   bool known_scenario = std::filesystem::path(job.scenario).extension() == ".csv";
   for (const auto& [k, d] : sim::scenario_names()) known_scenario = known_scenario || k == job.scenario;
   if (!known_scenario) {

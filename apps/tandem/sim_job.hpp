@@ -23,6 +23,7 @@ struct SimJob {
   std::uint64_t seed = 1;
   double rate_hz = 0;              ///< Hz; 0: the parameter file's control_rate (any other value is checked)
   double body_mass = 75;           ///< kg, synthesised loads
+  std::string prosthetic_side = "right";  ///< "left" | "right": the simulated leg (the other is the sound side)
   std::string out;                 ///< run directory
   bool force = false;              ///< replace an existing run directory (only a run directory)
   bool progress = false;           ///< progress bar on stderr

@@ -65,7 +65,7 @@ def load(path):
     lib.tandem_fault_name.restype = ctypes.c_char_p
     lib.tandem_mode_name.argtypes = [ctypes.c_int32]
     lib.tandem_mode_name.restype = ctypes.c_char_p
-    if lib.tandem_abi_version() != 2:
+    if lib.tandem_abi_version() < 2:  # version 3 only added tandem_create_for_side
         raise RuntimeError("unsupported tandem ABI version %d" % lib.tandem_abi_version())
     return lib
 

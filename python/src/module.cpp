@@ -1,5 +1,6 @@
 // tandem._tandem: the compiled part of the Python package `tandem` (python/tandem/__init__.py wraps
 // and re-exports it). Exceptions, fault and mode names, and the registration of every part.
+#include <optional>
 #include <stdexcept>
 
 #include "bindings.hpp"
@@ -10,15 +11,15 @@
 namespace tandem::python {
 
 io::Side parse_side(const std::string& s) {
-  if (s == "left" || s == "l" || s == "L") return io::Side::kLeft;
-  if (s == "right" || s == "r" || s == "R") return io::Side::kRight;
+  if (const std::optional<io::Side> d = io::parse_side(s)) return *d;
   if (s == "none" || s.empty()) return io::Side::kNone;
-  throw std::invalid_argument("side: expected left, right or none, got \"" + s + "\"");
+  throw std::invalid_argument("side: expected " + std::string(io::kSideSpellings) + ", or none, got \"" + s + "\"");
 }
 
 char side_letter(const std::string& s) {
   const io::Side d = parse_side(s);
-  if (d == io::Side::kNone) throw std::invalid_argument("side: expected left or right, got \"" + s + "\"");
+  if (d == io::Side::kNone)
+    throw std::invalid_argument("side: expected " + std::string(io::kSideSpellings) + ", got \"" + s + "\"");
   return d == io::Side::kLeft ? 'L' : 'R';
 }
 

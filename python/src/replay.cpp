@@ -24,7 +24,7 @@ eval::C3dAngles parse_c3d_angles(const std::string& s) {
 }
 
 struct InputArgs {
-  std::string sound_side = "R", map, events, grf, grf_map, hip_angle_def = "hip_joint", c3d_angles = "auto";
+  std::string prosthetic_side = "right", map, events, grf, grf_map, hip_angle_def = "hip_joint", c3d_angles = "auto";
   double velocity_cutoff_hz = 0, synth_load_n = 700, reference_speed = std::nan("");
 };
 
@@ -34,7 +34,7 @@ eval::ReplayTrialOptions options(const InputArgs& a) {
   o.events = a.events;
   o.grf = a.grf;
   o.grf_map = a.grf_map;
-  o.sound_side = side_letter(a.sound_side);
+  o.sound_side = side_letter(a.prosthetic_side) == 'L' ? 'R' : 'L';  // the eval library takes the sound leg
   o.hip_angle_def = io::parse_hip_angle_def(a.hip_angle_def, "hip_angle_def");
   o.velocity_cutoff_hz = a.velocity_cutoff_hz;
   o.synth_load_n = a.synth_load_n;
@@ -84,6 +84,8 @@ io::RunRecord replay(const std::string& params, py::handle trial, InputArgs a, c
   eval::ReplayController<double> rc = eval::load_replay_controller<double>(params);
   a.hip_angle_def = io::to_string(rc.info.hip_angle_def);
   const eval::ReplayInputs in = inputs_of(trial, a);
+  io::check_prosthetic_side(rc.info, io::side_of_letter(in.prosthetic_side),
+                            std::string("prosthetic_side ") + io::to_string(io::side_of_letter(in.prosthetic_side)));
   eval::ReplayMeta meta;
   meta.params_path = params;
   meta.params_name = rc.info.name;
@@ -206,7 +208,7 @@ void bind_replay(py::module_& m) {
 
   py::class_<InputArgs>(m, "_InputArgs")
       .def(py::init<>())
-      .def_readwrite("sound_side", &InputArgs::sound_side)
+      .def_readwrite("prosthetic_side", &InputArgs::prosthetic_side)
       .def_readwrite("map", &InputArgs::map)
       .def_readwrite("events", &InputArgs::events)
       .def_readwrite("grf", &InputArgs::grf)

@@ -142,6 +142,8 @@ void bind_training(py::module_& m) {
             meta.inputs = {"sound_hip", "sound_knee"};
             meta.outputs = {"prosthetic_knee"};
             meta.unit = io::AngleUnit::kDeg;
+            meta.prosthetic_side = eval::single_side(eval::parse_prosthetic_side(t.prosthetic_side));
+            meta.write_prosthetic_side = true;
             eval::write_clme_params(path, t.r.params, meta);
           },
           py::arg("path"), py::arg("name") = "clme_fit", py::arg("activity") = "level", py::arg("source") = "",

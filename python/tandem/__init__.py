@@ -205,11 +205,11 @@ def read_trial(path: PathLike, map: MapArg = None, events: Optional[PathLike] = 
     return _tandem._read_trial(resource_path(path), _map_arg(map), None if events is None else resource_path(events))
 
 
-def _input_args(sound_side: str, map: MapArg, events: Optional[PathLike], grf: Optional[PathLike],
+def _input_args(prosthetic_side: str, map: MapArg, events: Optional[PathLike], grf: Optional[PathLike],
                 grf_map: Optional[PathLike], hip_angle_def: str, velocity_cutoff_hz: float,
                 synth_load_n: float, reference_speed: float, c3d_angles: str) -> Any:
     a = _tandem._InputArgs()
-    a.sound_side = sound_side
+    a.prosthetic_side = prosthetic_side
     m = _map_arg(map)
     if isinstance(m, ColumnMap):
         raise TypeError("replay: map must be a map file, JSON text, a dict or a builtin name")
@@ -230,20 +230,20 @@ def _input_args(sound_side: str, map: MapArg, events: Optional[PathLike], grf: O
 TrialArg = Union[PathLike, Trial, SagittalKinematics, ReplayInputs]
 
 
-def replay_inputs(trial: TrialArg, sound_side: str = "R", *, map: MapArg = None, events: Optional[PathLike] = None,
+def replay_inputs(trial: TrialArg, prosthetic_side: str = "right", *, map: MapArg = None, events: Optional[PathLike] = None,
                   grf: Optional[PathLike] = None, grf_map: Optional[PathLike] = None,
                   hip_angle_def: str = "hip_joint", velocity_cutoff_hz: float = 0.0, synth_load_n: float = 700.0,
                   reference_speed: float = math.nan, c3d_angles: str = "auto") -> ReplayInputs:
     """A trial prepared for replay as ``tandem replay`` prepares it (docs/replay.md, "Inputs"): a file
     (per-format default map, events and GRF found beside it, a load synthesised from the events when
-    there is no GRF), a Trial, or marker kinematics. sound_side: the sound leg, the other is the
-    prosthetic side. hip_angle_def: the MLCM hip input (hip_joint or thigh_inclination)."""
+    there is no GRF), a Trial, or marker kinematics. prosthetic_side: the replaced leg, left or right
+    (also l, r, any case; default right, as every command), the other leg is the sound side. hip_angle_def: the MLCM hip input (hip_joint or thigh_inclination)."""
     t = resource_path(trial) if isinstance(trial, (str, os.PathLike)) else trial
-    return _tandem._replay_inputs(t, _input_args(sound_side, map, events, grf, grf_map, hip_angle_def,
+    return _tandem._replay_inputs(t, _input_args(prosthetic_side, map, events, grf, grf_map, hip_angle_def,
                                                  velocity_cutoff_hz, synth_load_n, reference_speed, c3d_angles))
 
 
-def replay(params: PathLike, trial: TrialArg, sound_side: str = "R", *, map: MapArg = None,
+def replay(params: PathLike, trial: TrialArg, prosthetic_side: str = "right", *, map: MapArg = None,
            events: Optional[PathLike] = None, grf: Optional[PathLike] = None, grf_map: Optional[PathLike] = None,
            velocity_cutoff_hz: float = 0.0, synth_load_n: float = 700.0, reference_speed: float = math.nan,
            c3d_angles: str = "auto") -> RunRecord:
@@ -251,10 +251,11 @@ def replay(params: PathLike, trial: TrialArg, sound_side: str = "R", *, map: Map
     over a recorded trial (open loop), with the metrics of both papers. Returns a RunRecord: columns
     (dict of numpy arrays, units in the names: t_s, knee_measured_deg, ref_angle_deg, torque_nm, ...),
     metrics (dict), events, notes; RunRecord.write(dir) writes the run directory ``tandem report``
-    reads. The hip input follows the parameter file's hip_angle_def."""
+    reads. The hip input follows the parameter file's hip_angle_def. prosthetic_side: the replaced leg
+    (left or right, default right); a parameter file recording the other side is a ParamError."""
     p = resource_path(params)
     t = resource_path(trial) if isinstance(trial, (str, os.PathLike)) else trial
-    a = _input_args(sound_side, map, events, grf, grf_map, "hip_joint", velocity_cutoff_hz, synth_load_n,
+    a = _input_args(prosthetic_side, map, events, grf, grf_map, "hip_joint", velocity_cutoff_hz, synth_load_n,
                     reference_speed, c3d_angles)
     return _tandem._replay(p, t, a, f"tandem.replay({str(params)!r}, {str(trial) if isinstance(t, str) else '<trial>'!r})")
 
@@ -269,7 +270,8 @@ def fit_clme(trials: Union[PathLike, Sequence[Trial]], subjects: Optional[Sequen
     knee to the prosthetic knee, the Kalman measurement noise from the residuals, every other field
     from `template`; in-sample and leave-one-subject-out scores (raw Eq. 1 and Kalman-filtered through
     the real-time step). trials: a manifest (JSON: subject, file, map per trial) or a list of Trial
-    with one subject each. prosthetic_side: left, right or both (default: the manifest's).
+    with one subject each. prosthetic_side: left, right (also l, r) or both (default: the manifest's,
+    else right); ClmeTraining.save records it in the file (both: "any").
     process_noise: Kalman q in rad^2/s^3 (0: the template's). ClmeTraining.save(path) writes the file."""
     if isinstance(trials, (str, os.PathLike)):
         man = read_manifest(str(trials))
@@ -280,7 +282,7 @@ def fit_clme(trials: Union[PathLike, Sequence[Trial]], subjects: Optional[Sequen
     if subjects is None:
         raise ValueError("fit_clme: give one subject per trial (or a manifest)")
     if not prosthetic_side:
-        raise ValueError("fit_clme: give prosthetic_side: left, right or both")
+        prosthetic_side = "right"
     return _tandem._fit_clme(list(trials), list(subjects), list(names or []), prosthetic_side,
                              resource_path(template), float(process_noise), bool(cross_validate),
                              float(velocity_cutoff_hz))

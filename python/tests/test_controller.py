@@ -11,11 +11,11 @@ import pytest
 import tandem
 from conftest import run_cli, src
 
-CASES = [  # (parameter file, trial, sound side): the bundled cases of docs/replay.md
-    ("params/clme/vallery2009_level.json", "data/btk_plugingait/PiG_Motion3_FF_angles.csv", "R"),
-    ("params/mlcm/lv2024_subject1.json", "data/btk_plugingait/PiG_Motion3_FF.c3d", "R"),
-    ("params/fsm/default_knee.json", "data/schreiber2019_subset/2014001_C4_05_ik.mot", "R"),
-    ("params/phase/schreiber2019.json", "data/btk_plugingait/PiG_Motion3_FF.c3d", "R"),
+CASES = [  # (parameter file, trial, prosthetic side): the bundled cases of docs/replay.md
+    ("params/clme/vallery2009_level.json", "data/btk_plugingait/PiG_Motion3_FF_angles.csv", "left"),
+    ("params/mlcm/lv2024_subject1.json", "data/btk_plugingait/PiG_Motion3_FF.c3d", "left"),
+    ("params/fsm/default_knee.json", "data/schreiber2019_subset/2014001_C4_05_ik.mot", "left"),
+    ("params/phase/schreiber2019.json", "data/btk_plugingait/PiG_Motion3_FF.c3d", "left"),
 ]
 IDS = ["clme", "mlcm", "fsm", "phase"]
 
@@ -70,7 +70,7 @@ def test_knee_side_inputs_are_motor_side_divided_by_the_transmission_ratio():
 def test_the_tandem_program_writes_the_same_torque(params, trial, side, tandem_cli, tmp_path):
     ctl, _, s = samples_for(params, trial, side)
     out = ctl.step_many(**s)
-    run_cli(tandem_cli, "replay", "--params", src(params), "--trial", src(trial), "--sound-side", side.lower(),
+    run_cli(tandem_cli, "replay", "--params", src(params), "--trial", src(trial), "--prosthetic-side", side,
             "--out", str(tmp_path / "run"))
     csv = tandem.read_run(str(tmp_path / "run"))
     np.testing.assert_allclose(csv.column("torque_nm"), out["torque"], rtol=1e-8, atol=1e-9)  # %.9g in the file

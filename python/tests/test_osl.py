@@ -28,7 +28,7 @@ def opensourceleg():
 
 def recorded(n=300):
     ctl = tandem.load_controller(FSM)
-    inp = tandem.replay_inputs(TRIAL, "R", hip_angle_def=ctl.hip_angle_def)
+    inp = tandem.replay_inputs(TRIAL, "left", hip_angle_def=ctl.hip_angle_def)
     n = min(n, len(inp.t))
     return {k: np.asarray(getattr(inp, k))[:n] for k in ("knee", "knee_velocity", "load")}
 

@@ -28,13 +28,17 @@ void set_error(const std::string& e) {
   }
 }
 
-// Both create calls: `fn` names the call in the error message.
-tandem_controller* create(const char* fn, const char* param_path, const char* supervisor_path, double rate_hz) {
+// Every create call: `fn` names the call in the error message; `side` kNone checks no side.
+tandem_controller* create(const char* fn, const char* param_path, const char* supervisor_path, double rate_hz,
+                          tandem::io::Side side = tandem::io::Side::kNone) {
   if (!param_path) {
     set_error(std::string(fn) + ": param_path is NULL");
     return nullptr;
   }
   try {
+    if (side != tandem::io::Side::kNone)
+      tandem::io::check_prosthetic_side(tandem::io::read_param_info(param_path), side,
+                                        std::string(fn) + ": prosthetic_side " + tandem::io::to_string(side));
     auto c = std::make_unique<tandem_controller>();
     c->stack = tandem::runtime::make_controller_stack(param_path, rate_hz, supervisor_path ? supervisor_path : "");
     set_error("");
@@ -64,6 +68,17 @@ tandem_controller* tandem_create_with_supervisor(const char* param_path, const c
 
 tandem_controller* tandem_create(const char* param_path, double rate_hz) {
   return create("tandem_create", param_path, nullptr, rate_hz);
+}
+
+tandem_controller* tandem_create_for_side(const char* param_path, const char* supervisor_path, double rate_hz,
+                                          int prosthetic_side) {
+  if (prosthetic_side != TANDEM_PROSTHETIC_LEFT && prosthetic_side != TANDEM_PROSTHETIC_RIGHT) {
+    set_error("tandem_create_for_side: prosthetic_side: expected TANDEM_PROSTHETIC_LEFT (1) or TANDEM_PROSTHETIC_RIGHT "
+              "(2), got " + std::to_string(prosthetic_side));
+    return nullptr;
+  }
+  return create("tandem_create_for_side", param_path, supervisor_path, rate_hz,
+                prosthetic_side == TANDEM_PROSTHETIC_LEFT ? tandem::io::Side::kLeft : tandem::io::Side::kRight);
 }
 
 int tandem_step(tandem_controller* c, const tandem_sample* in, tandem_command* out) {

@@ -32,10 +32,9 @@ io::HipAngleDef other_def(io::HipAngleDef d) {
 }
 
 std::vector<char> prosthetic_sides(const std::string& s) {
-  if (s == "left") return {'L'};
-  if (s == "right") return {'R'};
-  if (s == "both") return {'L', 'R'};
-  throw std::invalid_argument("prosthetic side: expected left, right or both, got \"" + s + "\"");
+  std::vector<char> out;
+  for (io::Side side : sides_of(parse_prosthetic_side(s))) out.push_back(io::side_letter(side));
+  return out;
 }
 
 // Sample range [a, b) of a stride: t0 <= t < t1.

@@ -1,5 +1,8 @@
 #include "tandem/eval/clme_training.hpp"
 
+#include <cctype>
+#include <optional>
+
 #include <filesystem>
 #include <stdexcept>
 #include <system_error>
@@ -102,10 +105,22 @@ void pooled_scores(const std::vector<KneeRows>& rows, ClmeScores& raw, ClmeScore
 }  // namespace
 
 ProstheticSide parse_prosthetic_side(const std::string& s) {
-  if (s == "left") return ProstheticSide::kLeft;
-  if (s == "right") return ProstheticSide::kRight;
-  if (s == "both") return ProstheticSide::kBoth;
-  throw std::invalid_argument("prosthetic side: expected left, right or both, got \"" + s + "\"");
+  if (const std::optional<io::Side> side = io::parse_side(s))
+    return *side == io::Side::kLeft ? ProstheticSide::kLeft : ProstheticSide::kRight;
+  std::string low;
+  for (char c : s) low += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (low == "both") return ProstheticSide::kBoth;
+  throw std::invalid_argument("prosthetic side: expected " + std::string(io::kSideSpellings) + ", or both, got \"" + s + "\"");
+}
+
+std::vector<io::Side> sides_of(ProstheticSide s) {
+  if (s == ProstheticSide::kLeft) return {io::Side::kLeft};
+  if (s == ProstheticSide::kRight) return {io::Side::kRight};
+  return {io::Side::kLeft, io::Side::kRight};
+}
+
+io::Side single_side(ProstheticSide s) {
+  return s == ProstheticSide::kLeft ? io::Side::kLeft : s == ProstheticSide::kRight ? io::Side::kRight : io::Side::kNone;
 }
 
 std::vector<fit::ClmeTrialData> clme_trial_data(const io::Trial& trial, const std::string& subject,

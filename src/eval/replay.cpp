@@ -198,6 +198,7 @@ io::RunRecord replay(Controller<S>& c, const ReplayInputs& in, const ReplayMeta&
   }
 
   r.metrics["prosthetic_side_left"] = in.prosthetic_side == 'L' ? 1.0 : 0.0;
+  r.prosthetic_side = io::side_of_letter(in.prosthetic_side);
   if (std::isfinite(in.reference_speed)) r.metrics["reference_speed_ms"] = in.reference_speed;
   r.metrics["samples"] = static_cast<double>(n);
   r.metrics["rate_hz"] = static_cast<double>(n - 1) / (in.t(n - 1) - in.t(0));
@@ -247,7 +248,9 @@ void add_run_metrics(io::RunRecord& r) {
   // Cycles of the prosthetic side.
   const std::vector<GaitEvent> ev = gait_events(r);
   char side = 'L';
-  if (auto it = m.find("prosthetic_side_left"); it != m.end() && std::isfinite(it->second)) {
+  if (r.prosthetic_side != io::Side::kNone) {
+    side = io::side_letter(r.prosthetic_side);
+  } else if (auto it = m.find("prosthetic_side_left"); it != m.end() && std::isfinite(it->second)) {
     side = it->second > 0.5 ? 'L' : 'R';
   } else {
     int nl = 0, nr = 0;

@@ -77,6 +77,17 @@ ParamInfo info_from(const Field& root, const std::string& path) {
   info.source = root.str_or("source", "");
   info.activity = root.str_or("activity", "");
   info.hip_angle_def = parse_hip_angle_def(root["hip_angle_def"].str(), path + ": field hip_angle_def");
+  if (root.has("prosthetic_side")) {
+    const Field ps = root["prosthetic_side"];
+    const std::string v = ps.str();
+    const std::optional<Side> side = parse_side(v);
+    if (v == "any")
+      info.prosthetic_side = Side::kNone;
+    else if (side && v == to_string(*side))
+      info.prosthetic_side = *side;
+    else
+      ps.fail_msg("expected \"left\", \"right\" or \"any\", got \"" + v + "\"");
+  }
   info.hash = file_hash(path);
   // The design control rate (and the accepted range), common to every method.
   auto rate_ok = [](double r) { return std::isfinite(r) && r >= kControlRateMinHz && r <= kControlRateMaxHz; };
@@ -127,6 +138,13 @@ void check_control_rate(const ParamInfo& info, double rate_hz, const std::string
     throw ParamError(info.path + ": " + what + " " + fmt_num(rate_hz) + " Hz is outside the rates this file was designed for: " +
                      range + "; a file may declare the rates it accepts as control_rate_range [min, max] Hz");
   }
+}
+
+void check_prosthetic_side(const ParamInfo& info, Side requested, const std::string& what) {
+  if (requested == Side::kNone || info.prosthetic_side == Side::kNone || info.prosthetic_side == requested) return;
+  throw ParamError(info.path + ": field prosthetic_side: the file is for the " + to_string(info.prosthetic_side) +
+                   " prosthetic side, not the " + to_string(requested) + " one (" + what +
+                   "); fit a file for that leg, or run it on the side it was fitted for");
 }
 
 detail::ParamFile detail::open_param_file(const std::string& path, const char* method) {
@@ -344,6 +362,8 @@ void save_clme(const std::string& path, const ClmeParams<double>& p, const ClmeF
   j["source"] = meta.source;
   j["activity"] = meta.activity;
   j["hip_angle_def"] = to_string(meta.hip_angle_def);
+  if (meta.write_prosthetic_side)
+    j["prosthetic_side"] = meta.prosthetic_side == Side::kNone ? "any" : to_string(meta.prosthetic_side);
   // the design rate is the Kalman filter's nominal rate (rounded to 1e-6 Hz: 1 / 0.001 is 1000)
   j["control_rate"] = std::round(1e6 / p.kalman[0].nominal_dt) / 1e6;
   j["units"] = {{"angle", meta.unit == AngleUnit::kDeg ? "deg" : "rad"}, {"time", "s"}};

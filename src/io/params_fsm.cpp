@@ -23,7 +23,7 @@ LoadedFsm<S> load_fsm(const std::string& path) {
   const Field root(file.root, path, "");
   LoadedFsm<S> out;
   out.info = file.info;
-  only_keys(root, {"tandem_params", "method", "name", "source", "activity", "hip_angle_def", "control_rate",
+  only_keys(root, {"tandem_params", "method", "name", "source", "activity", "hip_angle_def", "prosthetic_side", "control_rate",
                    "control_rate_range", "notes", "units", "phases", "transitions", "load_cell", "limits", "controller"});
   if (root.has("notes")) (void)root["notes"].str();
 

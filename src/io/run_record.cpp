@@ -77,6 +77,7 @@ void write_run(const std::string& dir, const RunRecord& r, Overwrite ow) {
   j["controller"] = r.controller;
   j["params"] = {{"path", r.params_path}, {"name", r.params_name}, {"hash", r.params_hash}};
   j["input"] = r.input;
+  if (r.prosthetic_side != Side::kNone) j["prosthetic_side"] = to_string(r.prosthetic_side);
   detail::json files = detail::json::array();
   for (const UsedFile& u : r.files) files.push_back({{"role", u.role}, {"path", u.path}, {"hash", u.hash}});
   j["files"] = files;
@@ -108,6 +109,12 @@ RunRecord read_run(const std::string& dir) {
   r.params_name = f["params"]["name"].str();
   r.params_hash = f["params"]["hash"].str();
   r.input = f["input"].str();
+  if (f.has("prosthetic_side")) {
+    const std::string v = f["prosthetic_side"].str();
+    const std::optional<Side> side = parse_side(v);
+    if (!side || v != to_string(*side)) f["prosthetic_side"].fail("\"left\" or \"right\"");
+    r.prosthetic_side = *side;
+  }
   if (f.has("files"))
     for (std::size_t i = 0; i < f["files"].size(); ++i) {
       const detail::Field u = f["files"].at(i);

@@ -1,6 +1,7 @@
 #include "tandem/io/trial.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <sstream>
 
@@ -90,6 +91,14 @@ std::vector<std::string> check_angle_units(const Trial& trial) {
                       " deg: it looks like an angle in degrees read as radians (check the column's unit)");
   }
   return warnings;
+}
+
+std::optional<Side> parse_side(std::string_view s) {
+  std::string low;
+  for (char c : s) low += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (low == "left" || low == "l") return Side::kLeft;
+  if (low == "right" || low == "r") return Side::kRight;
+  return std::nullopt;
 }
 
 }  // namespace tandem::io

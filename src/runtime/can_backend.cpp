@@ -99,6 +99,7 @@ CanBackend::CanBackend(const CanBackendConfig& cfg) : cfg_(cfg) {
     sc.direction = cfg_.direction;
     sc.joint_offset = cfg_.joint_offset;
     sc.plant.trial_csv = cfg_.trial_csv;
+    sc.plant.prosthetic_side = cfg_.prosthetic_side;
     // the motor's internal step: the period split into steps of about 250 us (4 kHz at 1 kHz)
     const std::int64_t n = std::max<std::int64_t>(1, std::llround(static_cast<double>(period_ns) / 250000.0));
     if (sc.internal_step_ns == SimMotorConfig{}.internal_step_ns) sc.internal_step_ns = std::max<std::int64_t>(1, period_ns / n);
@@ -112,6 +113,7 @@ CanBackend::CanBackend(const CanBackendConfig& cfg) : cfg_(cfg) {
     // The other channels from the trial; its plant is stepped with zero torque and not used.
     SimBackendConfig ic;
     ic.trial_csv = cfg_.trial_csv;
+    ic.prosthetic_side = cfg_.prosthetic_side;
     ic.control_dt = 1.0 / cfg_.rate_hz;
     ic.actuator.transmission_ratio = cfg_.transmission_ratio;
     own_inputs_ = std::make_unique<SimBackend>(ic);

@@ -50,10 +50,10 @@ Sample<double> Backend::read_sample(double t, std::uint32_t seq) {
 SimBackend::SimBackend(const SimBackendConfig& cfg) : cfg_(cfg), sensors_(cfg.sensors) {
   if (!(std::isfinite(cfg.control_dt) && cfg.control_dt > 0) || cfg.substeps < 1)
     throw std::invalid_argument("sim backend: control_dt must be > 0 and substeps >= 1");
-  if (cfg.sound_side != "l" && cfg.sound_side != "r")
-    throw std::invalid_argument("sim backend: sound_side must be \"l\" or \"r\"");
+  if (cfg.prosthetic_side == io::Side::kNone)
+    throw std::invalid_argument("sim backend: prosthetic_side must be left or right");
   const io::Table tb = io::read_table(cfg.trial_csv);
-  const std::string snd = cfg.sound_side, pro = snd == "l" ? "r" : "l";
+  const std::string pro = cfg.prosthetic_side == io::Side::kLeft ? "l" : "r", snd = pro == "l" ? "r" : "l";
   t_ = tb.column("time_s");
   if (t_.size() < 3) throw io::DataError(cfg.trial_csv + ": fewer than 3 samples");
   phi_ = tb.column("hip_flexion_" + pro + "_deg") * kDeg;

@@ -80,11 +80,13 @@ std::uint32_t record_checksum(const LogRecord& r) {
 }
 
 LogHeader make_header(double rate_hz, bool virtual_clock, const std::string& controller, const std::string& backend,
-                      const std::string& params_hash, const std::string& params_path) {
+                      const std::string& params_hash, const std::string& params_path, io::Side prosthetic_side) {
   LogHeader h;
   std::memcpy(h.magic, kLogMagic, sizeof(h.magic));
   h.rate_hz = rate_hz;
   h.flags = virtual_clock ? kLogFlagVirtualClock : 0u;
+  if (prosthetic_side == io::Side::kLeft) h.flags |= kLogFlagProstheticLeft;
+  if (prosthetic_side == io::Side::kRight) h.flags |= kLogFlagProstheticRight;
   copy_str(h.controller, sizeof(h.controller), controller);
   copy_str(h.backend, sizeof(h.backend), backend);
   copy_str(h.params_hash, sizeof(h.params_hash), params_hash);

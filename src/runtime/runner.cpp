@@ -104,6 +104,11 @@ RunSummary run(const RunConfig& cfg) {
       rate = rb->log().header.rate_hz;
       rate_from = cfg.input_log + ": header rate";
     }
+    const io::Side logged = log_prosthetic_side(rb->log().header);
+    if (logged != io::Side::kNone && cfg.prosthetic_side != io::Side::kNone && logged != cfg.prosthetic_side)
+      throw io::DataError(cfg.input_log + ": the log was recorded for the " + io::to_string(logged) +
+                          " prosthetic side, not the " + io::to_string(cfg.prosthetic_side) + " one (prosthetic side " +
+                          io::to_string(cfg.prosthetic_side) + ")");
     replay = rb.get();
     backend = std::move(rb);
   } else if (rate == 0) {
@@ -113,6 +118,8 @@ RunSummary run(const RunConfig& cfg) {
   {
     const io::ParamInfo info = io::read_param_info(cfg.params);
     io::check_control_rate(info, rate, rate_from);  // before anything else uses the rate
+    io::check_prosthetic_side(info, cfg.prosthetic_side,
+                              std::string("prosthetic side ") + io::to_string(cfg.prosthetic_side));
     stack = make_controller_stack(cfg.params, rate, cfg.supervisor);
   }
   // the slow task runs every round(rate / slow rate) ticks (at most at the control rate)
@@ -127,6 +134,7 @@ RunSummary run(const RunConfig& cfg) {
     cc.rate_hz = rate;
     cc.transmission_ratio = stack->transmission_ratio;
     cc.trial_csv = cfg.trial_csv;
+    cc.prosthetic_side = cfg.prosthetic_side;
     sum.warnings = check_can_config(cc, stack->supervisor_params);
     auto cb = std::make_unique<CanBackend>(cc);
     can = cb.get();
@@ -135,6 +143,7 @@ RunSummary run(const RunConfig& cfg) {
   if (!backend) {
     SimBackendConfig sc;
     sc.trial_csv = cfg.trial_csv;
+    sc.prosthetic_side = cfg.prosthetic_side;
     sc.control_dt = 1.0 / rate;
     sc.actuator.transmission_ratio = stack->transmission_ratio;
     auto sb = std::make_unique<SimBackend>(sc);
@@ -163,7 +172,7 @@ RunSummary run(const RunConfig& cfg) {
   if (!cfg.log_path.empty())
     writer = std::make_unique<LogWriter>(
         cfg.log_path, make_header(rate, cfg.virtual_clock, stack->primary->name(), backend->name(), stack->info.hash,
-                                  cfg.params),
+                                  cfg.params, cfg.prosthetic_side),
         cfg.log_queue, cfg.replace_log);
 
   SupervisedController<double>& ctl = stack->supervised;

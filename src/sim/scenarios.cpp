@@ -203,6 +203,7 @@ void check_options(const ScenarioOptions& o) {
   if (!(std::isfinite(o.dt) && o.dt > 0 && o.dt <= 0.01)) throw std::invalid_argument("scenario: dt must be in (0, 0.01] s");
   if (!(std::isfinite(o.preroll) && o.preroll >= 0)) throw std::invalid_argument("scenario: preroll must be >= 0 s");
   if (!(std::isfinite(o.body_mass) && o.body_mass > 0)) throw std::invalid_argument("scenario: body mass must be > 0 kg");
+  require_side(o.prosthetic_side);
 }
 
 }  // namespace
@@ -215,6 +216,7 @@ Scenario scenario_from_speed(const std::string& name, const GaitCycle& c, const 
   const Eigen::Index n = pre + static_cast<Eigen::Index>(std::llround(duration / o.dt)) + 1;
   Scenario s;
   s.name = name;
+  s.prosthetic_side = o.prosthetic_side;
   s.t.resize(n);
   s.thigh.resize(n);
   s.human.resize(n, 4);
@@ -396,9 +398,9 @@ Scenario make_scenario(const std::string& name, const ScenarioOptions& o,
     const std::string angles = resource(kBtkAngles), events = resource(kBtkEvents);
     Scenario s;
     if (name == "recorded") {
-      s = scenario_recorded(angles, events, 'R', o);
+      s = scenario_recorded(angles, events, o.prosthetic_side, o);
     } else {
-      const GaitCycle c = mean_cycle_from_csv(angles, events, 'R');
+      const GaitCycle c = mean_cycle_from_csv(angles, events, o.prosthetic_side);
       s = name == "steady" ? scenario_steady(c, 10, o)
           : name == "ramp" ? scenario_speed_ramp(c, kmh2ms(4.5), kmh2ms(0.1), o)
                            : scenario_start_stop(c, 3.0, 6, 3.0, o);
@@ -416,7 +418,7 @@ Scenario make_scenario(const std::string& name, const ScenarioOptions& o,
     if (!std::filesystem::exists(p)) throw io::DataError(name + ": cannot open file");
     if (!std::filesystem::exists(events))
       throw io::DataError(name + ": no events file " + events.string() + " beside it (time_s,side,event)");
-    Scenario s = scenario_recorded(name, events.string(), 'R', o);
+    Scenario s = scenario_recorded(name, events.string(), o.prosthetic_side, o);
     s.files = {name, events.string()};
     return s;
   }

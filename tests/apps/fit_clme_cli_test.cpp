@@ -94,7 +94,29 @@ TEST(FitClmeCli, CsvWithColumnMapToParameterFileRecoversThePaperMapping) {
   EXPECT_NEAR(got.params.kalman[0].R(1, 1) / (deg2rad(1.0) * deg2rad(1.0)), 9.0, 1.0);
   EXPECT_EQ(got.info.activity, "stair_descent");
   EXPECT_EQ(got.info.name, "gen");
+  EXPECT_EQ(got.info.prosthetic_side, io::Side::kRight);  // the regression is side-specific: recorded
+  EXPECT_NE(test::slurp(out).find("\"prosthetic_side\": \"right\""), std::string::npos);
   EXPECT_NE(io::load_controller<float>(out), nullptr);
+}
+
+// The file records the side it was fitted for: left, right, "any" for both, right when neither the
+// option nor the manifest names one (the default of every command); the spellings of every command.
+TEST(FitClmeCli, TheFittedFileRecordsItsProstheticSide) {
+  test::TempDir dir;
+  // the bundled Plug-in-Gait trial has both legs
+  const std::string base = "fit clme --trial " + test::repo_path("data/btk_plugingait/PiG_Motion3_FF.c3d") +
+                           " --subject a --map builtin:plugin_gait:V --force";
+  for (const auto& [opt, want] : std::vector<std::pair<std::string, std::string>>{
+           {" --prosthetic-side L", "left"}, {" --prosthetic-side LEFT", "left"}, {" --prosthetic-side r", "right"},
+           {"", "right"}, {" --prosthetic-side Both", "any"}}) {
+    const std::string out = dir.path("side.json");
+    const CliRun r = run_cli(dir, base + opt + " --output " + out + " --json");
+    ASSERT_EQ(r.rc, 0) << opt << "\n" << r.err;
+    EXPECT_NE(test::slurp(out).find("\"prosthetic_side\": \"" + want + "\""), std::string::npos) << opt;
+    const io::ParamInfo info = io::read_param_info(out);
+    EXPECT_EQ(info.prosthetic_side,
+              want == "left" ? io::Side::kLeft : want == "right" ? io::Side::kRight : io::Side::kNone) << opt;
+  }
 }
 
 TEST(FitClmeCli, VendoredSchreiberManifestJsonReportsLeaveOneSubjectOut) {
@@ -156,8 +178,8 @@ TEST(FitClmeCli, ErrorsExitNonZeroWithOneLineAndWriteNothing) {
       {"--trial " + csv + ".missing" + ok, "no such file"},
       {"--trial " + csv + " --subject s --map " + badmap + " --prosthetic-side right", "sign"},
       {"--trial " + csv + " --subject s --map " + missmap + " --prosthetic-side right", "knee_rr"},
-      {"--trial " + csv + " --subject s --map " + map + " --prosthetic-side middle", "left, right or both"},
-      {"--trial " + csv + " --subject s --map " + map, "--prosthetic-side"},
+      {"--trial " + csv + " --subject s --map " + map + " --prosthetic-side middle",
+       "--prosthetic-side: expected left or right (also l, r; any case), or both, got 'middle'"},
       {"--trial " + csv + " --map " + map + " --prosthetic-side right", "--subject"},
       {"--trial " + csv + ok + " --activity 'Stair Up'", "activity"},
       {"--trial " + csv + ok + " --template " + csv, "a.csv"},

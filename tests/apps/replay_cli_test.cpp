@@ -75,7 +75,7 @@ TEST(ReplayCli, IgnoredEventLabelsAreWarnedAndAVocabularyFileFixesThem) {
     for (std::size_t p; (p = ev.find(from)) != std::string::npos;) ev.replace(p, from.size(), to);
   const std::string events = dir.write("events.csv", ev);
   const std::string trial = test::repo_path("data/btk_plugingait/PiG_Motion3_FF_angles.csv");
-  const std::string base = "replay --params preset:fsm/default_knee --trial " + trial + " --events " + events + " --sound-side r";
+  const std::string base = "replay --params preset:fsm/default_knee --trial " + trial + " --events " + events + " --prosthetic-side left";
   const CliRun a = run_cli(dir, base + " --out " + dir.path("a") + " --json");
   ASSERT_EQ(a.rc, 0) << a.err;
   EXPECT_NE(a.err.find("warning: events of " + events + ": "), std::string::npos) << a.err;

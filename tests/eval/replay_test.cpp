@@ -272,7 +272,7 @@ TEST(ReplayCli, WritesARunDirectoryThatReadsBack) {
   test::TempDir dir;
   const std::string out = dir.path("run");
   const std::string cmd = std::string(TANDEM_CLI) + " replay --params " + test::repo_path("params/fsm/default_knee.json") +
-                          " --trial " + test::repo_path(kMotion3) + " --sound-side r --out " + out + " --json > " +
+                          " --trial " + test::repo_path(kMotion3) + " --prosthetic-side left --out " + out + " --json > " +
                           dir.path("stdout.json");
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
   const io::RunRecord r = io::read_run(out);

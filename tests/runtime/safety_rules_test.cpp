@@ -134,7 +134,7 @@ TEST(CApiRules, TheVelocityBrakeOfTheClmePresetStaysWithinItsOwnLimit) {
 }
 
 TEST(CApiRules, CreateWithSupervisorChecksTheFileAndTheRate) {
-  EXPECT_EQ(tandem_abi_version(), 2);
+  EXPECT_EQ(tandem_abi_version(), 3);
   const std::string params = test::repo_path(kClme);
   // the paper-2 supervisor has the wrong gear ratio for CLME's 91:1 drive
   EXPECT_EQ(tandem_create_with_supervisor(params.c_str(), test::repo_path(kLvSup).c_str(), 1000), nullptr);

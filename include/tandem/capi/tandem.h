@@ -28,7 +28,7 @@
 extern "C" {
 #endif
 
-#define TANDEM_ABI_VERSION 2
+#define TANDEM_ABI_VERSION 3
 #define TANDEM_MAX_HUMAN_JOINTS 6
 
 /* One sensor sample (mirrors tandem::Sample<double>). SI units: s, rad, rad/s, rad/s^2, N. */
@@ -79,6 +79,19 @@ TANDEM_API tandem_controller* tandem_create_with_supervisor(const char* param_pa
                                                             double rate_hz);
 /* tandem_create_with_supervisor(param_path, NULL, rate_hz). */
 TANDEM_API tandem_controller* tandem_create(const char* param_path, double rate_hz);
+
+/* The prosthetic side of a device (docs/glossary.md, "Prosthetic side"). */
+#define TANDEM_PROSTHETIC_LEFT 1
+#define TANDEM_PROSTHETIC_RIGHT 2
+
+/* tandem_create_with_supervisor for a device on the leg `prosthetic_side` (TANDEM_PROSTHETIC_LEFT or
+ * TANDEM_PROSTHETIC_RIGHT). Also NULL when the parameter file records the other prosthetic side
+ * (its field "prosthetic_side", e.g. a CLME regression fitted on the left leg; a file without the
+ * field or with "any", such as the paper presets, suits either side) or when `prosthetic_side` is
+ * neither constant; tandem_last_error() names the file, the recorded and the requested side. The
+ * other create calls do not check the side. (ABI version 3.) */
+TANDEM_API tandem_controller* tandem_create_for_side(const char* param_path, const char* supervisor_path,
+                                                     double rate_hz, int prosthetic_side);
 
 /* One control step. Returns 0, or -1 for a NULL argument (then *out, if given, is a zero-torque
  * command). Bad sensor values never fail the call: they give fault bits and the safe state. */

@@ -23,10 +23,17 @@
 
 namespace tandem::eval {
 
-/// "left", "right" or "both" (each trial is used twice: left knee from the right leg, and the
-/// right knee from the left leg; for able-bodied training data).
+/// The legs a training or benchmark run uses as the prosthetic one: left, right, or both (each
+/// trial is used twice: left knee from the right leg, and the right knee from the left leg; for
+/// able-bodied training data).
 enum class ProstheticSide { kLeft, kRight, kBoth };
-ProstheticSide parse_prosthetic_side(const std::string& s);  ///< std::invalid_argument otherwise
+/// io::parse_side's spellings (left, l, right, r, any case) or "both" (any case);
+/// std::invalid_argument naming the accepted values otherwise.
+ProstheticSide parse_prosthetic_side(const std::string& s);
+/// The legs of a selection, in the order left, right.
+std::vector<io::Side> sides_of(ProstheticSide s);
+/// kNone for kBoth (a file fitted on both legs records "any").
+io::Side single_side(ProstheticSide s);
 
 /// The CLME rows of one trial: inputs (sound hip angle, sound knee angle, their velocities), outputs
 /// (prosthetic knee angle, velocity). Velocities: the trial's own velocity channels where the map

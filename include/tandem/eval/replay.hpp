@@ -93,7 +93,7 @@ io::RunRecord replay(Controller<S>& c, const ReplayInputs& in, const ReplayMeta&
 ///  - knee_* against knee_measured_deg: ref_angle_deg (RMSE, r, max), ref_velocity_degps, and the
 ///    raw mapping output (raw_angle_deg / raw_velocity_degps) when present;
 ///  - peak swing flexion error and timing error (% cycle), per-cycle RMSE mean and sd, over the cycles
-///    of the prosthetic side (metric "prosthetic_side_left": 1 left, 0 right; else the side with more
+///    of the prosthetic side (RunRecord::prosthetic_side, else the metric "prosthetic_side_left": 1 left, 0 right; else the side with more
 ///    heel strikes);
 ///  - stance/swing ratio and stance % per side from the events;
 ///  - stride length from the column progression_m, when present;

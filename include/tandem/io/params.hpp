@@ -13,6 +13,7 @@
 #include "tandem/core/clme.hpp"
 #include "tandem/core/controller.hpp"
 #include "tandem/io/errors.hpp"
+#include "tandem/io/side.hpp"
 
 namespace tandem::io {
 
@@ -44,6 +45,9 @@ struct ParamInfo {
   /// Hz, the rates the file accepts (field control_rate_range [min, max]; without it, control_rate
   /// alone). The runtime, the C ABI and the commands refuse any other rate.
   double control_rate_min = 0, control_rate_max = 0;
+  /// The leg the file is for (optional field prosthetic_side: "left", "right", or "any" for a file
+  /// fitted on both legs): kNone when absent or "any" (the paper presets), then it suits either side.
+  Side prosthetic_side = Side::kNone;
 };
 
 /// Reads only the common header (method, name, ..., control rate) of a parameter file.
@@ -54,6 +58,12 @@ ParamInfo read_param_info(const std::string& path);
 /// file's declared range (else ParamError naming the file, the rate and the range). `what` names
 /// where the rate came from (e.g. "--rate", "tandem_create: rate_hz").
 void check_control_rate(const ParamInfo& info, double rate_hz, const std::string& what = "rate");
+
+/// Refuses a parameter file recorded for the other leg: a ParamError "<file>: field prosthetic_side:
+/// the file is for the <recorded> prosthetic side, not the <requested> one (<what>)". A file that
+/// records no side (info.prosthetic_side kNone) suits either; `requested` kNone checks nothing. `what`
+/// names where the requested side came from ("--prosthetic-side right", "tandem_create_for_side").
+void check_prosthetic_side(const ParamInfo& info, Side requested, const std::string& what);
 
 template <typename S>
 struct LoadedClme {
@@ -79,6 +89,10 @@ struct ClmeFileMeta {
   std::vector<std::string> inputs;
   std::vector<std::string> outputs;
   AngleUnit unit = AngleUnit::kDeg;
+  /// Written as the field prosthetic_side: "left" / "right" (a fit on one leg: the regression is
+  /// side-specific), kNone: "any" (a fit on both legs).
+  Side prosthetic_side = Side::kNone;
+  bool write_prosthetic_side = false;  ///< false: no prosthetic_side field (a preset's layout)
 };
 
 /// Writes a CLME parameter file (atomically) that load_clme reads back to the same values.

@@ -2,7 +2,7 @@
 // directory `tandem report` reads. One format for both, so a report can put replays and simulations
 // side by side. Layout of a run directory:
 //   run.json        identity and summary: kind, controller, parameter file (path, name, FNV-1a hash),
-//                   input (trial file or scenario), every file the run read (role, absolute path,
+//                   input (trial file or scenario), the prosthetic side (left | right), every file the run read (role, absolute path,
 //                   FNV-1a hash), the command line, notes on the data, the scalar metrics, the gait
 //                   events, and the list of time-series columns with their units
 //   timeseries.csv  one header line, one row per control step; column 0 is "t_s"
@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "tandem/io/files.hpp"
+#include "tandem/io/side.hpp"
 
 namespace tandem::io {
 
@@ -39,6 +40,9 @@ struct RunRecord {
   std::string controller;    ///< "clme", "mlcm", "fsm"
   std::string params_path, params_name, params_hash;
   std::string input;         ///< trial file or scenario name
+  /// The replaced (prosthetic) leg of the run, run.json field "prosthetic_side" ("left" / "right");
+  /// kNone: not recorded (run directories written before the field existed read as kNone).
+  Side prosthetic_side = Side::kNone;
   std::vector<UsedFile> files;  ///< every file the run read: role, absolute path, hash
   std::string command;       ///< the command line that produced the run
   std::vector<std::string> notes;              ///< where the data differ from the papers' setting, etc.

@@ -19,15 +19,14 @@
 #include <vector>
 
 #include "tandem/io/errors.hpp"
+#include "tandem/io/side.hpp"
 
 namespace tandem::io {
 
-enum class Side { kLeft, kRight, kNone };
 /// kGrf: a vertical ground reaction force (quantity kForce); kThigh: thigh inclination to the vertical.
 enum class Joint { kHip, kKnee, kAnkle, kPelvisTilt, kThigh, kGrf };
 enum class Quantity { kAngle, kVelocity, kForce };
 
-inline const char* to_string(Side s) { return s == Side::kLeft ? "left" : s == Side::kRight ? "right" : "none"; }
 inline const char* to_string(Joint j) {
   switch (j) {
     case Joint::kHip: return "hip";

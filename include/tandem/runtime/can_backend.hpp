@@ -83,6 +83,7 @@ struct CanBackendConfig {
   double start_timeout_s = 0.5;    ///< wait for the answer to enter-motor-mode (and set-zero: + 1.5 s)
   double reply_wait_s = 0;         ///< wait at the start of a tick for a missing reply before faulting
   std::string trial_csv;           ///< the recorded trial of the other channels (and of the simulated plant)
+  io::Side prosthetic_side = io::Side::kRight;  ///< the leg of the trial the thigh comes from (SimBackendConfig)
   /// virtual: the simulated motor (its model, id, ratio, direction, offset and trial are copied from
   /// here; an internal step left at its default becomes the period split into steps of about 250 us)
   SimMotorConfig sim;

@@ -115,7 +115,7 @@ struct SimBackendConfig {
   /// The stance load acts on the knee as a moment at the recorded knee angle (a wearer's leg); false:
   /// the load cell still reads the load but the shank swings free (a motor on a test bench).
   bool stance_moment = true;
-  std::string sound_side = "l";    ///< observed human side; the other side's hip drives the thigh
+  io::Side prosthetic_side = io::Side::kRight;  ///< its hip drives the thigh; the other leg is the observed sound side
   double control_dt = 0.001;       ///< s, plant step (the loop period)
   int substeps = 1;                ///< RK4 steps per control period
   sim::ShankParams shank;

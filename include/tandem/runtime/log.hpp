@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "tandem/core/types.hpp"
+#include "tandem/io/side.hpp"
 #include "tandem/runtime/spsc_queue.hpp"
 
 namespace tandem::runtime {
@@ -93,7 +94,7 @@ struct LogHeader {
   std::uint32_t version = kLogVersion;
   std::uint32_t header_size = 256;
   std::uint32_t record_size = 312;
-  std::uint32_t flags = 0;              ///< bit 0: virtual clock
+  std::uint32_t flags = 0;              ///< bit 0: virtual clock; bits 1-2: prosthetic side (log_prosthetic_side)
   double rate_hz = 0;                   ///< control rate
   std::uint64_t record_count = kLogUnclosed;
   std::uint64_t dropped = 0;            ///< records the control thread could not queue (queue full)
@@ -103,10 +104,22 @@ struct LogHeader {
   char params_path[136] = {};           ///< as given (truncated)
 };
 inline constexpr std::uint32_t kLogFlagVirtualClock = 1u;
+/// The prosthetic side of the run in the header's flags: bit 1 left, bit 2 right, neither: not
+/// recorded (logs written before the side was recorded read as unknown).
+inline constexpr std::uint32_t kLogFlagProstheticLeft = 2u;
+inline constexpr std::uint32_t kLogFlagProstheticRight = 4u;
+/// The prosthetic side a header records; io::Side::kNone when it records none (or both bits, which
+/// no writer sets).
+inline io::Side log_prosthetic_side(const LogHeader& h) {
+  const std::uint32_t b = h.flags & (kLogFlagProstheticLeft | kLogFlagProstheticRight);
+  return b == kLogFlagProstheticLeft ? io::Side::kLeft : b == kLogFlagProstheticRight ? io::Side::kRight : io::Side::kNone;
+}
 
-/// Fills magic/version/sizes and copies the strings (truncated to fit, NUL-terminated).
+/// Fills magic/version/sizes and copies the strings (truncated to fit, NUL-terminated);
+/// `prosthetic_side` kNone records no side.
 LogHeader make_header(double rate_hz, bool virtual_clock, const std::string& controller, const std::string& backend,
-                      const std::string& params_hash, const std::string& params_path);
+                      const std::string& params_hash, const std::string& params_path,
+                      io::Side prosthetic_side = io::Side::kNone);
 
 std::uint32_t record_checksum(const LogRecord& r);
 

@@ -47,6 +47,10 @@ struct RunConfig {
   std::string backend = "sim";    ///< "sim", "replay" or "can"
   std::string input_log;          ///< replay backend: the log to feed
   std::string trial_csv;          ///< sim backend: recorded trial driving the thigh and human inputs
+  /// The prosthetic leg (left or right; docs/glossary.md): sim and can backends take its hip from the
+  /// trial as the thigh and the other leg as the sound side; recorded in the log header. A parameter
+  /// file or replayed log recorded for the other leg is refused (io::ParamError / io::DataError).
+  io::Side prosthetic_side = io::Side::kRight;
   double rate_hz = 0;             ///< control rate, Hz; 0: the parameter file's control_rate (replay: the log's)
   double duration_s = 10;         ///< replay: < 0 runs the whole log
   double slow_rate_hz = 100;      ///< the slow task (drains the supervisor's fault log into the log)

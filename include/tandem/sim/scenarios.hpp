@@ -76,6 +76,9 @@ struct ScenarioOptions {
   double stand_hip = 0.0;        ///< rad, hip angle when standing
   double stand_knee = 0.0872664626;  ///< rad (5 deg), knee angle when standing
   double walk_load_amplitude = 0.3;  ///< hip factor at and above which stance/swing loads are full
+  /// The simulated (prosthetic) leg, 'L' or 'R': make_scenario takes that leg's thigh and recorded
+  /// knee and the other leg's hip and knee as the sound side; generated scenarios name their events so.
+  char prosthetic_side = 'R';
 };
 
 /// A speed profile v(t) (m/s, t from the end of the pre-roll) turned into a scenario of `duration` s
@@ -95,7 +98,7 @@ Scenario scenario_start_stop(const GaitCycle& c, double stand_before, int stride
                              const ScenarioOptions& o);
 
 /// Named scenarios of the library: "steady", "recorded", "ramp", "start_stop" (the bundled BTK trial
-/// PiG_Motion3_FF, right side prosthetic), or a path to an angle CSV (its events in
+/// PiG_Motion3_FF, prosthetic side o.prosthetic_side), or a path to an angle CSV (its events in
 /// <stem minus _angles>_events.csv beside it), run as recorded. `resource` maps a repository-relative
 /// path to a real one. Throws std::invalid_argument on an unknown name, io::DataError on bad files.
 Scenario make_scenario(const std::string& name_or_path, const ScenarioOptions& o,
