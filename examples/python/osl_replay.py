@@ -55,7 +55,7 @@ def run(params, trial, seconds=2.0, output="torque", loop_dt=None):
     from opensourceleg.utilities import SoftRealtimeLoop
 
     knee_ctl = tandem.osl.KneeController(params)  # behind its supervisor, soft start at once
-    inputs = tandem.replay_inputs(trial, "R", hip_angle_def=knee_ctl.controller.hip_angle_def)
+    inputs = tandem.replay_inputs(trial, "left", hip_angle_def=knee_ctl.controller.hip_angle_def)
     rate = knee_ctl.controller.rate_hz
     n = min(len(inputs.t), int(seconds * rate))
     knee, cell = RecordedKnee(tandem.osl.OSL_KNEE_GEAR_RATIO), RecordedLoadcell()
