@@ -33,7 +33,7 @@ TEST(CApiSide, ABadSideOrAFileForTheOtherLegIsRefused) {
                    ": field prosthetic_side: the file is for the left prosthetic side, not the right one"),
             std::string::npos)
       << e;
-  for (int bad : {0, 3, -1, 'L'}) {
+  for (int bad : {0, 3, -1, int{'L'}}) {
     EXPECT_EQ(tandem_create_for_side(left.c_str(), nullptr, 1000, bad), nullptr) << bad;
     EXPECT_NE(std::string(tandem_last_error()).find("prosthetic_side: expected TANDEM_PROSTHETIC_LEFT (1) or "
                                                     "TANDEM_PROSTHETIC_RIGHT (2)"),
