@@ -51,7 +51,8 @@ TEST(Run, VirtualClockRunsTwiceGiveBitIdenticalLogs) {
   const Log log = read_log(tmp("a.tlog"));
   EXPECT_STREQ(log.header.backend, "sim");
   EXPECT_STREQ(log.header.controller, "clme");
-  EXPECT_EQ(log.header.flags, kLogFlagVirtualClock);
+  EXPECT_EQ(log.header.flags, kLogFlagVirtualClock | kLogFlagProstheticRight);  // the default side: right
+  EXPECT_EQ(log_prosthetic_side(log.header), io::Side::kRight);
   // the supervisor's guarantees hold on the logged commands, and time is the tick's nominal time
   std::uint64_t k = 0;
   for (const LogRecord& r : log.records) {
