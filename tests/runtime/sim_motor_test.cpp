@@ -78,6 +78,7 @@ TEST(SimMotor, TorqueThroughTheCodecDrivesThePlantLikeTheDirectSimulation) {
   // command's arrival (1.135 ms -> 1.25 ms), then the decoded command torque times the ratio.
   SimBackendConfig pc = motor_config().plant;
   pc.control_dt = static_cast<double>(250000) * 1e-9;  // as the motor computes it from ns
+  pc.stance_moment = false;  // as the motor's plant: a bench test, no wearer's moment on the shank
   pc.actuator.transmission_ratio = kRatio;
   pc.actuator.torque_limit = kRatio * 18.0;
   SimBackend ref(pc);
