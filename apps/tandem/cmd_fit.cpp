@@ -787,7 +787,6 @@ int run_fit_phase(const PhaseOptions& o) {
   std::string subject_list;
   for (const std::string& s : subjects)
     if (subject_list.find(s) == std::string::npos) subject_list += (subject_list.empty() ? "" : ",") + s;
-  const std::string side_written = o.side == "both" ? "any" : o.side;
   const std::string load_desc = !fit.params.load.use ? "no load cell (thigh only)"
                                 : fit.params.load.use_toe_off ? "load cell heel strikes and toe offs"
                                                               : "load cell heel strikes";
@@ -802,7 +801,7 @@ int run_fit_phase(const PhaseOptions& o) {
     meta.source = source;
     meta.activity = base.info.activity.empty() ? "level" : base.info.activity;
     meta.hip_angle_def = hdef;
-    meta.prosthetic_side = side_written;
+    meta.prosthetic_side = eval::single_side(eval::parse_prosthetic_side(o.side));  // both: "any"
     io::save_phase(o.output, fit.params, meta);
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

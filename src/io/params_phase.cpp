@@ -12,11 +12,6 @@ using detail::json;
 using detail::only_keys;
 using ordered = nlohmann::ordered_json;  // the file keeps the order written here
 
-std::string parse_phase_side(const std::string& s, const std::string& where) {
-  if (s == "left" || s == "right" || s == "any") return s;
-  throw ParamError(where + ": expected \"left\", \"right\" or \"any\", got \"" + s + "\"");
-}
-
 namespace {
 
 struct Interval {
@@ -67,9 +62,7 @@ LoadedPhase<S> load_phase(const std::string& path) {
                    "control_rate", "control_rate_range", "portrait", "observer", "load_cell", "knee", "walking", "limits", "safe", "controller"},
             true);
   LoadedPhase<S> out;
-  out.info = file.info;
-  if (root.has("prosthetic_side"))
-    out.prosthetic_side = parse_phase_side(root["prosthetic_side"].str(), path + ": field prosthetic_side");
+  out.info = file.info;  // with the prosthetic_side field (read_param_info)
 
   const Field units = root["units"];
   only_keys(units, {"angle", "time", "force", "torque"});
@@ -197,7 +190,6 @@ void save_phase(const std::string& path, const PhaseParams<double>& params, cons
   PhaseParams<double> p = params;
   const Status st = p.configure();
   if (!st.ok()) throw ParamError(path + ": " + st.error);
-  const std::string side = parse_phase_side(meta.prosthetic_side, path + ": prosthetic side");
   const double ang = angle_to_rad(meta.unit);
   const char* au = meta.unit == AngleUnit::kDeg ? "deg" : "rad";
   ordered j;
@@ -207,7 +199,7 @@ void save_phase(const std::string& path, const PhaseParams<double>& params, cons
   j["source"] = meta.source;
   j["activity"] = meta.activity;
   j["hip_angle_def"] = to_string(meta.hip_angle_def);
-  j["prosthetic_side"] = side;
+  j["prosthetic_side"] = meta.prosthetic_side == Side::kNone ? "any" : to_string(meta.prosthetic_side);
   j["units"] = {{"angle", au}, {"time", "s"}, {"force", "N"}, {"torque", "N m"}};
   j["control_rate"] = p.control_rate;
   j["portrait"] = {{"_", std::string("x = thigh - thigh_center (") + au + "), y = -thigh velocity / velocity_scale (" + au +

@@ -54,7 +54,8 @@ TEST(FitPhaseCli, CrossValidatesWritesAFileThatLoadsAndMatchesTheLibrary) {
   EXPECT_EQ(j["fit"]["strides"].get<int>(), 6);
   const io::LoadedPhase<double> l = io::load_phase<double>(out);
   EXPECT_EQ(l.info.name, "t1");
-  EXPECT_EQ(l.prosthetic_side, "any");
+  EXPECT_EQ(l.info.prosthetic_side, io::Side::kNone);  // both legs: "any"
+  EXPECT_NE(test::slurp(out).find("\"prosthetic_side\": \"any\""), std::string::npos);
   EXPECT_NE(l.info.source.find("tandem fit phase"), std::string::npos);
   // the library on the same inputs gives the same fold figures
   std::vector<eval::ReplayInputs> trials;

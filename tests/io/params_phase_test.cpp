@@ -28,7 +28,7 @@ TYPED_TEST(PhaseParamsFile, PresetLoadsInSIBehindLoadController) {
   const io::LoadedPhase<S> l = io::load_phase<S>(path);
   EXPECT_EQ(l.info.method, "phase");
   EXPECT_EQ(l.info.hip_angle_def, io::HipAngleDef::kThighInclination);
-  EXPECT_EQ(l.prosthetic_side, "any");
+  EXPECT_EQ(l.info.prosthetic_side, io::Side::kNone);  // "any"
   EXPECT_NE(l.info.source.find("CC BY 4.0"), std::string::npos);
   // the file's degrees are radians inside: the thigh centre of a walking thigh is a few degrees
   const json j = json::parse(test::slurp(path));
@@ -50,14 +50,14 @@ TEST(PhaseParamsFile, SaveRoundTripsEveryField) {
   io::PhaseFileMeta meta;
   meta.name = "roundtrip";
   meta.source = "test";
-  meta.prosthetic_side = "left";
+  meta.prosthetic_side = io::Side::kLeft;
   meta.hip_angle_def = io::HipAngleDef::kHipJoint;
   for (io::AngleUnit u : {io::AngleUnit::kDeg, io::AngleUnit::kRad}) {
     meta.unit = u;
     const std::string path = test::temp_path(u == io::AngleUnit::kDeg ? "deg.json" : "rad.json");
     io::save_phase(path, a.params, meta);
     const io::LoadedPhase<double> b = io::load_phase<double>(path);
-    EXPECT_EQ(b.prosthetic_side, "left");
+    EXPECT_EQ(b.info.prosthetic_side, io::Side::kLeft);
     EXPECT_EQ(b.info.hip_angle_def, io::HipAngleDef::kHipJoint);
     const PhaseParams<double>&x = a.params, &y = b.params;
     auto same = [](double p, double q) { EXPECT_NEAR(p, q, 1e-12 * (1 + std::abs(p))); };
@@ -101,10 +101,6 @@ TEST(PhaseParamsFile, AnInvalidResultNeverReplacesAFile) {
   { std::ofstream(path) << "old"; }
   a.params.safe_angle = 5.0;  // outside the knee reference range
   io::PhaseFileMeta meta;
-  EXPECT_THROW(io::save_phase(path, a.params, meta), io::ParamError);
-  EXPECT_EQ(test::slurp(path), "old");
-  a = io::load_phase<double>(test::repo_path(kPreset));
-  meta.prosthetic_side = "middle";
   EXPECT_THROW(io::save_phase(path, a.params, meta), io::ParamError);
   EXPECT_EQ(test::slurp(path), "old");
   for (const auto& e : std::filesystem::directory_iterator(test::test_temp_dir()))

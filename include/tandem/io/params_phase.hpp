@@ -19,8 +19,7 @@ namespace tandem::io {
 template <typename S>
 struct LoadedPhase {
   PhaseParams<S> params;  ///< configured, SI
-  ParamInfo info;
-  std::string prosthetic_side = "any";  ///< "left", "right" or "any": the side(s) the file was trained on
+  ParamInfo info;  ///< info.prosthetic_side: the side the file was trained on (kNone: "any", both legs)
 };
 
 template <typename S>
@@ -32,7 +31,7 @@ struct PhaseFileMeta {
   std::string source;
   std::string activity = "level";
   HipAngleDef hip_angle_def = HipAngleDef::kThighInclination;
-  std::string prosthetic_side = "any";  ///< "left", "right" or "any"
+  Side prosthetic_side = Side::kNone;  ///< written as "left", "right", or "any" for kNone (both legs)
   AngleUnit unit = AngleUnit::kDeg;
 };
 
@@ -40,8 +39,5 @@ struct PhaseFileMeta {
 /// the file is written atomically and read back by load_phase<double> and load_phase<float>; on any
 /// error (ParamError) an existing file is left as it was.
 void save_phase(const std::string& path, const PhaseParams<double>& p, const PhaseFileMeta& meta);
-
-/// "left", "right" or "any"; ParamError naming `where` otherwise.
-std::string parse_phase_side(const std::string& s, const std::string& where);
 
 }  // namespace tandem::io
