@@ -14,21 +14,6 @@ Status PhaseFourier<S>::validate(const char* field) const {
   return Status::success();
 }
 
-namespace {
-
-// cos / sin of h times the angle whose cos / sin are (c1, s1), h = 0..H (angle addition).
-template <typename S>
-void basis_from(S c1, S s1, int harmonics, S* c, S* s) {
-  c[0] = S(1);
-  s[0] = S(0);
-  for (int h = 1; h <= harmonics; ++h) {
-    c[h] = c[h - 1] * c1 - s[h - 1] * s1;
-    s[h] = s[h - 1] * c1 + c[h - 1] * s1;
-  }
-}
-
-}  // namespace
-
 template <typename S>
 void phase_basis(S p, int harmonics, S* c, S* s) {
   const S a = S(2) * kPi<S> * p;
@@ -283,6 +268,59 @@ bool observer_update(const PhaseParams<S>& p, PhaseState<S>& s, S meas, S r, boo
   return true;
 }
 
+/// The offset and variance maps at the portrait angle whose cos / sin are (c1, s1): the basis of
+/// phase_basis() (angle addition from (c1, s1)) and the sums of phase_fourier_eval() in one pass,
+/// without storing the basis (the same operations in the same order).
+template <typename S>
+void observer_maps(const PhaseObserverParams<S>& o, S c1, S s1, S& off, S& var) {
+  const int ho = o.offset.harmonics, hv = o.variance.harmonics, hmax = ho > hv ? ho : hv;
+  const S* a = o.offset.coef;
+  const S* v = o.variance.coef;
+  S so = a[0], sv = v[0];
+  S c = S(1), s = S(0);
+  for (int h = 1; h <= hmax; ++h) {
+    const S cn = c * c1 - s * s1;
+    const S sn = s * c1 + c * s1;
+    c = cn;
+    s = sn;
+    if (h <= ho) so += a[2 * h - 1] * c + a[2 * h] * s;
+    if (h <= hv) sv += v[2 * h - 1] * c + v[2 * h] * s;
+  }
+  off = so;
+  var = sv;
+}
+
+/// The knee model's three terms (a, b, g) and their derivatives d/dphi / 2 pi (d0, d1, d2) at the
+/// output phase whose cos / sin are (c1, s1), the basis computed as it is used.
+template <typename S>
+void knee_terms(const PhaseKneeModel<S>& k, S c1, S s1, S& a, S& b, S& g, S& d0, S& d1, S& d2) {
+  const int hmax = k.term[0].harmonics;
+  const S* c0 = k.term[0].coef;
+  const S* cb = k.term[1].coef;
+  const S* cg = k.term[2].coef;
+  S sa = c0[0], sb = cb[0], sg = cg[0], e0 = S(0), e1 = S(0), e2 = S(0);
+  S ch = S(1), sh = S(0);
+  for (int h = 1; h <= hmax; ++h) {
+    const S cn = ch * c1 - sh * s1;
+    const S sn = sh * c1 + ch * s1;
+    ch = cn;
+    sh = sn;
+    const S hf = S(h);
+    sa += c0[2 * h - 1] * ch + c0[2 * h] * sh;
+    sb += cb[2 * h - 1] * ch + cb[2 * h] * sh;
+    sg += cg[2 * h - 1] * ch + cg[2 * h] * sh;
+    e0 += hf * (c0[2 * h] * ch - c0[2 * h - 1] * sh);
+    e1 += hf * (cb[2 * h] * ch - cb[2 * h - 1] * sh);
+    e2 += hf * (cg[2 * h] * ch - cg[2 * h - 1] * sh);
+  }
+  a = sa;
+  b = sb;
+  g = sg;
+  d0 = e0;
+  d1 = e1;
+  d2 = e2;
+}
+
 template <typename S>
 Command<S> hold_command(const PhaseParams<S>& p, PhaseState<S>& s, const Sample<S>& in, std::uint32_t faults) {
   Command<S> c;
@@ -412,12 +450,9 @@ Command<S> phase_step(const PhaseParams<S>& p, PhaseState<S>& s, const Sample<S>
 
   // ---- phase observer -----------------------------------------------------------------------
   if (have_portrait && s.walking) {
-    S c[kPhaseMaxHarmonics + 1], sn[kPhaseMaxHarmonics + 1];
-    const int hmax = p.observer.offset.harmonics > p.observer.variance.harmonics ? p.observer.offset.harmonics
-                                                                                : p.observer.variance.harmonics;
-    basis_from(psi_c, psi_s, hmax, c, sn);
-    const S m = frac(s.psi + phase_fourier_eval(p.observer.offset, c, sn));
-    S var = phase_fourier_eval(p.observer.variance, c, sn);
+    S off = S(0), var = S(0);
+    observer_maps(p.observer, psi_c, psi_s, off, var);
+    const S m = frac(s.psi + off);
     if (!(var > p.observer.variance_floor)) var = p.observer.variance_floor;
     if (!s.observer_ready) {
       s.phase = m;
@@ -489,23 +524,9 @@ Command<S> phase_step(const PhaseParams<S>& p, PhaseState<S>& s, const Sample<S>
   S est = p.safe_angle, est_vel = S(0);
   if (s.has_output) {
     const PhaseKneeModel<S>& k = p.knee;
-    const int hmax = k.term[0].harmonics;
-    S c[kPhaseMaxHarmonics + 1], sn[kPhaseMaxHarmonics + 1];
-    basis_from(s.out_cos, s.out_sin, hmax, c, sn);
     // the three terms and their derivatives in one pass (configure: equal harmonics)
-    const S* c0 = k.term[0].coef;
-    const S* c1 = k.term[1].coef;
-    const S* c2 = k.term[2].coef;
-    S a = c0[0], b = c1[0], g = c2[0], d0 = S(0), d1 = S(0), d2 = S(0);
-    for (int h = 1; h <= hmax; ++h) {
-      const S ch = c[h], sh = sn[h], hf = S(h);
-      a += c0[2 * h - 1] * ch + c0[2 * h] * sh;
-      b += c1[2 * h - 1] * ch + c1[2 * h] * sh;
-      g += c2[2 * h - 1] * ch + c2[2 * h] * sh;
-      d0 += hf * (c0[2 * h] * ch - c0[2 * h - 1] * sh);
-      d1 += hf * (c1[2 * h] * ch - c1[2 * h - 1] * sh);
-      d2 += hf * (c2[2 * h] * ch - c2[2 * h - 1] * sh);
-    }
+    S a = S(0), b = S(0), g = S(0), d0 = S(0), d1 = S(0), d2 = S(0);
+    knee_terms(k, s.out_cos, s.out_sin, a, b, g, d0, d1, d2);
     const S two_pi = S(2) * kPi<S>;
     d0 *= two_pi;
     d1 *= two_pi;
