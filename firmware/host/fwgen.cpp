@@ -324,6 +324,26 @@ EntryCode emit_phase(const std::string& path, Emit& e) {
   TANDEM_FW_F(e, rate_max);
   TANDEM_FW_F(e, rate_prior);
   TANDEM_FW_F(e, rate_prior_var);
+  TANDEM_FW_F(e, dt_nominal);
+  TANDEM_FW_F(e, velocity_lowpass);
+  TANDEM_FW_F(e, inv_velocity_scale);
+  TANDEM_FW_F(e, inv_amplitude);
+  TANDEM_FW_F(e, inv_blend_time);
+  TANDEM_FW_F(e, gate_sq);
+  TANDEM_FW_F(e, heel_strike_var);
+  TANDEM_FW_F(e, toe_off_var);
+  e.i("p.map_harmonics", L.params.map_harmonics);
+  for (int h = 0; h <= tandem::kPhaseMaxHarmonics; ++h) {
+    const std::string i = "[" + std::to_string(h) + "][";
+    for (int j = 0; j < 2; ++j) {
+      e.f("p.map_cos" + i + std::to_string(j) + "]", L.params.map_cos[h][j]);
+      e.f("p.map_sin" + i + std::to_string(j) + "]", L.params.map_sin[h][j]);
+    }
+    for (int j = 0; j < 4; ++j) {
+      e.f("p.knee_cos" + i + std::to_string(j) + "]", L.params.knee_cos[h][j]);
+      e.f("p.knee_sin" + i + std::to_string(j) + "]", L.params.knee_sin[h][j]);
+    }
+  }
   e.derived_end();
   EntryCode c{"tandem/core/phase.hpp", "tandem::PhaseParams<float>", "tandem::PhaseController<float>",
               "phase/" + L.info.name, L.params.joint.transmission_ratio, false,

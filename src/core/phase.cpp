@@ -1,5 +1,6 @@
 #include "tandem/core/phase.hpp"
 
+#include <Eigen/Core>
 #include <cmath>
 
 namespace tandem {
@@ -169,6 +170,30 @@ Status PhaseParams<S>::configure() {
   rate_prior = S(1) / observer.period_prior;
   const S sd = observer.period_prior_sd / (observer.period_prior * observer.period_prior);
   rate_prior_var = sd * sd;
+  dt_nominal = S(1) / control_rate;
+  velocity_lowpass = S(2) * kPi<S> * portrait.velocity_cutoff;
+  inv_velocity_scale = S(1) / portrait.velocity_scale;
+  inv_amplitude = S(1) / portrait.amplitude;
+  inv_blend_time = S(1) / blend_time;
+  gate_sq = observer.gate * observer.gate;
+  heel_strike_var = load.heel_strike_sd * load.heel_strike_sd;
+  toe_off_var = load.toe_off_sd * load.toe_off_sd;
+  // The Fourier coefficients side by side, so that step() sums the maps (and the knee terms) of one
+  // harmonic with one vector operation; zeros beyond a series' harmonics add nothing.
+  const PhaseFourier<S>* maps[2] = {&observer.offset, &observer.variance};
+  map_harmonics = maps[0]->harmonics > maps[1]->harmonics ? maps[0]->harmonics : maps[1]->harmonics;
+  for (int h = 0; h <= kPhaseMaxHarmonics; ++h) {
+    for (int j = 0; j < 2; ++j) {
+      const bool in = h <= maps[j]->harmonics;
+      map_cos[h][j] = !in ? S(0) : (h == 0 ? maps[j]->coef[0] : maps[j]->coef[2 * h - 1]);
+      map_sin[h][j] = !in || h == 0 ? S(0) : maps[j]->coef[2 * h];
+    }
+    for (int j = 0; j < 4; ++j) {
+      const bool in = j < kPhaseKneeTerms && h <= knee.term[0].harmonics;
+      knee_cos[h][j] = !in ? S(0) : (h == 0 ? knee.term[j].coef[0] : knee.term[j].coef[2 * h - 1]);
+      knee_sin[h][j] = !in || h == 0 ? S(0) : knee.term[j].coef[2 * h];
+    }
+  }
   return Status::success();
 }
 
@@ -257,8 +282,9 @@ template <typename S>
 bool observer_update(const PhaseParams<S>& p, PhaseState<S>& s, S meas, S r, bool gated) {
   const S e = wrap_half(meas - s.phase);
   const S sv = s.p00 + r;
-  if (gated && e * e > p.observer.gate * p.observer.gate * sv) return false;
-  const S k0 = s.p00 / sv, k1 = s.p01 / sv;
+  if (gated && e * e > p.gate_sq * sv) return false;
+  const S inv_sv = S(1) / sv;
+  const S k0 = s.p00 * inv_sv, k1 = s.p01 * inv_sv;
   s.phase = frac(s.phase + k0 * e);
   s.rate += k1 * e;
   const S p00 = s.p00, p01 = s.p01;
@@ -269,56 +295,47 @@ bool observer_update(const PhaseParams<S>& p, PhaseState<S>& s, S meas, S r, boo
 }
 
 /// The offset and variance maps at the portrait angle whose cos / sin are (c1, s1): the basis of
-/// phase_basis() (angle addition from (c1, s1)) and the sums of phase_fourier_eval() in one pass,
-/// without storing the basis (the same operations in the same order).
+/// phase_basis() (angle addition from (c1, s1)) and the sums of phase_fourier_eval(), both maps in
+/// one vector operation per harmonic (PhaseParams::map_cos, map_sin), without storing the basis: the
+/// same operations in the same order, so the same values.
 template <typename S>
-void observer_maps(const PhaseObserverParams<S>& o, S c1, S s1, S& off, S& var) {
-  const int ho = o.offset.harmonics, hv = o.variance.harmonics, hmax = ho > hv ? ho : hv;
-  const S* a = o.offset.coef;
-  const S* v = o.variance.coef;
-  S so = a[0], sv = v[0];
+void observer_maps(const PhaseParams<S>& p, S c1, S s1, S& off, S& var) {
+  using V = Eigen::Array<S, 2, 1>;
+  using M = Eigen::Map<const V>;
+  V sum = M(p.map_cos[0]);
   S c = S(1), s = S(0);
-  for (int h = 1; h <= hmax; ++h) {
+  for (int h = 1; h <= p.map_harmonics; ++h) {
     const S cn = c * c1 - s * s1;
     const S sn = s * c1 + c * s1;
     c = cn;
     s = sn;
-    if (h <= ho) so += a[2 * h - 1] * c + a[2 * h] * s;
-    if (h <= hv) sv += v[2 * h - 1] * c + v[2 * h] * s;
+    sum += M(p.map_cos[h]) * c + M(p.map_sin[h]) * s;
   }
-  off = so;
-  var = sv;
+  off = sum[0];
+  var = sum[1];
 }
 
-/// The knee model's three terms (a, b, g) and their derivatives d/dphi / 2 pi (d0, d1, d2) at the
-/// output phase whose cos / sin are (c1, s1), the basis computed as it is used.
+/// The knee model's three terms (v) and their derivatives d/dphi / 2 pi (d) at the output phase
+/// whose cos / sin are (c1, s1): the basis computed as it is used, the three terms in one vector
+/// operation per harmonic (PhaseParams::knee_cos, knee_sin; lane 3 is 0).
 template <typename S>
-void knee_terms(const PhaseKneeModel<S>& k, S c1, S s1, S& a, S& b, S& g, S& d0, S& d1, S& d2) {
-  const int hmax = k.term[0].harmonics;
-  const S* c0 = k.term[0].coef;
-  const S* cb = k.term[1].coef;
-  const S* cg = k.term[2].coef;
-  S sa = c0[0], sb = cb[0], sg = cg[0], e0 = S(0), e1 = S(0), e2 = S(0);
+void knee_terms(const PhaseParams<S>& p, S c1, S s1, Eigen::Array<S, 4, 1>& v, Eigen::Array<S, 4, 1>& d) {
+  using V = Eigen::Array<S, 4, 1>;
+  using M = Eigen::Map<const V>;
+  const int hmax = p.knee.term[0].harmonics;
+  V sum = M(p.knee_cos[0]), der = V::Zero();
   S ch = S(1), sh = S(0);
   for (int h = 1; h <= hmax; ++h) {
     const S cn = ch * c1 - sh * s1;
     const S sn = sh * c1 + ch * s1;
     ch = cn;
     sh = sn;
-    const S hf = S(h);
-    sa += c0[2 * h - 1] * ch + c0[2 * h] * sh;
-    sb += cb[2 * h - 1] * ch + cb[2 * h] * sh;
-    sg += cg[2 * h - 1] * ch + cg[2 * h] * sh;
-    e0 += hf * (c0[2 * h] * ch - c0[2 * h - 1] * sh);
-    e1 += hf * (cb[2 * h] * ch - cb[2 * h - 1] * sh);
-    e2 += hf * (cg[2 * h] * ch - cg[2 * h - 1] * sh);
+    const M a(p.knee_cos[h]), b(p.knee_sin[h]);
+    sum += a * ch + b * sh;
+    der += S(h) * (b * ch - a * sh);
   }
-  a = sa;
-  b = sb;
-  g = sg;
-  d0 = e0;
-  d1 = e1;
-  d2 = e2;
+  v = sum;
+  d = der;
 }
 
 template <typename S>
@@ -346,7 +363,7 @@ Command<S> phase_step(const PhaseParams<S>& p, PhaseState<S>& s, const Sample<S>
   std::uint32_t faults = 0;
 
   // ---- time ---------------------------------------------------------------------------------
-  S dt = S(1) / p.control_rate;
+  S dt = p.dt_nominal;
   if (!is_finite(in.t)) return hold_command(p, s, in, kFaultNonFiniteInput);
   if (s.started) {
     dt = in.t - s.t_prev;
@@ -405,14 +422,15 @@ Command<S> phase_step(const PhaseParams<S>& p, PhaseState<S>& s, const Sample<S>
     }
     if (s.thigh_samples >= 1) {
       const S dtt = t - s.t_thigh_last;
-      const S vr = (th - s.thigh_last) / dtt;
+      const S inv_dtt = dtt == dt ? inv_dt : S(1) / dtt;  // dtt is dt unless a sample was not used
+      const S vr = (th - s.thigh_last) * inv_dtt;
       if (s.thigh_samples == 1) {
         s.velocity = vr;
         s.accel = S(0);
       } else {
-        const S wc = S(2) * kPi<S> * p.portrait.velocity_cutoff * dtt;
+        const S wc = p.velocity_lowpass * dtt;
         const S dv = wc / (S(1) + wc) * (vr - s.velocity);  // backward-Euler first-order low-pass
-        s.accel = dv / dtt;
+        s.accel = dv * inv_dtt;
         s.velocity += dv;
       }
     }
@@ -432,12 +450,15 @@ Command<S> phase_step(const PhaseParams<S>& p, PhaseState<S>& s, const Sample<S>
   S psi_c = S(1), psi_s = S(0);
   if (have_portrait) {
     s.x = s.thigh_last - p.portrait.thigh_center;
-    s.y = -(th_ok ? s.velocity : S(0)) / p.portrait.velocity_scale;
+    s.y = -(th_ok ? s.velocity : S(0)) * p.inv_velocity_scale;
     s.psi = phase_portrait_angle(s.y, s.x);
     const S rad = std::sqrt(s.x * s.x + s.y * s.y);
-    psi_c = rad > S(0) ? s.x / rad : S(1);  // cos and sin of 2 pi psi, without trigonometry
-    psi_s = rad > S(0) ? s.y / rad : S(0);
-    const S r = rad / p.portrait.amplitude;
+    if (rad > S(0)) {  // cos and sin of 2 pi psi, without trigonometry
+      const S inv_rad = S(1) / rad;
+      psi_c = s.x * inv_rad;
+      psi_s = s.y * inv_rad;
+    }
+    const S r = rad * p.inv_amplitude;
     if (!s.has_radius) s.radius = r;  // first portrait sample
     else s.radius += dt / (p.walk_time_constant + dt) * (r - s.radius);
     s.has_radius = true;
@@ -451,7 +472,7 @@ Command<S> phase_step(const PhaseParams<S>& p, PhaseState<S>& s, const Sample<S>
   // ---- phase observer -----------------------------------------------------------------------
   if (have_portrait && s.walking) {
     S off = S(0), var = S(0);
-    observer_maps(p.observer, psi_c, psi_s, off, var);
+    observer_maps(p, psi_c, psi_s, off, var);
     const S m = frac(s.psi + off);
     if (!(var > p.observer.variance_floor)) var = p.observer.variance_floor;
     if (!s.observer_ready) {
@@ -470,9 +491,9 @@ Command<S> phase_step(const PhaseParams<S>& p, PhaseState<S>& s, const Sample<S>
         faults |= kFaultInnovationGated;
     }
     if (load_ok && s.heel_strike)
-      (void)observer_update(p, s, p.load.heel_strike_phase, p.load.heel_strike_sd * p.load.heel_strike_sd, false);
+      (void)observer_update(p, s, p.load.heel_strike_phase, p.heel_strike_var, false);
     if (load_ok && s.toe_off && p.load.use_toe_off)
-      (void)observer_update(p, s, p.load.toe_off_phase, p.load.toe_off_sd * p.load.toe_off_sd, false);
+      (void)observer_update(p, s, p.load.toe_off_phase, p.toe_off_var, false);
     if (s.rate < p.rate_min || s.rate > p.rate_max) {  // implausible phase rate: bounded
       faults |= kFaultPeriodOutOfRange;
       s.rate = clamp(s.rate, p.rate_min, p.rate_max);
@@ -525,16 +546,15 @@ Command<S> phase_step(const PhaseParams<S>& p, PhaseState<S>& s, const Sample<S>
   if (s.has_output) {
     const PhaseKneeModel<S>& k = p.knee;
     // the three terms and their derivatives in one pass (configure: equal harmonics)
-    S a = S(0), b = S(0), g = S(0), d0 = S(0), d1 = S(0), d2 = S(0);
-    knee_terms(k, s.out_cos, s.out_sin, a, b, g, d0, d1, d2);
+    Eigen::Array<S, 4, 1> v, dv;
+    knee_terms(p, s.out_cos, s.out_sin, v, dv);
+    const S a = v[0], b = v[1], g = v[2];
     const S two_pi = S(2) * kPi<S>;
-    d0 *= two_pi;
-    d1 *= two_pi;
-    d2 *= two_pi;
+    const S d0 = dv[0] * two_pi, d1 = dv[1] * two_pi, d2 = dv[2] * two_pi;
     const bool x_in = s.x >= k.x_min && s.x <= k.x_max, y_in = s.y >= k.y_min && s.y <= k.y_max;
     const S xc = clamp(s.x, k.x_min, k.x_max), yc = clamp(s.y, k.y_min, k.y_max);
     const S dx = x_in && th_ok ? s.velocity : S(0);
-    const S dy = y_in && th_ok ? -s.accel / p.portrait.velocity_scale : S(0);
+    const S dy = y_in && th_ok ? -s.accel * p.inv_velocity_scale : S(0);
     est = a + b * xc + g * yc;
     est_vel = (d0 + d1 * xc + d2 * yc) * s.rate_out + b * dx + g * dy;
   }
@@ -542,7 +562,7 @@ Command<S> phase_step(const PhaseParams<S>& p, PhaseState<S>& s, const Sample<S>
   // ---- start-up, standing and safe state: blend with the safe reference ----------------------
   const bool ready = s.has_output && s.walking && !safe;
   const S w_old = s.est_weight;
-  s.est_weight = move_towards(s.est_weight, ready ? S(1) : S(0), dt / p.blend_time);
+  s.est_weight = move_towards(s.est_weight, ready ? S(1) : S(0), dt * p.inv_blend_time);
   if (first) s.est_weight = S(0);
   const S w = s.est_weight;
   S ref = w * est + (S(1) - w) * p.safe_angle;

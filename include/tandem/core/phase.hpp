@@ -148,11 +148,24 @@ struct PhaseParams {
     joint.transmission_ratio = S(50);
   }
 
-  // Derived by configure():
+  // Derived by configure() (so that step() divides only by what changes every sample):
   S rate_min = S(0), rate_max = S(0);  ///< cycles/s, from the period range
   S rate_prior = S(0), rate_prior_var = S(0);
+  S dt_nominal = S(0);              ///< s, 1 / control_rate (the first sample's dt)
+  S velocity_lowpass = S(0);        ///< rad/s, 2 pi portrait.velocity_cutoff
+  S inv_velocity_scale = S(0);      ///< s, 1 / portrait.velocity_scale
+  S inv_amplitude = S(0);           ///< 1/rad, 1 / portrait.amplitude
+  S inv_blend_time = S(0);          ///< 1/s, 1 / blend_time
+  S gate_sq = S(0);                 ///< observer.gate^2
+  S heel_strike_var = S(0), toe_off_var = S(0);  ///< cycles^2, load.heel_strike_sd^2, load.toe_off_sd^2
+  /// observer.offset and observer.variance side by side, zero beyond each one's harmonics:
+  /// map_cos[h] = (a_h of offset, a_h of variance), map_sin[h] = (b_h, b_h); h = 0: the constants, 0.
+  int map_harmonics = 0;            ///< the larger of the two maps' harmonics
+  S map_cos[kPhaseMaxHarmonics + 1][2] = {}, map_sin[kPhaseMaxHarmonics + 1][2] = {};
+  /// The knee's three terms side by side (4th lane 0): knee_cos[h][j] = a_h of knee.term[j], knee_sin b_h.
+  S knee_cos[kPhaseMaxHarmonics + 1][4] = {}, knee_sin[kPhaseMaxHarmonics + 1][4] = {};
 
-  /// Validates everything and derives the rates. Call once before use.
+  /// Validates everything and derives the fields above. Call once before use (again after a change).
   Status configure();
 };
 
