@@ -267,9 +267,9 @@ void set_out_basis(PhaseState<S>& s) {
 /// Taylor series of cos and sin (error below 1e-8 there), renormalised by one Newton step.
 template <typename S>
 void rotate_out_basis(PhaseState<S>& s, S a) {
-  const S a2 = a * a;
-  const S ca = S(1) - a2 * (S(0.5) - a2 * (S(1) / S(24) - a2 * (S(1) / S(720))));
-  const S sa = a * (S(1) - a2 * (S(1) / S(6) - a2 * (S(1) / S(120) - a2 * (S(1) / S(5040)))));
+  const S a2 = a * a, a4 = a2 * a2;  // the polynomials by Estrin's scheme: a short dependency chain
+  const S ca = (S(1) - a2 * S(0.5)) + a4 * (S(1) / S(24) - a2 * (S(1) / S(720)));
+  const S sa = a * ((S(1) - a2 * (S(1) / S(6))) + a4 * (S(1) / S(120) - a2 * (S(1) / S(5040))));
   const S c = s.out_cos * ca - s.out_sin * sa;
   const S sn = s.out_sin * ca + s.out_cos * sa;
   const S f = S(0.5) * (S(3) - (c * c + sn * sn));
@@ -294,38 +294,59 @@ bool observer_update(const PhaseParams<S>& p, PhaseState<S>& s, S meas, S r, boo
   return true;
 }
 
-/// The offset and variance maps at the portrait angle whose cos / sin are (c1, s1): the basis of
-/// phase_basis() (angle addition from (c1, s1)) and the sums of phase_fourier_eval(), both maps in
-/// one vector operation per harmonic (PhaseParams::map_cos, map_sin), without storing the basis: the
-/// same operations in the same order, so the same values.
+/// cos / sin of h times the angle whose cos / sin are (c[1], s[1]), h = 2..4: angle addition for 2
+/// and 3, doubling for 4 (two dependent steps, not three). Higher harmonics continue by addition.
+template <typename S>
+inline void low_harmonics(S* c, S* s) {
+  c[2] = c[1] * c[1] - s[1] * s[1];
+  s[2] = s[1] * c[1] + c[1] * s[1];
+  c[3] = c[2] * c[1] - s[2] * s[1];
+  s[3] = s[2] * c[1] + c[2] * s[1];
+  c[4] = c[2] * c[2] - s[2] * s[2];
+  s[4] = s[2] * c[2] + c[2] * s[2];
+}
+
+/// The offset and variance maps at the portrait angle whose cos / sin are (c1, s1): the series of
+/// phase_fourier_eval(), both maps in one vector operation per harmonic (PhaseParams::map_cos,
+/// map_sin), the basis computed as it is used. Harmonics 1..4 are always summed (the tables are
+/// zero beyond a map's harmonics: those terms add nothing), so that part has no branch.
 template <typename S>
 void observer_maps(const PhaseParams<S>& p, S c1, S s1, S& off, S& var) {
   using V = Eigen::Array<S, 2, 1>;
   using M = Eigen::Map<const V>;
+  S c[5] = {S(1), c1}, s[5] = {S(0), s1};
+  low_harmonics(c, s);
   V sum = M(p.map_cos[0]);
-  S c = S(1), s = S(0);
-  for (int h = 1; h <= p.map_harmonics; ++h) {
-    const S cn = c * c1 - s * s1;
-    const S sn = s * c1 + c * s1;
-    c = cn;
-    s = sn;
-    sum += M(p.map_cos[h]) * c + M(p.map_sin[h]) * s;
+  for (int h = 1; h <= 4; ++h) sum += M(p.map_cos[h]) * c[h] + M(p.map_sin[h]) * s[h];
+  S ch = c[4], sh = s[4];
+  for (int h = 5; h <= p.map_harmonics; ++h) {
+    const S cn = ch * c1 - sh * s1;
+    const S sn = sh * c1 + ch * s1;
+    ch = cn;
+    sh = sn;
+    sum += M(p.map_cos[h]) * ch + M(p.map_sin[h]) * sh;
   }
   off = sum[0];
   var = sum[1];
 }
 
 /// The knee model's three terms (v) and their derivatives d/dphi / 2 pi (d) at the output phase
-/// whose cos / sin are (c1, s1): the basis computed as it is used, the three terms in one vector
-/// operation per harmonic (PhaseParams::knee_cos, knee_sin; lane 3 is 0).
+/// whose cos / sin are (c1, s1): the three terms in one vector operation per harmonic
+/// (PhaseParams::knee_cos, knee_sin; lane 3 is 0), harmonics 1..4 always (as observer_maps).
 template <typename S>
 void knee_terms(const PhaseParams<S>& p, S c1, S s1, Eigen::Array<S, 4, 1>& v, Eigen::Array<S, 4, 1>& d) {
   using V = Eigen::Array<S, 4, 1>;
   using M = Eigen::Map<const V>;
-  const int hmax = p.knee.term[0].harmonics;
+  S c[5] = {S(1), c1}, s[5] = {S(0), s1};
+  low_harmonics(c, s);
   V sum = M(p.knee_cos[0]), der = V::Zero();
-  S ch = S(1), sh = S(0);
-  for (int h = 1; h <= hmax; ++h) {
+  for (int h = 1; h <= 4; ++h) {
+    const M a(p.knee_cos[h]), b(p.knee_sin[h]);
+    sum += a * c[h] + b * s[h];
+    der += S(h) * (b * c[h] - a * s[h]);
+  }
+  S ch = c[4], sh = s[4];
+  for (int h = 5; h <= p.knee.term[0].harmonics; ++h) {
     const S cn = ch * c1 - sh * s1;
     const S sn = sh * c1 + ch * s1;
     ch = cn;
