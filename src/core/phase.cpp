@@ -294,6 +294,14 @@ bool observer_update(const PhaseParams<S>& p, PhaseState<S>& s, S meas, S r, boo
   return true;
 }
 
+/// (c, s) of harmonic h -> harmonic h + 1, by angle addition with the first harmonic (c1, s1).
+template <typename S>
+inline void next_harmonic(S& c, S& s, S c1, S s1) {
+  const S cn = c * c1 - s * s1;
+  s = s * c1 + c * s1;
+  c = cn;
+}
+
 /// cos / sin of h times the angle whose cos / sin are (c[1], s[1]), h = 2..4: angle addition for 2
 /// and 3, doubling for 4 (two dependent steps, not three). Higher harmonics continue by addition.
 template <typename S>
@@ -320,10 +328,7 @@ void observer_maps(const PhaseParams<S>& p, S c1, S s1, S& off, S& var) {
   for (int h = 1; h <= 4; ++h) sum += M(p.map_cos[h]) * c[h] + M(p.map_sin[h]) * s[h];
   S ch = c[4], sh = s[4];
   for (int h = 5; h <= p.map_harmonics; ++h) {
-    const S cn = ch * c1 - sh * s1;
-    const S sn = sh * c1 + ch * s1;
-    ch = cn;
-    sh = sn;
+    next_harmonic(ch, sh, c1, s1);
     sum += M(p.map_cos[h]) * ch + M(p.map_sin[h]) * sh;
   }
   off = sum[0];
@@ -347,10 +352,7 @@ void knee_terms(const PhaseParams<S>& p, S c1, S s1, Eigen::Array<S, 4, 1>& v, E
   }
   S ch = c[4], sh = s[4];
   for (int h = 5; h <= p.knee.term[0].harmonics; ++h) {
-    const S cn = ch * c1 - sh * s1;
-    const S sn = sh * c1 + ch * s1;
-    ch = cn;
-    sh = sn;
+    next_harmonic(ch, sh, c1, s1);
     const M a(p.knee_cos[h]), b(p.knee_sin[h]);
     sum += a * ch + b * sh;
     der += S(h) * (b * ch - a * sh);
