@@ -207,10 +207,18 @@ void phase_reset(const PhaseParams<S>& p, PhaseState<S>& s) {
   s.last_ref = p.safe_angle;
 }
 
+// The portrait angle is inlined into the step (a call there costs a few percent of the step).
+#if defined(__GNUC__)
+#define TANDEM_PHASE_INLINE __attribute__((always_inline)) inline
+#else
+#define TANDEM_PHASE_INLINE inline
+#endif
+
 // atan on [0, 1] is an odd polynomial of degree 11, fitted by iteratively reweighted least squares
 // towards the minimax error (|error| < 1.7e-6 rad over [0, 1]), a tenth of libm's instructions.
+namespace {
 template <typename S>
-S phase_portrait_angle(S y, S x) {
+TANDEM_PHASE_INLINE S portrait_angle(S y, S x) {
   const S ax = x < S(0) ? -x : x, ay = y < S(0) ? -y : y;
   const bool steep = ay > ax;
   const S hi = steep ? ay : ax, lo = steep ? ax : ay;
@@ -223,6 +231,12 @@ S phase_portrait_angle(S y, S x) {
   S c = r * (S(0.5) / kPi<S>);
   if (y < S(0)) c = S(1) - c;
   return c < S(1) ? c : S(0);
+}
+}  // namespace
+
+template <typename S>
+S phase_portrait_angle(S y, S x) {
+  return portrait_angle(y, x);
 }
 
 namespace {
@@ -474,7 +488,7 @@ Command<S> phase_step(const PhaseParams<S>& p, PhaseState<S>& s, const Sample<S>
   if (have_portrait) {
     s.x = s.thigh_last - p.portrait.thigh_center;
     s.y = -(th_ok ? s.velocity : S(0)) * p.inv_velocity_scale;
-    s.psi = phase_portrait_angle(s.y, s.x);
+    s.psi = portrait_angle(s.y, s.x);
     const S rad = std::sqrt(s.x * s.x + s.y * s.y);
     if (rad > S(0)) {  // cos and sin of 2 pi psi, without trigonometry
       const S inv_rad = S(1) / rad;
