@@ -141,6 +141,67 @@ TYPED_TEST(Typed, SinusoidalThighGivesItsOwnPhaseAndTheTrainedKnee) {
   EXPECT_LT(max_vel_err, 0.05 * d2r(20) * 2 * kPiD);
 }
 
+// The step sums the maps and the knee terms from coefficient tables derived by configure() (zero
+// beyond a series' harmonics, harmonics 1-4 straight-line, the rest by a loop): for every harmonic
+// count, and maps of different counts, its values are those of phase_fourier_eval (std::cos / sin),
+// the observer's first measurement (phase = psi + offset(psi), variance var(psi)) and the knee
+// reference with its velocity at the output phase.
+TYPED_TEST(Typed, StepEvaluatesTheMapsAndTheKneeAsTheDirectSeriesForEveryHarmonicCount) {
+  using S = TypeParam;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const int counts[][3] = {{0, 0, 0}, {1, 6, 1}, {3, 5, 2}, {5, 3, 4}, {4, 4, 5}, {8, 0, 7}, {0, 8, 8}, {8, 8, 3}};
+  for (const auto& n : counts) {
+    PhaseParams<S> p = sine_params<S>(false);
+    p.observer.offset.harmonics = n[0];
+    p.observer.variance.harmonics = n[1];
+    p.observer.offset.coef[0] = S(0.01);
+    p.observer.variance.coef[0] = S(4e-3);
+    for (int i = 1; i <= 2 * n[0]; ++i) p.observer.offset.coef[i] = S(0.01 * u(rng));
+    for (int i = 1; i <= 2 * n[1]; ++i) p.observer.variance.coef[i] = S(1e-3 * u(rng));
+    for (int j = 0; j < kPhaseKneeTerms; ++j) {
+      p.knee.term[j].harmonics = n[2];
+      p.knee.term[j].coef[0] = S(j == 0 ? d2r(40) : 0.2 * u(rng));
+      for (int i = 1; i <= 2 * n[2]; ++i) p.knee.term[j].coef[i] = S((j == 0 ? d2r(3) : 0.05) * u(rng));
+    }
+    ASSERT_TRUE(p.configure().ok());
+    PhaseController<S> c(p);
+    bool checked_observer = false;
+    int checked_knee = 0;
+    for (int i = 0; i < 2 * 512; ++i) {
+      const bool ready_before = c.state().observer_ready;
+      const Command<S> k = c.step(sine_sample<S>(i));
+      const PhaseState<S>& s = c.state();
+      if (!ready_before && s.observer_ready) {  // the observer's start: phase = m, p00 = var(psi)
+        const double psi = double(s.psi);
+        // (the step's maps take cos / sin of psi from x / r, y / r: psi's own 2.7e-7 cycles of
+        // polynomial error times the maps' slope is the tolerance; an exchanged coefficient is 1e-3)
+        const double m = psi + double(phase_fourier_eval(p.observer.offset, S(psi)));
+        const double var = std::max(double(phase_fourier_eval(p.observer.variance, S(psi))),
+                                    double(p.observer.variance_floor));
+        EXPECT_NEAR(wrap(double(s.phase) - m), 0.0, 1e-5) << n[0] << " " << i;
+        EXPECT_NEAR(double(s.p00), var, 2e-6) << n[1] << " " << i;
+        checked_observer = true;
+      }
+      if (!s.has_output || (k.faults & kFaultReferenceLimited)) continue;
+      const S ph = s.phase_out;
+      S d[kPhaseKneeTerms];
+      double q[kPhaseKneeTerms];
+      for (int j = 0; j < kPhaseKneeTerms; ++j) q[j] = double(phase_fourier_eval(p.knee.term[j], ph, &d[j]));
+      const double x = double(s.x), y = double(s.y);  // inside the knee model's range here
+      const double want = q[0] + q[1] * x + q[2] * y;
+      const double want_vel = (double(d[0]) + double(d[1]) * x + double(d[2]) * y) * double(s.rate_out) +
+                              q[1] * double(s.velocity) + q[2] * -double(s.accel) / double(p.portrait.velocity_scale);
+      EXPECT_NEAR(double(k.raw_angle), want, test::tol<S>(1e-9, 2e-4)) << n[2] << " " << i;
+      EXPECT_NEAR(double(k.raw_velocity), want_vel, test::tol<S>(1e-7, 5e-3) * (1 + std::abs(want_vel)))
+          << n[2] << " " << i;
+      ++checked_knee;
+    }
+    EXPECT_TRUE(checked_observer) << n[0];
+    EXPECT_GT(checked_knee, 500) << n[2];
+  }
+}
+
 TYPED_TEST(Typed, LoadCellEventsAlignABiasedPortrait) {
   using S = TypeParam;
   // The portrait's map says +0.08 cycles too much everywhere; heel strikes and toe offs are exact.
