@@ -333,15 +333,19 @@ EntryCode emit_phase(const std::string& path, Emit& e) {
   TANDEM_FW_F(e, heel_strike_var);
   TANDEM_FW_F(e, toe_off_var);
   e.i("p.map_harmonics", L.params.map_harmonics);
+  const auto table = [&e](const char* name, int h, int j, float v) {
+    char lhs[48];
+    std::snprintf(lhs, sizeof lhs, "p.%s[%d][%d]", name, h, j);
+    e.f(lhs, v);
+  };
   for (int h = 0; h <= tandem::kPhaseMaxHarmonics; ++h) {
-    const std::string i = "[" + std::to_string(h) + "][";
     for (int j = 0; j < 2; ++j) {
-      e.f("p.map_cos" + i + std::to_string(j) + "]", L.params.map_cos[h][j]);
-      e.f("p.map_sin" + i + std::to_string(j) + "]", L.params.map_sin[h][j]);
+      table("map_cos", h, j, L.params.map_cos[h][j]);
+      table("map_sin", h, j, L.params.map_sin[h][j]);
     }
     for (int j = 0; j < 4; ++j) {
-      e.f("p.knee_cos" + i + std::to_string(j) + "]", L.params.knee_cos[h][j]);
-      e.f("p.knee_sin" + i + std::to_string(j) + "]", L.params.knee_sin[h][j]);
+      table("knee_cos", h, j, L.params.knee_cos[h][j]);
+      table("knee_sin", h, j, L.params.knee_sin[h][j]);
     }
   }
   e.derived_end();
