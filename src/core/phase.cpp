@@ -349,12 +349,23 @@ void observer_maps(const PhaseParams<S>& p, S c1, S s1, S& off, S& var) {
   var = sum[1];
 }
 
+/// The knee's three terms side by side: four lanes (the 4th is 0) where Eigen vectorises, three on
+/// a scalar FPU (the Cortex-M4F), where the 4th would be work for nothing. Lanes are independent:
+/// the same values either way.
+#ifdef EIGEN_VECTORIZE
+template <typename S>
+using KneeLanes = Eigen::Array<S, 4, 1>;
+#else
+template <typename S>
+using KneeLanes = Eigen::Array<S, 3, 1>;
+#endif
+
 /// The knee model's three terms (v) and their derivatives d/dphi / 2 pi (d) at the output phase
 /// whose cos / sin are (c1, s1): the three terms in one vector operation per harmonic
-/// (PhaseParams::knee_cos, knee_sin; lane 3 is 0), harmonics 1..4 always (as observer_maps).
+/// (PhaseParams::knee_cos, knee_sin, KneeLanes), harmonics 1..4 always (as observer_maps).
 template <typename S>
-void knee_terms(const PhaseParams<S>& p, S c1, S s1, Eigen::Array<S, 4, 1>& v, Eigen::Array<S, 4, 1>& d) {
-  using V = Eigen::Array<S, 4, 1>;
+void knee_terms(const PhaseParams<S>& p, S c1, S s1, KneeLanes<S>& v, KneeLanes<S>& d) {
+  using V = KneeLanes<S>;
   using M = Eigen::Map<const V>;
   S c[5] = {S(1), c1}, s[5] = {S(0), s1};
   low_harmonics(c, s);
@@ -583,7 +594,7 @@ Command<S> phase_step(const PhaseParams<S>& p, PhaseState<S>& s, const Sample<S>
   if (s.has_output) {
     const PhaseKneeModel<S>& k = p.knee;
     // the three terms and their derivatives in one pass (configure: equal harmonics)
-    Eigen::Array<S, 4, 1> v, dv;
+    KneeLanes<S> v, dv;
     knee_terms(p, s.out_cos, s.out_sin, v, dv);
     const S a = v[0], b = v[1], g = v[2];
     const S two_pi = S(2) * kPi<S>;
