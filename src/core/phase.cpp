@@ -1,5 +1,6 @@
 #include "tandem/core/phase.hpp"
 
+#include <Eigen/Core>
 #include <cmath>
 
 namespace tandem {
@@ -13,21 +14,6 @@ Status PhaseFourier<S>::validate(const char* field) const {
     if (!is_finite(coef[i])) return Status::fail(field);
   return Status::success();
 }
-
-namespace {
-
-// cos / sin of h times the angle whose cos / sin are (c1, s1), h = 0..H (angle addition).
-template <typename S>
-void basis_from(S c1, S s1, int harmonics, S* c, S* s) {
-  c[0] = S(1);
-  s[0] = S(0);
-  for (int h = 1; h <= harmonics; ++h) {
-    c[h] = c[h - 1] * c1 - s[h - 1] * s1;
-    s[h] = s[h - 1] * c1 + c[h - 1] * s1;
-  }
-}
-
-}  // namespace
 
 template <typename S>
 void phase_basis(S p, int harmonics, S* c, S* s) {
@@ -184,6 +170,30 @@ Status PhaseParams<S>::configure() {
   rate_prior = S(1) / observer.period_prior;
   const S sd = observer.period_prior_sd / (observer.period_prior * observer.period_prior);
   rate_prior_var = sd * sd;
+  dt_nominal = S(1) / control_rate;
+  velocity_lowpass = S(2) * kPi<S> * portrait.velocity_cutoff;
+  inv_velocity_scale = S(1) / portrait.velocity_scale;
+  inv_amplitude = S(1) / portrait.amplitude;
+  inv_blend_time = S(1) / blend_time;
+  gate_sq = observer.gate * observer.gate;
+  heel_strike_var = load.heel_strike_sd * load.heel_strike_sd;
+  toe_off_var = load.toe_off_sd * load.toe_off_sd;
+  // The Fourier coefficients side by side, so that step() sums the maps (and the knee terms) of one
+  // harmonic with one vector operation; zeros beyond a series' harmonics add nothing.
+  const PhaseFourier<S>* maps[2] = {&observer.offset, &observer.variance};
+  map_harmonics = maps[0]->harmonics > maps[1]->harmonics ? maps[0]->harmonics : maps[1]->harmonics;
+  for (int h = 0; h <= kPhaseMaxHarmonics; ++h) {
+    for (int j = 0; j < 2; ++j) {
+      const bool in = h <= maps[j]->harmonics;
+      map_cos[h][j] = !in ? S(0) : (h == 0 ? maps[j]->coef[0] : maps[j]->coef[2 * h - 1]);
+      map_sin[h][j] = !in || h == 0 ? S(0) : maps[j]->coef[2 * h];
+    }
+    for (int j = 0; j < 4; ++j) {
+      const bool in = j < kPhaseKneeTerms && h <= knee.term[0].harmonics;
+      knee_cos[h][j] = !in ? S(0) : (h == 0 ? knee.term[j].coef[0] : knee.term[j].coef[2 * h - 1]);
+      knee_sin[h][j] = !in || h == 0 ? S(0) : knee.term[j].coef[2 * h];
+    }
+  }
   return Status::success();
 }
 
@@ -197,10 +207,18 @@ void phase_reset(const PhaseParams<S>& p, PhaseState<S>& s) {
   s.last_ref = p.safe_angle;
 }
 
+// The portrait angle is inlined into the step (a call there costs a few percent of the step).
+#if defined(__GNUC__)
+#define TANDEM_PHASE_INLINE __attribute__((always_inline)) inline
+#else
+#define TANDEM_PHASE_INLINE inline
+#endif
+
 // atan on [0, 1] is an odd polynomial of degree 11, fitted by iteratively reweighted least squares
 // towards the minimax error (|error| < 1.7e-6 rad over [0, 1]), a tenth of libm's instructions.
+namespace {
 template <typename S>
-S phase_portrait_angle(S y, S x) {
+TANDEM_PHASE_INLINE S portrait_angle(S y, S x) {
   const S ax = x < S(0) ? -x : x, ay = y < S(0) ? -y : y;
   const bool steep = ay > ax;
   const S hi = steep ? ay : ax, lo = steep ? ax : ay;
@@ -213,6 +231,12 @@ S phase_portrait_angle(S y, S x) {
   S c = r * (S(0.5) / kPi<S>);
   if (y < S(0)) c = S(1) - c;
   return c < S(1) ? c : S(0);
+}
+}  // namespace
+
+template <typename S>
+S phase_portrait_angle(S y, S x) {
+  return portrait_angle(y, x);
 }
 
 namespace {
@@ -257,9 +281,9 @@ void set_out_basis(PhaseState<S>& s) {
 /// Taylor series of cos and sin (error below 1e-8 there), renormalised by one Newton step.
 template <typename S>
 void rotate_out_basis(PhaseState<S>& s, S a) {
-  const S a2 = a * a;
-  const S ca = S(1) - a2 * (S(0.5) - a2 * (S(1) / S(24) - a2 * (S(1) / S(720))));
-  const S sa = a * (S(1) - a2 * (S(1) / S(6) - a2 * (S(1) / S(120) - a2 * (S(1) / S(5040)))));
+  const S a2 = a * a, a4 = a2 * a2;  // the polynomials by Estrin's scheme: a short dependency chain
+  const S ca = (S(1) - a2 * S(0.5)) + a4 * (S(1) / S(24) - a2 * (S(1) / S(720)));
+  const S sa = a * ((S(1) - a2 * (S(1) / S(6))) + a4 * (S(1) / S(120) - a2 * (S(1) / S(5040))));
   const S c = s.out_cos * ca - s.out_sin * sa;
   const S sn = s.out_sin * ca + s.out_cos * sa;
   const S f = S(0.5) * (S(3) - (c * c + sn * sn));
@@ -272,8 +296,9 @@ template <typename S>
 bool observer_update(const PhaseParams<S>& p, PhaseState<S>& s, S meas, S r, bool gated) {
   const S e = wrap_half(meas - s.phase);
   const S sv = s.p00 + r;
-  if (gated && e * e > p.observer.gate * p.observer.gate * sv) return false;
-  const S k0 = s.p00 / sv, k1 = s.p01 / sv;
+  if (gated && e * e > p.gate_sq * sv) return false;
+  const S inv_sv = S(1) / sv;
+  const S k0 = s.p00 * inv_sv, k1 = s.p01 * inv_sv;
   s.phase = frac(s.phase + k0 * e);
   s.rate += k1 * e;
   const S p00 = s.p00, p01 = s.p01;
@@ -281,6 +306,84 @@ bool observer_update(const PhaseParams<S>& p, PhaseState<S>& s, S meas, S r, boo
   s.p01 = p01 - k0 * p01;
   s.p11 = s.p11 - k1 * p01;
   return true;
+}
+
+/// (c, s) of harmonic h -> harmonic h + 1, by angle addition with the first harmonic (c1, s1).
+template <typename S>
+inline void next_harmonic(S& c, S& s, S c1, S s1) {
+  const S cn = c * c1 - s * s1;
+  s = s * c1 + c * s1;
+  c = cn;
+}
+
+/// cos / sin of h times the angle whose cos / sin are (c[1], s[1]), h = 2..4: angle addition for 2
+/// and 3, doubling for 4 (two dependent steps, not three). Higher harmonics continue by addition.
+template <typename S>
+inline void low_harmonics(S* c, S* s) {
+  c[2] = c[1] * c[1] - s[1] * s[1];
+  s[2] = s[1] * c[1] + c[1] * s[1];
+  c[3] = c[2] * c[1] - s[2] * s[1];
+  s[3] = s[2] * c[1] + c[2] * s[1];
+  c[4] = c[2] * c[2] - s[2] * s[2];
+  s[4] = s[2] * c[2] + c[2] * s[2];
+}
+
+/// The offset and variance maps at the portrait angle whose cos / sin are (c1, s1): the series of
+/// phase_fourier_eval(), both maps in one vector operation per harmonic (PhaseParams::map_cos,
+/// map_sin), the basis computed as it is used. Harmonics 1..4 are always summed (the tables are
+/// zero beyond a map's harmonics: those terms add nothing), so that part has no branch.
+template <typename S>
+void observer_maps(const PhaseParams<S>& p, S c1, S s1, S& off, S& var) {
+  using V = Eigen::Array<S, 2, 1>;
+  using M = Eigen::Map<const V>;
+  S c[5] = {S(1), c1}, s[5] = {S(0), s1};
+  low_harmonics(c, s);
+  V sum = M(p.map_cos[0]);
+  for (int h = 1; h <= 4; ++h) sum += M(p.map_cos[h]) * c[h] + M(p.map_sin[h]) * s[h];
+  S ch = c[4], sh = s[4];
+  for (int h = 5; h <= p.map_harmonics; ++h) {
+    next_harmonic(ch, sh, c1, s1);
+    sum += M(p.map_cos[h]) * ch + M(p.map_sin[h]) * sh;
+  }
+  off = sum[0];
+  var = sum[1];
+}
+
+/// The knee's three terms side by side: four lanes (the 4th is 0) where Eigen vectorises, three on
+/// a scalar FPU (the Cortex-M4F), where the 4th would be work for nothing. Lanes are independent:
+/// the same values either way.
+#ifdef EIGEN_VECTORIZE
+template <typename S>
+using KneeLanes = Eigen::Array<S, 4, 1>;
+#else
+template <typename S>
+using KneeLanes = Eigen::Array<S, 3, 1>;
+#endif
+
+/// The knee model's three terms (v) and their derivatives d/dphi / 2 pi (d) at the output phase
+/// whose cos / sin are (c1, s1): the three terms in one vector operation per harmonic
+/// (PhaseParams::knee_cos, knee_sin, KneeLanes), harmonics 1..4 always (as observer_maps).
+template <typename S>
+void knee_terms(const PhaseParams<S>& p, S c1, S s1, KneeLanes<S>& v, KneeLanes<S>& d) {
+  using V = KneeLanes<S>;
+  using M = Eigen::Map<const V>;
+  S c[5] = {S(1), c1}, s[5] = {S(0), s1};
+  low_harmonics(c, s);
+  V sum = M(p.knee_cos[0]), der = V::Zero();
+  for (int h = 1; h <= 4; ++h) {
+    const M a(p.knee_cos[h]), b(p.knee_sin[h]);
+    sum += a * c[h] + b * s[h];
+    der += S(h) * (b * c[h] - a * s[h]);
+  }
+  S ch = c[4], sh = s[4];
+  for (int h = 5; h <= p.knee.term[0].harmonics; ++h) {
+    next_harmonic(ch, sh, c1, s1);
+    const M a(p.knee_cos[h]), b(p.knee_sin[h]);
+    sum += a * ch + b * sh;
+    der += S(h) * (b * ch - a * sh);
+  }
+  v = sum;
+  d = der;
 }
 
 template <typename S>
@@ -308,7 +411,7 @@ Command<S> phase_step(const PhaseParams<S>& p, PhaseState<S>& s, const Sample<S>
   std::uint32_t faults = 0;
 
   // ---- time ---------------------------------------------------------------------------------
-  S dt = S(1) / p.control_rate;
+  S dt = p.dt_nominal;
   if (!is_finite(in.t)) return hold_command(p, s, in, kFaultNonFiniteInput);
   if (s.started) {
     dt = in.t - s.t_prev;
@@ -367,14 +470,15 @@ Command<S> phase_step(const PhaseParams<S>& p, PhaseState<S>& s, const Sample<S>
     }
     if (s.thigh_samples >= 1) {
       const S dtt = t - s.t_thigh_last;
-      const S vr = (th - s.thigh_last) / dtt;
+      const S inv_dtt = dtt == dt ? inv_dt : S(1) / dtt;  // dtt is dt unless a sample was not used
+      const S vr = (th - s.thigh_last) * inv_dtt;
       if (s.thigh_samples == 1) {
         s.velocity = vr;
         s.accel = S(0);
       } else {
-        const S wc = S(2) * kPi<S> * p.portrait.velocity_cutoff * dtt;
+        const S wc = p.velocity_lowpass * dtt;
         const S dv = wc / (S(1) + wc) * (vr - s.velocity);  // backward-Euler first-order low-pass
-        s.accel = dv / dtt;
+        s.accel = dv * inv_dtt;
         s.velocity += dv;
       }
     }
@@ -394,12 +498,15 @@ Command<S> phase_step(const PhaseParams<S>& p, PhaseState<S>& s, const Sample<S>
   S psi_c = S(1), psi_s = S(0);
   if (have_portrait) {
     s.x = s.thigh_last - p.portrait.thigh_center;
-    s.y = -(th_ok ? s.velocity : S(0)) / p.portrait.velocity_scale;
-    s.psi = phase_portrait_angle(s.y, s.x);
+    s.y = -(th_ok ? s.velocity : S(0)) * p.inv_velocity_scale;
+    s.psi = portrait_angle(s.y, s.x);
     const S rad = std::sqrt(s.x * s.x + s.y * s.y);
-    psi_c = rad > S(0) ? s.x / rad : S(1);  // cos and sin of 2 pi psi, without trigonometry
-    psi_s = rad > S(0) ? s.y / rad : S(0);
-    const S r = rad / p.portrait.amplitude;
+    if (rad > S(0)) {  // cos and sin of 2 pi psi, without trigonometry
+      const S inv_rad = S(1) / rad;
+      psi_c = s.x * inv_rad;
+      psi_s = s.y * inv_rad;
+    }
+    const S r = rad * p.inv_amplitude;
     if (!s.has_radius) s.radius = r;  // first portrait sample
     else s.radius += dt / (p.walk_time_constant + dt) * (r - s.radius);
     s.has_radius = true;
@@ -412,12 +519,9 @@ Command<S> phase_step(const PhaseParams<S>& p, PhaseState<S>& s, const Sample<S>
 
   // ---- phase observer -----------------------------------------------------------------------
   if (have_portrait && s.walking) {
-    S c[kPhaseMaxHarmonics + 1], sn[kPhaseMaxHarmonics + 1];
-    const int hmax = p.observer.offset.harmonics > p.observer.variance.harmonics ? p.observer.offset.harmonics
-                                                                                : p.observer.variance.harmonics;
-    basis_from(psi_c, psi_s, hmax, c, sn);
-    const S m = frac(s.psi + phase_fourier_eval(p.observer.offset, c, sn));
-    S var = phase_fourier_eval(p.observer.variance, c, sn);
+    S off = S(0), var = S(0);
+    observer_maps(p, psi_c, psi_s, off, var);
+    const S m = frac(s.psi + off);
     if (!(var > p.observer.variance_floor)) var = p.observer.variance_floor;
     if (!s.observer_ready) {
       s.phase = m;
@@ -435,9 +539,9 @@ Command<S> phase_step(const PhaseParams<S>& p, PhaseState<S>& s, const Sample<S>
         faults |= kFaultInnovationGated;
     }
     if (load_ok && s.heel_strike)
-      (void)observer_update(p, s, p.load.heel_strike_phase, p.load.heel_strike_sd * p.load.heel_strike_sd, false);
+      (void)observer_update(p, s, p.load.heel_strike_phase, p.heel_strike_var, false);
     if (load_ok && s.toe_off && p.load.use_toe_off)
-      (void)observer_update(p, s, p.load.toe_off_phase, p.load.toe_off_sd * p.load.toe_off_sd, false);
+      (void)observer_update(p, s, p.load.toe_off_phase, p.toe_off_var, false);
     if (s.rate < p.rate_min || s.rate > p.rate_max) {  // implausible phase rate: bounded
       faults |= kFaultPeriodOutOfRange;
       s.rate = clamp(s.rate, p.rate_min, p.rate_max);
@@ -489,31 +593,16 @@ Command<S> phase_step(const PhaseParams<S>& p, PhaseState<S>& s, const Sample<S>
   S est = p.safe_angle, est_vel = S(0);
   if (s.has_output) {
     const PhaseKneeModel<S>& k = p.knee;
-    const int hmax = k.term[0].harmonics;
-    S c[kPhaseMaxHarmonics + 1], sn[kPhaseMaxHarmonics + 1];
-    basis_from(s.out_cos, s.out_sin, hmax, c, sn);
     // the three terms and their derivatives in one pass (configure: equal harmonics)
-    const S* c0 = k.term[0].coef;
-    const S* c1 = k.term[1].coef;
-    const S* c2 = k.term[2].coef;
-    S a = c0[0], b = c1[0], g = c2[0], d0 = S(0), d1 = S(0), d2 = S(0);
-    for (int h = 1; h <= hmax; ++h) {
-      const S ch = c[h], sh = sn[h], hf = S(h);
-      a += c0[2 * h - 1] * ch + c0[2 * h] * sh;
-      b += c1[2 * h - 1] * ch + c1[2 * h] * sh;
-      g += c2[2 * h - 1] * ch + c2[2 * h] * sh;
-      d0 += hf * (c0[2 * h] * ch - c0[2 * h - 1] * sh);
-      d1 += hf * (c1[2 * h] * ch - c1[2 * h - 1] * sh);
-      d2 += hf * (c2[2 * h] * ch - c2[2 * h - 1] * sh);
-    }
+    KneeLanes<S> v, dv;
+    knee_terms(p, s.out_cos, s.out_sin, v, dv);
+    const S a = v[0], b = v[1], g = v[2];
     const S two_pi = S(2) * kPi<S>;
-    d0 *= two_pi;
-    d1 *= two_pi;
-    d2 *= two_pi;
+    const S d0 = dv[0] * two_pi, d1 = dv[1] * two_pi, d2 = dv[2] * two_pi;
     const bool x_in = s.x >= k.x_min && s.x <= k.x_max, y_in = s.y >= k.y_min && s.y <= k.y_max;
     const S xc = clamp(s.x, k.x_min, k.x_max), yc = clamp(s.y, k.y_min, k.y_max);
     const S dx = x_in && th_ok ? s.velocity : S(0);
-    const S dy = y_in && th_ok ? -s.accel / p.portrait.velocity_scale : S(0);
+    const S dy = y_in && th_ok ? -s.accel * p.inv_velocity_scale : S(0);
     est = a + b * xc + g * yc;
     est_vel = (d0 + d1 * xc + d2 * yc) * s.rate_out + b * dx + g * dy;
   }
@@ -521,7 +610,7 @@ Command<S> phase_step(const PhaseParams<S>& p, PhaseState<S>& s, const Sample<S>
   // ---- start-up, standing and safe state: blend with the safe reference ----------------------
   const bool ready = s.has_output && s.walking && !safe;
   const S w_old = s.est_weight;
-  s.est_weight = move_towards(s.est_weight, ready ? S(1) : S(0), dt / p.blend_time);
+  s.est_weight = move_towards(s.est_weight, ready ? S(1) : S(0), dt * p.inv_blend_time);
   if (first) s.est_weight = S(0);
   const S w = s.est_weight;
   S ref = w * est + (S(1) - w) * p.safe_angle;
