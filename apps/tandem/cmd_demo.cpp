@@ -137,8 +137,9 @@ void run_offline(const DemoOptions& o, const io::LoadedClme<double>& loaded,
   if (!o.json)
     std::printf("  The preset was fitted to another subject and other sensors (goniometers, 3 km/h): its velocity\n"
                 "  offset k2 = -573.82 deg/s presumes that subject's mean hip and knee angles, so on this data the\n"
-                "  regressed velocity is biased and the Kalman filter, which integrates it, drifts. This is why the\n"
-                "  simulation above uses the fitted CLME.\n");
+                "  regressed velocity is biased. The Kalman filter gates angle and velocity separately and estimates\n"
+                "  the velocity's offset, so its output stays at or below the raw regression's error (docs/clme.md);\n"
+                "  the fitted CLME is still 2-4 deg better, which is why the simulation above uses it.\n");
 }
 
 // ---- the report ---------------------------------------------------------------------------------
