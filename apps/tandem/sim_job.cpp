@@ -361,7 +361,8 @@ SimJobResult run_sim_job(const SimJob& job) {
   sim::ScenarioOptions so;
   so.body_mass = job.body_mass;
   so.prosthetic_side = io::side_letter(side);
-  bool known_scenario = std::filesystem::path(job.scenario).extension() == ".csv";
+  const std::string ext = std::filesystem::path(job.scenario).extension().string();
+  bool known_scenario = ext == ".csv" || ext == ".c3d" || ext == ".mot" || ext == ".sto";
   for (const auto& [k, d] : sim::scenario_names()) known_scenario = known_scenario || k == job.scenario;
   if (!known_scenario) {
     std::string known;

@@ -7,6 +7,7 @@
 
 #include "tandem/core/types.hpp"
 #include "tandem/eval/metrics.hpp"
+#include "tandem/eval/replay_trial.hpp"
 #include "tandem/io/csv_reader.hpp"
 #include "tandem/io/errors.hpp"
 #include "tandem/io/files.hpp"
@@ -336,6 +337,57 @@ Scenario scenario_recorded(const std::string& angles_csv, const std::string& eve
   return s;
 }
 
+Scenario scenario_from_recording(const eval::ReplayInputs& in, const ScenarioOptions& o) {
+  check_options(o);
+  in.validate();
+  const Eigen::Index m = in.t.size();
+  if (m < 3) throw io::DataError(in.source + ": fewer than 3 samples");
+  const double dt = (in.t(m - 1) - in.t(0)) / static_cast<double>(m - 1);
+  for (Eigen::Index i = 1; i < m; ++i)
+    if (std::abs(in.t(i) - in.t(i - 1) - dt) > 0.01 * dt)
+      throw io::DataError(in.source + ": not uniformly sampled (interval " + std::to_string(in.t(i) - in.t(i - 1)) +
+                          " s at t = " + std::to_string(in.t(i)) + " s, mean " + std::to_string(dt) +
+                          " s): a scenario is played at its mean rate");
+  const Eigen::Index pre = o.preroll > 0 ? static_cast<Eigen::Index>(std::llround(o.preroll / dt)) : 0;
+  const Eigen::Index n = pre + m;
+  Scenario s;
+  s.name = std::filesystem::path(in.source).stem().string();
+  s.prosthetic_side = in.prosthetic_side;
+  s.t.resize(n);
+  s.thigh.resize(n);
+  s.human.resize(n, 4);
+  s.grf_y = Eigen::VectorXd::Zero(n);
+  s.grf_x = Eigen::VectorXd::Zero(n);
+  s.knee_recorded.resize(n);
+  s.walk_start = static_cast<double>(pre) * dt;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Eigen::Index j = std::max<Eigen::Index>(0, i - pre);
+    const bool walking = i >= pre;  // the pre-roll holds the first sample still: no velocity
+    s.t(i) = static_cast<double>(i) * dt;
+    s.thigh(i) = in.thigh(j);
+    s.human(i, 0) = in.sound_hip(j);
+    s.human(i, 1) = in.sound_knee(j);
+    s.human(i, 2) = walking ? in.sound_hip_velocity(j) : 0.0;
+    s.human(i, 3) = walking ? in.sound_knee_velocity(j) : 0.0;
+    s.knee_recorded(i) = in.knee(j);
+    if (walking) s.grf_y(i) = in.load(j);
+  }
+  const double shift = s.walk_start - in.t(0);
+  for (const eval::GaitEvent& e : in.events) {
+    const double te = e.t + shift;
+    if (te < s.walk_start || te > s.t(n - 1)) continue;
+    s.events.push_back({te, e.side, e.kind == eval::GaitEvent::kHeelStrike});
+  }
+  std::sort(s.events.begin(), s.events.end(), [](const auto& x, const auto& y) { return x.t < y.t; });
+  s.notes.push_back("recorded trial " + std::filesystem::path(in.source).filename().string() + " as tandem replay reads it");
+  s.notes.insert(s.notes.end(), in.notes.begin(), in.notes.end());
+  for (const auto& w : in.warnings) s.notes.push_back("warning: " + w);
+  if (pre > 0) s.notes.push_back("off-ground pre-roll of " + std::to_string(o.preroll).substr(0, 4) + " s added");
+  for (const auto& f : in.files) s.files.push_back(f.second);
+  if (s.files.empty()) s.files.push_back(in.source);
+  return s;
+}
+
 Scenario scenario_steady(const GaitCycle& c, int strides, const ScenarioOptions& o) {
   if (strides < 1) throw std::invalid_argument("steady scenario: strides must be >= 1");
   const GaitScaling sc(c);
@@ -389,7 +441,9 @@ std::vector<std::pair<std::string, std::string>> scenario_names() {
           {"recorded", "the bundled BTK trial PiG_Motion3_FF as recorded (~3 s)"},
           {"ramp", "speed 0 -> 4.5 -> 0 km/h at 0.1 km/h per s (MLCM paper), 94 s"},
           {"start_stop", "stand 3 s, start, 6 strides, sudden stop, stand 3 s"},
-          {"FILE_angles.csv", "any angle CSV like data/btk_plugingait/ (with FILE_events.csv), as recorded"}};
+          {"FILE_angles.csv", "any angle CSV like data/btk_plugingait/ (with FILE_events.csv), as recorded"},
+          {"FILE.c3d, FILE.mot, FILE.sto", "any recording tandem replay reads (model angles or markers, force plates), as "
+                                           "recorded"}};
 }
 
 Scenario make_scenario(const std::string& name, const ScenarioOptions& o,
@@ -421,6 +475,14 @@ Scenario make_scenario(const std::string& name, const ScenarioOptions& o,
     Scenario s = scenario_recorded(name, events.string(), o.prosthetic_side, o);
     s.files = {name, events.string()};
     return s;
+  }
+  if (p.extension() == ".c3d" || p.extension() == ".mot" || p.extension() == ".sto") {
+    eval::ReplayTrialOptions ro;
+    ro.trial = name;
+    ro.sound_side = o.prosthetic_side == 'L' ? 'R' : 'L';
+    ro.hip_angle_def = io::HipAngleDef::kThighInclination;  // the simulated thigh is an inclination
+    ro.synth_load_n = o.body_mass * 9.81;
+    return scenario_from_recording(eval::load_replay_trial(ro), o);
   }
   std::string known;
   for (const auto& [k, d] : scenario_names()) known += (known.empty() ? "" : ", ") + k;

@@ -88,6 +88,42 @@ TEST(Scenarios, RecordedTrialKeepsItsSamplesAndEvents) {
   EXPECT_EQ(eval::interpolate(s.t, s.grf_y, 2.0 + 8.1 - 7.24), 0.0);
 }
 
+// A second method: the bundled C3D and the angle CSV exported from it are the same recording, so a
+// scenario built from the C3D the way `tandem replay` reads it has the CSV scenario's knee, sound side
+// and events; its thigh is the hip plus the C3D's pelvic tilt (0.1 +- 2.4 deg) and its load the force
+// plates' instead of one synthesised from the events.
+TEST(Scenarios, AnyRecordingPlaysLikeTheAngleCsvOfTheSameTrial) {
+  auto res = [](const std::string& p) { return test::repo_path(p); };
+  const Scenario a = make_scenario(kAngles, ScenarioOptions{}, res);
+  const Scenario c = make_scenario(test::repo_path("data/btk_plugingait/PiG_Motion3_FF.c3d"), ScenarioOptions{}, res);
+  ASSERT_EQ(c.t.size(), a.t.size());
+  EXPECT_NEAR(c.walk_start, a.walk_start, 1e-9);
+  EXPECT_EQ(c.prosthetic_side, 'R');
+  double knee = 0, sound = 0, thigh = 0;
+  for (Eigen::Index i = 0; i < a.t.size(); ++i) {
+    knee = std::max(knee, std::abs(c.knee_recorded(i) - a.knee_recorded(i)));
+    sound = std::max(sound, std::abs(c.human(i, 1) - a.human(i, 1)));
+    thigh = std::max(thigh, std::abs(c.thigh(i) - a.thigh(i)));
+  }
+  const double deg = M_PI / 180;
+  EXPECT_LT(knee, 0.01 * deg);
+  EXPECT_LT(sound, 0.01 * deg);
+  EXPECT_GT(thigh, 0.5 * deg) << "the pelvic tilt is added";
+  EXPECT_LT(thigh, 10 * deg);
+  int hs = 0;
+  for (const auto& e : c.events) hs += e.heel_strike;
+  int hs_csv = 0;
+  for (const auto& e : a.events) hs_csv += e.heel_strike;
+  EXPECT_EQ(hs, hs_csv);
+  EXPECT_GT(c.grf_y.maxCoeff(), 400) << "the force plates' load";
+  // a marker-only C3D (Schreiber 2019: no angle points) and an OpenSim IK file play too
+  const Scenario m = make_scenario(test::repo_path("data/schreiber2019_subset/2014001_C4_05.c3d"), ScenarioOptions{}, res);
+  EXPECT_GT(m.t.size(), 200);
+  EXPECT_GT(m.knee_recorded.maxCoeff(), 50 * deg);
+  const Scenario k = make_scenario(test::repo_path("data/schreiber2019_subset/2014001_C4_05_ik.mot"), ScenarioOptions{}, res);
+  EXPECT_GT(k.t.size(), 200);
+}
+
 TEST(Scenarios, StanceLoadShape) {
   const double bw = 75 * 9.81;
   EXPECT_DOUBLE_EQ(stance_load(0.0, 75), 0.0);

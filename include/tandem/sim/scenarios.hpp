@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "tandem/io/trial.hpp"
+#include "tandem/eval/replay.hpp"
 #include "tandem/sim/closed_loop.hpp"
 
 namespace tandem::sim {
@@ -89,6 +90,12 @@ Scenario scenario_from_speed(const std::string& name, const GaitCycle& cycle, co
 /// One bundled trial as recorded (plus pre-roll and the synthesised load).
 Scenario scenario_recorded(const std::string& angles_csv, const std::string& events_csv, char prosthetic_side,
                            const ScenarioOptions& o);
+/// Any recording as `tandem replay` reads it (eval::load_replay_trial: an OpenSim .mot/.sto, a C3D with
+/// model angles or markers only, force plates or the load synthesised from the events), run as
+/// recorded: the prosthetic side's thigh (the replay's MLCM hip input) and knee, the sound side's hip and
+/// knee with their velocities, the replay's load, both sides' events, plus the off-ground pre-roll.
+/// io::DataError when the recording is not uniformly sampled (within 1 % of its mean interval).
+Scenario scenario_from_recording(const eval::ReplayInputs& in, const ScenarioOptions& o);
 /// The mean cycle repeated: 1 s speed-up, then `strides` cycles at the recorded speed.
 Scenario scenario_steady(const GaitCycle& c, int strides, const ScenarioOptions& o);
 /// 0 -> v_max -> 0 at `rate` (m/s per s).
@@ -98,8 +105,9 @@ Scenario scenario_start_stop(const GaitCycle& c, double stand_before, int stride
                              const ScenarioOptions& o);
 
 /// Named scenarios of the library: "steady", "recorded", "ramp", "start_stop" (the bundled BTK trial
-/// PiG_Motion3_FF, prosthetic side o.prosthetic_side), or a path to an angle CSV (its events in
-/// <stem minus _angles>_events.csv beside it), run as recorded. `resource` maps a repository-relative
+/// PiG_Motion3_FF, prosthetic side o.prosthetic_side), a path to an angle CSV (its events in
+/// <stem minus _angles>_events.csv beside it), or a path to a .c3d, .mot or .sto recording
+/// (scenario_from_recording with load_replay_trial's defaults), run as recorded. `resource` maps a repository-relative
 /// path to a real one. Throws std::invalid_argument on an unknown name, io::DataError on bad files.
 Scenario make_scenario(const std::string& name_or_path, const ScenarioOptions& o,
                        const std::function<std::string(const std::string&)>& resource);
