@@ -562,6 +562,7 @@ EvalMethod fixed_params_method(const std::string& path, const std::string& key_i
   EvalMethod m;
   m.id = key;
   m.fitted = false;
+  m.file = info;
   std::vector<CommandOutput> outs;
   if (info.method == "clme") {
     m.outputs = {{key + "_raw", key + " (file), raw regression"}, {key + "_kalman", key + " (file), Kalman-filtered"}};
@@ -599,6 +600,12 @@ BenchmarkResult run_benchmark(const std::vector<EvalTrial>& trials, const std::v
     throw std::invalid_argument("eval: leave-one-subject-out needs at least 2 subjects, got " +
                                 std::to_string(res.subjects.size()));
   if (methods.empty()) throw std::invalid_argument("eval: no methods");
+  // a parameter file for one leg is scored on that leg's trial sides only: refused before any work
+  for (const EvalMethod& m : methods)
+    if (m.file)
+      for (const EvalTrial& t : trials)
+        io::check_prosthetic_side(*m.file, t.inputs.prosthetic_side == 'L' ? io::Side::kLeft : io::Side::kRight,
+                                  "tandem eval scores " + t.name + " with it; choose the leg with --prosthetic-side");
   std::set<std::string> keys;
   for (const EvalMethod& m : methods) {
     if (!m.train) throw std::invalid_argument("eval: method " + m.id + " has no training function");

@@ -10,6 +10,8 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <iterator>
+#include <fstream>
 #include <map>
 #include <set>
 
@@ -17,6 +19,7 @@
 #include "tandem/eval/clme_training.hpp"
 #include "tandem/eval/mlcm_training.hpp"
 #include "tandem/eval/offline.hpp"
+#include "tandem/io/errors.hpp"
 #include "tandem/eval/phase_training.hpp"
 #include "tandem/eval/replay_trial.hpp"
 #include "tandem/io/c3d.hpp"
@@ -481,6 +484,32 @@ TEST(EvalMlcmTraining, Eq9WithANegativeInterceptIsUsedWhileItsLagStaysPositiveEl
   std::vector<fit::MlcmGroup> legs = groups;
   for (std::size_t i = 0; i < legs.size(); ++i) legs[i].leg_length_m = i < 5 ? 0.80 : i < 10 ? 0.90 : std::nan("");
   EXPECT_NEAR(eval::train_mlcm(legs, base.params).params.gait.leg_length, 0.85, 1e-12);
+}
+
+TEST(EvalBenchmark, AFileForOneLegIsRefusedOnTheOtherLegsTrialSides) {
+  // the MLCM preset with "prosthetic_side": "right" added
+  std::ifstream in(test::repo_path("params/mlcm/lv2024_subject1.json"));
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::size_t brace = text.find('{');
+  text.insert(brace + 1, "\n  \"prosthetic_side\": \"right\",");
+  const std::string path = test::temp_path("mlcm_right.json");
+  std::ofstream(path) << text;
+  eval::EvalInputOptions o;
+  o.c3d = {vendored_c3d()[0], vendored_c3d()[2]};  // two subjects
+  o.prosthetic_side = "both";
+  const std::vector<eval::EvalMethod> m{eval::fixed_params_method(path, "")};
+  try {
+    (void)eval::run_benchmark(eval::load_eval_trials(o), m);
+    ADD_FAILURE() << "a right-leg file scored on left trial sides";
+  } catch (const io::ParamError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find(path), std::string::npos) << msg;
+    EXPECT_NE(msg.find("prosthetic_side"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("left"), std::string::npos) << msg;
+  }
+  o.prosthetic_side = "right";
+  const eval::BenchmarkResult r = eval::run_benchmark(eval::load_eval_trials(o), m);
+  EXPECT_EQ(r.strides, 2u);
 }
 
 TEST(EvalMlcmTraining, MarkerSetOptionsAndSubjectKeys) {

@@ -27,6 +27,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -164,6 +165,9 @@ struct EvalMethod {
   /// Trains on the fold; notes (e.g. a fallback) go to `notes`. May throw: the fold then has no
   /// estimate for this method and the reason is reported.
   std::function<std::unique_ptr<FoldEstimator>(const TrainingFold&, std::vector<std::string>& notes)> train;
+  /// A fixed parameter file's header (fixed_params_method): a file recorded for one leg is refused
+  /// by run_benchmark when a trial side of the other leg is scored (io::check_prosthetic_side).
+  std::optional<io::ParamInfo> file = std::nullopt;
 };
 
 /// Which Command fields an output reads.
