@@ -277,6 +277,29 @@ Scenario scenario_from_speed(const std::string& name, const GaitCycle& c, const 
   return s;
 }
 
+namespace {
+
+// The arrays of a recording of m samples at dt played with an off-ground pre-roll of `preroll` s
+// (`pre` samples, returned) before it: sized, the loads zero, walk_start at the end of the pre-roll.
+Scenario recorded_frame(const std::string& source, char side, Eigen::Index m, double dt, double preroll,
+                        Eigen::Index& pre) {
+  pre = preroll > 0 ? static_cast<Eigen::Index>(std::llround(preroll / dt)) : 0;
+  const Eigen::Index n = pre + m;
+  Scenario s;
+  s.name = std::filesystem::path(source).stem().string();
+  s.prosthetic_side = side;
+  s.t.resize(n);
+  s.thigh.resize(n);
+  s.human.resize(n, 4);
+  s.grf_y = Eigen::VectorXd::Zero(n);
+  s.grf_x = Eigen::VectorXd::Zero(n);
+  s.knee_recorded.resize(n);
+  s.walk_start = static_cast<double>(pre) * dt;
+  return s;
+}
+
+}  // namespace
+
 Scenario scenario_recorded(const std::string& angles_csv, const std::string& events_csv, char side,
                            const ScenarioOptions& o) {
   require_side(side);
@@ -288,18 +311,9 @@ Scenario scenario_recorded(const std::string& angles_csv, const std::string& eve
   if (m < 3) throw io::DataError(angles_csv + ": fewer than 3 samples");
   const std::vector<io::Event> ev = io::read_events_csv(events_csv);
   const double dt = (t(m - 1) - t(0)) / static_cast<double>(m - 1);
-  const Eigen::Index pre = o.preroll > 0 ? static_cast<Eigen::Index>(std::llround(o.preroll / dt)) : 0;
-  const Eigen::Index n = pre + m;
-  Scenario s;
-  s.name = std::filesystem::path(angles_csv).stem().string();
-  s.prosthetic_side = side;
-  s.t.resize(n);
-  s.thigh.resize(n);
-  s.human.resize(n, 4);
-  s.grf_y = Eigen::VectorXd::Zero(n);
-  s.grf_x = Eigen::VectorXd::Zero(n);
-  s.knee_recorded.resize(n);
-  s.walk_start = static_cast<double>(pre) * dt;
+  Eigen::Index pre = 0;
+  Scenario s = recorded_frame(angles_csv, side, m, dt, o.preroll, pre);
+  const Eigen::Index n = s.t.size();
   const Eigen::VectorXd thigh = checked_column(tb, "hip_flexion_" + pro + "_deg", kAngleRange) * kDeg;
   const Eigen::VectorXd hip = checked_column(tb, "hip_flexion_" + snd + "_deg", kAngleRange) * kDeg;
   const Eigen::VectorXd knee = checked_column(tb, "knee_flexion_" + snd + "_deg", kAngleRange) * kDeg;
@@ -348,18 +362,9 @@ Scenario scenario_from_recording(const eval::ReplayInputs& in, const ScenarioOpt
       throw io::DataError(in.source + ": not uniformly sampled (interval " + std::to_string(in.t(i) - in.t(i - 1)) +
                           " s at t = " + std::to_string(in.t(i)) + " s, mean " + std::to_string(dt) +
                           " s): a scenario is played at its mean rate");
-  const Eigen::Index pre = o.preroll > 0 ? static_cast<Eigen::Index>(std::llround(o.preroll / dt)) : 0;
-  const Eigen::Index n = pre + m;
-  Scenario s;
-  s.name = std::filesystem::path(in.source).stem().string();
-  s.prosthetic_side = in.prosthetic_side;
-  s.t.resize(n);
-  s.thigh.resize(n);
-  s.human.resize(n, 4);
-  s.grf_y = Eigen::VectorXd::Zero(n);
-  s.grf_x = Eigen::VectorXd::Zero(n);
-  s.knee_recorded.resize(n);
-  s.walk_start = static_cast<double>(pre) * dt;
+  Eigen::Index pre = 0;
+  Scenario s = recorded_frame(in.source, in.prosthetic_side, m, dt, o.preroll, pre);
+  const Eigen::Index n = s.t.size();
   for (Eigen::Index i = 0; i < n; ++i) {
     const Eigen::Index j = std::max<Eigen::Index>(0, i - pre);
     const bool walking = i >= pre;  // the pre-roll holds the first sample still: no velocity
