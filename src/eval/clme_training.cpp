@@ -156,7 +156,11 @@ ClmeParams<double> clme_params_from_fit(const ClmeParams<double>& base, const fi
                                 std::to_string(b.n_human) + ", " + std::to_string(b.n_prosthetic) + ")");
   ClmeParams<double> p = base;
   p.mapping = m;
-  for (int j = 0; j < m.n_prosthetic; ++j) p.kalman[j].R = f.residual_cov[static_cast<std::size_t>(j)];
+  for (int j = 0; j < m.n_prosthetic; ++j) {
+    p.kalman[j].R = f.residual_cov[static_cast<std::size_t>(j)];
+    // the velocity prior of a start with the offset state: the training knee velocity's spread
+    if (p.kalman[j].velocity_bias && m.output_order >= 2) p.kalman[j].velocity_prior_sd = m.std_p(m.n_prosthetic + j);
+  }
   const Status st = p.configure();
   if (!st.ok()) throw std::invalid_argument(std::string("fitted CLME parameters: ") + st.error);
   return p;

@@ -262,6 +262,7 @@ LoadedClme<S> load_clme(const std::string& path) {
     // q_b like kalman.process_noise (angle^2/s^3), the initial sd in angle/s
     const Range qb_range = deg_range(Range::positive(1e12, "deg"), "^2/s^3").in_unit(ang / deg, ang_unit + "^2/s^3");
     const Range sd_range = deg_range(Range::positive(1e4, "deg"), "/s");
+    const Range prior_range = deg_range(Range::closed(0, 1e4, "deg"), "/s");
     auto per_joint = [&](const char* key, int jj, const Range& r) {
       const Field f = vb[key];
       return (f.value().is_array() ? f.at(static_cast<std::size_t>(jj)) : f).num(r);
@@ -272,6 +273,8 @@ LoadedClme<S> load_clme(const std::string& path) {
       if (!enabled && !vb.has("process_noise") && !vb.has("initial_sd")) continue;
       kp.bias_process_noise = S(per_joint("process_noise", jj, qb_range) * ang * ang);
       kp.bias_initial_sd = S(per_joint("initial_sd", jj, sd_range) * ang);
+      if (vb.has("velocity_prior_sd"))
+        kp.velocity_prior_sd = S(per_joint("velocity_prior_sd", jj, prior_range) * ang);
     }
   }
 
@@ -406,12 +409,13 @@ void save_clme(const std::string& path, const ClmeParams<double>& p, const ClmeF
   j["kalman"]["process_noise"] = q;
   j["kalman"]["measurement_noise"] = rn;
   if (k0.velocity_bias) {
-    json bq = json::array(), bs = json::array();
+    json bq = json::array(), bs = json::array(), bv = json::array();
     for (int jj = 0; jj < m.n_prosthetic; ++jj) {
       bq.push_back(p.kalman[jj].bias_process_noise / (ang * ang));
       bs.push_back(p.kalman[jj].bias_initial_sd / ang);
+      bv.push_back(p.kalman[jj].velocity_prior_sd / ang);
     }
-    j["kalman"]["velocity_bias"] = {{"enabled", true}, {"process_noise", bq}, {"initial_sd", bs}};
+    j["kalman"]["velocity_bias"] = {{"enabled", true}, {"process_noise", bq}, {"initial_sd", bs}, {"velocity_prior_sd", bv}};
   } else {
     j["kalman"]["velocity_bias"] = {{"enabled", false}};
   }

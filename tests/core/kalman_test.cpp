@@ -3,6 +3,7 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <cmath>
+#include <limits>
 
 #include "test_util.hpp"
 
@@ -404,6 +405,65 @@ TYPED_TEST(KalmanTyped, CovarianceStaysSymmetricAndPositive) {
   }
 }
 
+// A (re)start with the velocity prior is the Bayesian posterior of the first measurement: prior
+// v ~ N(0, sv^2), b ~ N(0, sd^2), the angle (and acceleration) flat, z = H x + noise(R). The second
+// method is the textbook joint update from a prior whose flat entries have variance 1e7 (so the
+// two agree to about 1e-7 relative), with a correlated R; with sv = 0 (no prior) the start is x = z,
+// b = 0, the covariance of kalman_initial_covariance's prior-free case.
+TEST(Kalman, AStartWithAVelocityPriorIsThePosteriorOfTheFirstMeasurement) {
+  for (int order : {2, 3}) {
+    KalmanParams<double> p;
+    p.order = order;
+    p.process_noise = 1.0;
+    p.velocity_bias = true;
+    p.bias_process_noise = 1.0;
+    p.bias_initial_sd = 10.0;     // rad/s
+    p.velocity_prior_sd = 3.0;    // rad/s
+    p.R = KfMat<double>::Identity(order, order);
+    p.R(0, 0) = 0.04;
+    p.R(1, 1) = 0.5;
+    p.R(0, 1) = p.R(1, 0) = 0.08;  // correlation 0.57
+    if (order == 3) {
+      p.R(2, 2) = 9.0;
+      p.R(1, 2) = p.R(2, 1) = -0.6;
+    }
+    ASSERT_TRUE(kalman_configure(p).ok());
+    const double z[3] = {0.3, -7.0, 20.0};
+    KalmanState<double> s;
+    kalman_reset(p, s, z, order);
+
+    const int n = order + 1, b = order;
+    Eigen::MatrixXd P0 = Eigen::MatrixXd::Zero(n, n), H = Eigen::MatrixXd::Zero(order, n);
+    for (int i = 0; i < order; ++i) P0(i, i) = 1e7;
+    P0(1, 1) = 9.0;
+    P0(b, b) = 100.0;
+    for (int i = 0; i < order; ++i) H(i, i) = 1;
+    H(1, b) = 1;
+    const Eigen::MatrixXd R = Eigen::MatrixXd(p.R);
+    const Eigen::MatrixXd K = P0 * H.transpose() * (H * P0 * H.transpose() + R).inverse();
+    const Eigen::VectorXd x = K * Eigen::Map<const Eigen::VectorXd>(z, order);
+    const Eigen::MatrixXd P = (Eigen::MatrixXd::Identity(n, n) - K * H) * P0;
+    ASSERT_EQ(s.x.size(), n);
+    for (int i = 0; i < n; ++i) {
+      EXPECT_NEAR(s.x(i), x(i), 1e-6 * (1 + std::abs(x(i)))) << "order " << order << " x" << i;
+      for (int j = 0; j < n; ++j) EXPECT_NEAR(s.P(i, j), P(i, j), 1e-6 * (1 + std::abs(P(i, j)))) << i << "," << j;
+    }
+    // by hand (order 2): kv = 9 / 109.5, the velocity starts at -7 kv, the offset at -7 * 100 / 109.5
+    if (order == 2) {
+      EXPECT_NEAR(s.x(1), -7.0 * 9.0 / 109.5, 1e-12);
+      EXPECT_NEAR(s.x(2), -7.0 * 100.0 / 109.5, 1e-12);
+      EXPECT_NEAR(s.P(1, 1), 9.0 * 100.5 / 109.5, 1e-12);
+    }
+    // without the prior: x = z, b = 0 and P_vv = R_vv + sd^2
+    p.velocity_prior_sd = 0.0;
+    kalman_reset(p, s, z, order);
+    EXPECT_EQ(s.x(1), -7.0);
+    EXPECT_EQ(s.x(b), 0.0);
+    EXPECT_DOUBLE_EQ(s.P(1, 1), 0.5 + 100.0);
+    EXPECT_DOUBLE_EQ(s.P(1, b), -100.0);
+  }
+}
+
 TEST(Kalman, ConfigureRejectsBadNoiseOffsetAndBounds) {
   KalmanParams<double> p;
   p.order = 2;
@@ -425,6 +485,11 @@ TEST(Kalman, ConfigureRejectsBadNoiseOffsetAndBounds) {
   p.bias_initial_sd = -1.0;
   EXPECT_STREQ(kalman_configure(p).error, "velocity_bias.initial_sd: expected a finite value > 0");
   p.bias_initial_sd = 1.0;
+  p.velocity_prior_sd = -1.0;
+  EXPECT_STREQ(kalman_configure(p).error, "velocity_bias.velocity_prior_sd: expected a finite value >= 0");
+  p.velocity_prior_sd = std::numeric_limits<double>::infinity();
+  EXPECT_STREQ(kalman_configure(p).error, "velocity_bias.velocity_prior_sd: expected a finite value >= 0");
+  p.velocity_prior_sd = 0.0;
   ASSERT_TRUE(kalman_configure(p).ok());
   p.angle_min = 1.0;
   p.angle_max = 1.0;

@@ -92,6 +92,11 @@ struct KalmanParams {
   bool velocity_bias = false;
   S bias_process_noise = S(0);   ///< q_b, spectral density of b's white-noise rate, rad^2/s^3
   S bias_initial_sd = S(0);      ///< rad/s, standard deviation of b at a (re)start (b starts at 0)
+  /// rad/s, with the offset: the spread of the joint's velocity about 0 at a (re)start (file field
+  /// kalman.velocity_bias.velocity_prior_sd; a walking knee's velocity sd). The start then shares the
+  /// measured velocity between velocity and offset by their prior variances instead of taking it all
+  /// as velocity. 0: no prior (the measured velocity starts the velocity, b = 0).
+  S velocity_prior_sd = S(0);
 
   /// State bounds (the joint's range), SI; infinite values: unbounded. |offset| <= velocity_abs_max too.
   S angle_min = -std::numeric_limits<S>::infinity();
@@ -235,19 +240,58 @@ KfMat<S> kalman_measurement_matrix(const KalmanParams<S>& p) {
   return H;
 }
 
-/// The covariance of a state started from a measurement z (x = z, offset 0): R on the integrator
-/// states; with the offset b ~ N(0, sd^2): the velocity error is b + noise and the offset's is -b, so
-/// P_vv = R_vv + sd^2, P_vb = -sd^2, P_bb = sd^2 (the predicted measurement v + b = z_v keeps R_vv).
+/// With the offset, how a start splits the measured velocity z_v = v + b + noise: the velocity starts
+/// at kv z_v and the offset at kb z_v, and another channel i (flat prior) at z_i - R_iv kn z_v (its
+/// noise correlates with the velocity's, which z_v reveals). With a velocity prior v ~ N(0, sv^2) and
+/// b ~ N(0, sd^2) these are the posterior means' gains, kv = sv^2 / s, kb = sd^2 / s, kn = 1 / s,
+/// s = sv^2 + sd^2 + R_vv; without a prior (sv = 0 in the file: infinite) kv = 1, kb = kn = 0.
+template <typename S>
+void kalman_start_shares(const KalmanParams<S>& p, S& kv, S& kb, S& kn) {
+  kv = S(1);
+  kb = S(0);
+  kn = S(0);
+  if (!p.velocity_bias || !(p.velocity_prior_sd > S(0)) || p.R.rows() < 2) return;
+  const S sv2 = p.velocity_prior_sd * p.velocity_prior_sd, sb2 = p.bias_initial_sd * p.bias_initial_sd;
+  const S s = sv2 + sb2 + p.R(1, 1);
+  kv = sv2 / s;
+  kb = sb2 / s;
+  kn = S(1) / s;
+}
+
+/// The covariance of a state started from a measurement z: R on the integrator states (x = z);
+/// with the offset b ~ N(0, sd^2) and no velocity prior (x_v = z_v, b = 0): the velocity error is
+/// b + noise and the offset's is -b, so P_vv = R_vv + sd^2, P_vb = -sd^2, P_bb = sd^2 (the predicted
+/// measurement v + b = z_v keeps R_vv). With the velocity prior v ~ N(0, sv^2) the posterior given
+/// z (kalman_start_shares): P_vv = sv^2 (sd^2 + R_vv) / s, P_bb = sd^2 (sv^2 + R_vv) / s,
+/// P_vb = -sv^2 sd^2 / s; the other channels i, j: P_ij = R_ij - R_iv R_jv / s, P_iv = kv R_iv,
+/// P_ib = kb R_iv. The prior-free formulas are this one's limit sv -> infinity.
 template <typename S>
 KfMat<S> kalman_initial_covariance(const KalmanParams<S>& p) {
   const int n = p.states();
   KfMat<S> P = KfMat<S>::Zero(n, n);
   P.topLeftCorner(p.order, p.order) = p.R;
   if (p.velocity_bias) {
+    const int b = n - 1;
     const S v = p.bias_initial_sd * p.bias_initial_sd;
-    P(1, 1) += v;
-    P(1, n - 1) = P(n - 1, 1) = -v;
-    P(n - 1, n - 1) = v;
+    S kv, kb, kn;
+    kalman_start_shares(p, kv, kb, kn);
+    if (kn == S(0)) {
+      P(1, 1) += v;
+      P(1, b) = P(b, 1) = -v;
+      P(b, b) = v;
+    } else {
+      const S sv2 = p.velocity_prior_sd * p.velocity_prior_sd, r = p.R(1, 1);
+      for (int i = 0; i < p.order; ++i) {
+        if (i == 1) continue;
+        for (int j = 0; j < p.order; ++j)
+          if (j != 1) P(i, j) = p.R(i, j) - p.R(i, 1) * p.R(j, 1) * kn;
+        P(i, 1) = P(1, i) = kv * p.R(i, 1);
+        P(i, b) = P(b, i) = kb * p.R(i, 1);
+      }
+      P(1, 1) = sv2 * (v + r) * kn;
+      P(b, b) = v * (sv2 + r) * kn;
+      P(1, b) = P(b, 1) = -sv2 * v * kn;
+    }
   }
   return P;
 }
@@ -316,6 +360,8 @@ Status kalman_configure(KalmanParams<S>& p) {
       return Status::fail("velocity_bias.process_noise: expected a finite value > 0");
     if (!(is_finite(p.bias_initial_sd) && p.bias_initial_sd > S(0)))
       return Status::fail("velocity_bias.initial_sd: expected a finite value > 0");
+    if (!(is_finite(p.velocity_prior_sd) && p.velocity_prior_sd >= S(0)))
+      return Status::fail("velocity_bias.velocity_prior_sd: expected a finite value >= 0");
   }
   if (!(p.angle_min < p.angle_max)) return Status::fail("state bounds: expected angle_min < angle_max");
   if (!(p.velocity_abs_max > S(0))) return Status::fail("state bounds: expected velocity_abs_max > 0");
@@ -378,7 +424,9 @@ Status kalman_configure(KalmanParams<S>& p) {
 }
 
 /// Starts the state from the n (1..kMaxKalmanOrder, normally the order) measured entries at z: the
-/// integrator states = z, the offset 0, P = kalman_initial_covariance().
+/// integrator states = z, the offset 0 (with a velocity prior the measured velocity is shared between
+/// velocity and offset and corrects the channels correlated with it, kalman_start_shares),
+/// P = kalman_initial_covariance().
 template <typename S>
 void kalman_reset(const KalmanParams<S>& p, KalmanState<S>& s, const S* z, Eigen::Index n) {
   if (n == p.order && p.R.rows() == n && p.R.cols() == n) {
@@ -390,6 +438,14 @@ void kalman_reset(const KalmanParams<S>& p, KalmanState<S>& s, const S* z, Eigen
     s.P = KfMat<S>::Identity(n, n);
   }
   for (Eigen::Index i = 0; i < n; ++i) s.x(i) = z[i];
+  if (p.velocity_bias && n == p.order && n >= 2 && s.x.size() == n + 1) {
+    S kv, kb, kn;
+    kalman_start_shares(p, kv, kb, kn);
+    for (Eigen::Index i = 0; i < n; ++i)
+      if (i != 1) s.x(i) -= p.R(i, 1) * kn * z[1];
+    s.x(n) = kb * z[1];
+    s.x(1) = kv * z[1];
+  }
   s.initialised = true;
   s.consecutive_gated = 0;
 }

@@ -61,8 +61,9 @@ struct ClmeTrialScores {
   ClmeScores raw, kalman;
 };
 
-/// The template with the fit's K, k, statistics and R (residual covariance per prosthetic joint);
-/// configured. std::invalid_argument naming the problem if the result is not a valid parameter set
+/// The template with the fit's K, k, statistics and R (residual covariance per prosthetic joint),
+/// and, where the template filters with the velocity offset, the velocity prior's sd from the
+/// training knee velocity's sd (std_p); configured. std::invalid_argument naming the problem if the result is not a valid parameter set
 /// (e.g. a layout that differs from the template's, or an R that is not positive definite).
 ClmeParams<double> clme_params_from_fit(const ClmeParams<double>& base, const fit::ClmeFitResult& f);
 
