@@ -2,10 +2,12 @@
 // the replay loader for a bare controller and the runtime's controller stack for a supervised one),
 // stepped one sample at a time (step) or over numpy arrays (step_many) through the same step() the
 // device runs.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <memory>
+#include <new>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -160,11 +162,11 @@ PyCommand step_one(PyController& c, double t, py::handle seq, py::handle human_a
   return out;
 }
 
-// step() as a CPython METH_FASTCALL | METH_KEYWORDS method. pybind11's dispatcher looks every
-// keyword parameter up in a kwargs dict built per call (a new string per name), about 0.2 us per
-// keyword; this entry matches the call's keyword names against interned names (pointer compare first)
-// and calls the same step_one, with the same parameters, defaults and errors (TypeError for the
-// call's shape, ValueError for values).
+// step() and step_many() as CPython METH_FASTCALL | METH_KEYWORDS methods. pybind11's dispatcher
+// looks every keyword parameter up in a kwargs dict built per call (a new string per name), about
+// 0.2 us per keyword; these entries match the call's keyword names against interned names (pointer
+// compare first), with the same parameters, defaults and errors as a Python function (TypeError for
+// the call's shape, ValueError for values). Both take the same fields in the same order.
 constexpr int kStepArgs = 12;
 constexpr const char* kStepArgNames[kStepArgs] = {"t",         "seq",          "human_angle",    "human_velocity",
                                                    "human_accel", "thigh_angle", "load_fz",        "motor_angle",
@@ -181,6 +183,65 @@ int step_arg_index(PyObject* name) {
   return -1;
 }
 
+/// The call's arguments into v (nullptr where not given): t by position or name, the others by name
+/// only. False with a TypeError set when the call does not fit `fn(t, *, seq=..., ...)`.
+bool parse_step_args(const char* fn, PyObject* const* args, Py_ssize_t nargs, PyObject* kwnames,
+                     PyObject* (&v)[kStepArgs]) {
+  if (nargs > 1) {
+    PyErr_Format(PyExc_TypeError, "%s() takes 1 positional argument (t) but %zd were given", fn, nargs);
+    return false;
+  }
+  if (nargs == 1) v[0] = args[0];
+  const Py_ssize_t nk = kwnames ? PyTuple_GET_SIZE(kwnames) : 0;
+  for (Py_ssize_t k = 0; k < nk; ++k) {
+    PyObject* name = PyTuple_GET_ITEM(kwnames, k);
+    const int i = step_arg_index(name);
+    if (i < 0) {
+      PyErr_Format(PyExc_TypeError, "%s() got an unexpected keyword argument '%U'", fn, name);
+      return false;
+    }
+    if (v[i]) {
+      PyErr_Format(PyExc_TypeError, "%s() got multiple values for argument '%U'", fn, name);
+      return false;
+    }
+    v[i] = args[nargs + k];
+  }
+  if (!v[0]) {
+    PyErr_Format(PyExc_TypeError, "%s() missing required argument 't'", fn);
+    return false;
+  }
+  return true;
+}
+
+/// Runs fn() and turns a C++ exception into the Python exception pybind11 would raise for it
+/// (nullptr returned with the error set).
+template <typename Fn>
+PyObject* guarded(Fn&& fn) {
+  try {
+    return fn();
+  } catch (py::error_already_set& e) {
+    e.restore();
+  } catch (const py::builtin_exception& e) {
+    e.set_error();
+  } catch (const std::invalid_argument& e) {
+    PyErr_SetString(PyExc_ValueError, e.what());
+  } catch (const std::bad_alloc&) {
+    PyErr_NoMemory();
+  } catch (const std::exception& e) {
+    PyErr_SetString(PyExc_RuntimeError, e.what());
+  }
+  return nullptr;
+}
+
+/// The Controller behind `self` (a method's first argument). pybind11's cast looks the C++ type up
+/// by name on every call; its type record is looked up once here.
+PyController& self_controller(PyObject* self) {
+  static const py::detail::type_info* const info = py::detail::get_type_info(typeid(PyController));
+  py::detail::type_caster_generic caster(info);
+  if (!caster.load(self, false) || !caster.value) throw py::type_error("expected a tandem.Controller");
+  return *static_cast<PyController*>(caster.value);
+}
+
 double step_number(PyObject* o, const char* name) {
   const double v = PyFloat_AsDouble(o);
   if (v == -1.0 && PyErr_Occurred()) {
@@ -191,62 +252,78 @@ double step_number(PyObject* o, const char* name) {
 }
 
 PyObject* step_fastcall(PyObject* self, PyObject* const* args, Py_ssize_t nargs, PyObject* kwnames) {
-  try {
-    PyObject* v[kStepArgs] = {};
-    if (nargs > 1) {
-      PyErr_Format(PyExc_TypeError, "step() takes 1 positional argument (t) but %zd were given", nargs);
-      return nullptr;
-    }
-    if (nargs == 1) v[0] = args[0];
-    const Py_ssize_t nk = kwnames ? PyTuple_GET_SIZE(kwnames) : 0;
-    for (Py_ssize_t k = 0; k < nk; ++k) {
-      PyObject* name = PyTuple_GET_ITEM(kwnames, k);
-      const int i = step_arg_index(name);
-      if (i < 0) {
-        PyErr_Format(PyExc_TypeError, "step() got an unexpected keyword argument '%U'", name);
-        return nullptr;
-      }
-      if (v[i]) {
-        PyErr_Format(PyExc_TypeError, "step() got multiple values for argument '%U'", name);
-        return nullptr;
-      }
-      v[i] = args[nargs + k];
-    }
-    if (!v[0]) {
-      PyErr_SetString(PyExc_TypeError, "step() missing required argument 't'");
-      return nullptr;
-    }
-    PyController& c = py::handle(self).cast<PyController&>();
+  PyObject* v[kStepArgs] = {};
+  if (!parse_step_args("step", args, nargs, kwnames, v)) return nullptr;
+  return guarded([&]() -> PyObject* {
+    PyController& c = self_controller(self);
     const auto h = [&](int i) { return py::handle(v[i] ? v[i] : Py_None); };
     bool estop = false;
     if (v[11]) {
       const int b = PyObject_IsTrue(v[11]);
-      if (b < 0) return nullptr;
+      if (b < 0) throw py::error_already_set();
       estop = b != 0;
     }
     PyCommand out = step_one(c, step_number(v[0], "t"), h(1), h(2), h(3), h(4), v[5] ? step_number(v[5], "thigh_angle") : 0.0,
                              v[6] ? step_number(v[6], "load_fz") : 0.0, h(7), h(8), h(9), h(10), estop);
     return py::cast(std::move(out)).release().ptr();
-  } catch (py::error_already_set& e) {
-    e.restore();
-  } catch (const py::builtin_exception& e) {
-    e.set_error();
-  } catch (const std::invalid_argument& e) {
-    PyErr_SetString(PyExc_ValueError, e.what());
-  } catch (const std::exception& e) {
-    PyErr_SetString(PyExc_RuntimeError, e.what());
-  }
-  return nullptr;
+  });
 }
 
-using DArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
+// ---- step_many: numpy arrays in, one dict of numpy arrays out ----
+
+/// numpy's built-in descriptors of the element types step_many reads and writes (new references
+/// from PyArray_DescrFromType, kept for good).
+struct Descrs {
+  PyObject *f64, *u32, *i32, *b, *u8;
+};
+const Descrs& descrs() {
+  static const Descrs d = [] {
+    auto& api = py::detail::npy_api::get();
+    return Descrs{api.PyArray_DescrFromType_(py::detail::npy_api::NPY_DOUBLE_),
+                  api.PyArray_DescrFromType_(py::detail::npy_api::NPY_UINT32_),
+                  api.PyArray_DescrFromType_(py::detail::npy_api::NPY_INT32_),
+                  api.PyArray_DescrFromType_(py::detail::npy_api::NPY_BOOL_),
+                  api.PyArray_DescrFromType_(py::detail::npy_api::NPY_UINT8_)};
+  }();
+  return d;
+}
+
+/// An input of step_many: a C-contiguous numpy array of T held by reference (null: not given, or
+/// not numbers). Not a py::array_t: a default-constructed one allocates an empty array.
+template <typename T>
+struct InArray {
+  py::object obj;
+  explicit operator bool() const { return static_cast<bool>(obj); }
+  int ndim() const { return py::detail::array_proxy(obj.ptr())->nd; }
+  py::ssize_t shape(int i) const { return py::detail::array_proxy(obj.ptr())->dimensions[i]; }
+  py::ssize_t size() const {
+    py::ssize_t k = 1;
+    for (int i = 0; i < ndim(); ++i) k *= shape(i);
+    return k;
+  }
+  const T* data() const { return reinterpret_cast<const T*>(py::detail::array_proxy(obj.ptr())->data); }
+};
+
+/// h as a C-contiguous array of T: h itself (no copy) when it is an aligned C-contiguous ndarray of
+/// that type already, else a converted copy (numpy's own conversion); null when h is not numbers.
+template <typename T>
+InArray<T> as_array(py::handle h, PyObject* descr) {
+  auto& api = py::detail::npy_api::get();
+  if (Py_TYPE(h.ptr()) == api.PyArray_Type_) {
+    const auto* a = py::detail::array_proxy(h.ptr());
+    constexpr int need = py::detail::npy_api::NPY_ARRAY_C_CONTIGUOUS_ | py::detail::npy_api::NPY_ARRAY_ALIGNED_;
+    if ((a->flags & need) == need && (a->descr == descr || api.PyArray_EquivTypes_(a->descr, descr)))
+      return {py::reinterpret_borrow<py::object>(h)};
+  }
+  return {py::array_t<T, py::array::c_style | py::array::forcecast>::ensure(h)};
+}
 
 /// A per-sample channel: None, a scalar (broadcast) or an array of n values.
 struct Column {
   const double* p = nullptr;
   double scalar = 0;
   bool given = false, broadcast = false;
-  DArray keep;
+  InArray<double> keep;
   double operator[](py::ssize_t i) const { return broadcast ? scalar : p[i]; }
 };
 
@@ -254,7 +331,7 @@ Column column(py::handle h, py::ssize_t n, const char* name) {
   Column c;
   if (h.is_none()) return c;
   c.given = true;
-  c.keep = DArray::ensure(h);
+  c.keep = as_array<double>(h, descrs().f64);
   if (!c.keep) throw std::invalid_argument(std::string(name) + ": expected numbers");
   if (c.keep.ndim() == 0) {
     c.broadcast = true;
@@ -272,13 +349,13 @@ Column column(py::handle h, py::ssize_t n, const char* name) {
 struct Joints {
   const double* p = nullptr;
   py::ssize_t k = 0;
-  DArray keep;
+  InArray<double> keep;
 };
 
 Joints joints(py::handle h, py::ssize_t n, const char* name) {
   Joints j;
   if (h.is_none()) return j;
-  j.keep = DArray::ensure(h);
+  j.keep = as_array<double>(h, descrs().f64);
   if (!j.keep) throw std::invalid_argument(std::string(name) + ": expected numbers");
   if (j.keep.ndim() == 1 && j.keep.shape(0) == n) {
     j.k = 1;
@@ -292,16 +369,97 @@ Joints joints(py::handle h, py::ssize_t n, const char* name) {
   return j;
 }
 
-py::dict step_many(PyController& c, const DArray& t_in, py::handle seq_in, py::handle human_angle,
-                   py::handle human_velocity, py::handle human_accel, py::handle thigh_angle, py::handle load_fz,
-                   py::handle motor_angle, py::handle motor_velocity, py::handle knee_angle, py::handle knee_velocity,
-                   py::handle estop_in) {
+/// The output columns of step_many, in the dict's order, with their element types.
+enum class Out : int { kF64, kU32, kI32, kBool, kU8 };
+constexpr int kOutCols = 14;
+constexpr const char* kOutNames[kOutCols] = {"torque", "ref_angle", "ref_velocity", "raw_angle",   "raw_velocity",
+                                             "speed",  "period",    "lag",          "gait_phase",  "faults",
+                                             "phase",  "heel_strike", "supervisor_mode", "active"};
+constexpr Out kOutTypes[kOutCols] = {Out::kF64, Out::kF64, Out::kF64, Out::kF64, Out::kF64, Out::kF64, Out::kF64,
+                                     Out::kF64, Out::kF64, Out::kU32, Out::kI32, Out::kBool, Out::kU8,  Out::kU8};
+
+PyObject* out_name(int i) {
+  static PyObject* interned[kOutCols] = {};
+  if (!interned[0])
+    for (int k = 0; k < kOutCols; ++k) interned[k] = PyUnicode_InternFromString(kOutNames[k]);  // kept for good
+  return interned[i];
+}
+
+/// The output columns: one numpy buffer holding every column (float64 first, so each column is
+/// aligned), and each column a 1-D array viewing its part (one allocation for all the data).
+struct Outputs {
+  py::object block;
+  py::object col[kOutCols];
+  char* data[kOutCols] = {};
+  int ncols = 0;
+
+  Outputs(py::ssize_t n, bool supervised) : ncols(supervised ? kOutCols : kOutCols - 2) {
+    auto& api = py::detail::npy_api::get();
+    const Descrs& d = descrs();
+    static constexpr py::ssize_t kSize[] = {8, 4, 4, 1, 1};
+    py::ssize_t offset[kOutCols], total = 0;
+    for (int i = 0; i < ncols; ++i) {
+      offset[i] = total;
+      total += n * kSize[static_cast<int>(kOutTypes[i])];
+    }
+    py::ssize_t bytes = total > 0 ? total : 1;
+    Py_INCREF(d.u8);
+    block = py::reinterpret_steal<py::object>(
+        api.PyArray_NewFromDescr_(api.PyArray_Type_, d.u8, 1, &bytes, nullptr, nullptr, 0, nullptr));
+    if (!block) throw py::error_already_set();
+    char* base = py::detail::array_proxy(block.ptr())->data;
+    for (int i = 0; i < ncols; ++i) {
+      PyObject* descr = nullptr;
+      switch (kOutTypes[i]) {
+        case Out::kF64: descr = d.f64; break;
+        case Out::kU32: descr = d.u32; break;
+        case Out::kI32: descr = d.i32; break;
+        case Out::kBool: descr = d.b; break;
+        case Out::kU8: descr = d.u8; break;
+      }
+      data[i] = base + offset[i];
+      py::ssize_t dim = n;
+      Py_INCREF(descr);  // stolen by PyArray_NewFromDescr
+      col[i] = py::reinterpret_steal<py::object>(api.PyArray_NewFromDescr_(
+          api.PyArray_Type_, descr, 1, &dim, nullptr, data[i],
+          py::detail::npy_api::NPY_ARRAY_C_CONTIGUOUS_ | py::detail::npy_api::NPY_ARRAY_ALIGNED_ |
+              py::detail::npy_api::NPY_ARRAY_WRITEABLE_,
+          nullptr));
+      if (!col[i]) throw py::error_already_set();
+      // (SetBaseObject steals the reference to the block)
+      if (api.PyArray_SetBaseObject_(col[i].ptr(), block.inc_ref().ptr()) < 0) throw py::error_already_set();
+    }
+  }
+
+  template <typename T>
+  T* at(int i) const {
+    return reinterpret_cast<T*>(data[i]);
+  }
+
+  /// The dict of the columns, keyed by kOutNames.
+  PyObject* dict() const {
+    PyObject* out = PyDict_New();
+    if (!out) return nullptr;
+    for (int i = 0; i < ncols; ++i)
+      if (PyDict_SetItem(out, out_name(i), col[i].ptr()) < 0) {
+        Py_DECREF(out);
+        return nullptr;
+      }
+    return out;
+  }
+};
+
+PyObject* step_many(PyController& c, PyObject* const (&v)[kStepArgs]) {
+  const auto h = [&](int i) { return py::handle(v[i] ? v[i] : Py_None); };
+  const InArray<double> t_in = as_array<double>(v[0], descrs().f64);
+  if (!t_in) throw py::type_error("step_many(): t: expected numbers (a 1-D array of timestamps, s)");
   if (t_in.ndim() != 1) throw std::invalid_argument("t: expected a 1-D array of timestamps (s)");
   const py::ssize_t n = t_in.shape(0);
   const double* t = t_in.data();
-  const Joints ha = joints(human_angle, n, "human_angle"), hv = joints(human_velocity, n, "human_velocity"),
-               hc = joints(human_accel, n, "human_accel");
-  const Column th = column(thigh_angle, n, "thigh_angle"), lf = column(load_fz, n, "load_fz");
+  const Joints ha = joints(h(2), n, "human_angle"), hv = joints(h(3), n, "human_velocity"),
+               hc = joints(h(4), n, "human_accel");
+  const Column th = column(h(5), n, "thigh_angle"), lf = column(h(6), n, "load_fz");
+  const py::handle motor_angle = h(7), motor_velocity = h(8), knee_angle = h(9), knee_velocity = h(10);
   if (!motor_angle.is_none() && !knee_angle.is_none())
     throw std::invalid_argument("give motor_angle (motor side) or knee_angle (joint side), not both");
   if (!motor_velocity.is_none() && !knee_velocity.is_none())
@@ -309,16 +467,17 @@ py::dict step_many(PyController& c, const DArray& t_in, py::handle seq_in, py::h
   const bool knee_a = !knee_angle.is_none(), knee_v = !knee_velocity.is_none();
   const Column ma = column(knee_a ? knee_angle : motor_angle, n, knee_a ? "knee_angle" : "motor_angle");
   const Column mv = column(knee_v ? knee_velocity : motor_velocity, n, knee_v ? "knee_velocity" : "motor_velocity");
-  py::array_t<std::uint32_t, py::array::c_style | py::array::forcecast> seq_arr;
+  const py::handle seq_in = h(1), estop_in = h(11);
+  InArray<std::uint32_t> seq_arr;
   if (!seq_in.is_none()) {
-    seq_arr = py::array_t<std::uint32_t, py::array::c_style | py::array::forcecast>::ensure(seq_in);
-    if (!seq_arr || seq_arr.ndim() != 1 || seq_arr.shape(0) != n)  // ensure() gives a null array on failure
+    seq_arr = as_array<std::uint32_t>(seq_in, descrs().u32);
+    if (!seq_arr || seq_arr.ndim() != 1 || seq_arr.shape(0) != n)
       throw std::invalid_argument("seq: expected " + std::to_string(n) + " sequence numbers");
   }
-  py::array_t<bool, py::array::c_style | py::array::forcecast> estop_arr;
+  InArray<bool> estop_arr;
   bool estop_scalar = false, estop_broadcast = true;
   if (!estop_in.is_none()) {
-    estop_arr = py::array_t<bool, py::array::c_style | py::array::forcecast>::ensure(estop_in);
+    estop_arr = as_array<bool>(estop_in, descrs().b);
     if (!estop_arr) throw std::invalid_argument("estop: expected booleans");
     if (estop_arr.ndim() == 0) {
       estop_scalar = *estop_arr.data();
@@ -329,82 +488,107 @@ py::dict step_many(PyController& c, const DArray& t_in, py::handle seq_in, py::h
     }
   }
 
-  py::array_t<double> torque(n), ref_angle(n), ref_velocity(n), raw_angle(n), raw_velocity(n), speed(n), period(n),
-      lag(n), gait_phase(n);
-  py::array_t<std::uint32_t> faults(n);
-  py::array_t<std::int32_t> phase(n);
-  py::array_t<bool> heel(n);
   const bool sup = c.supervised();
-  py::array_t<std::uint8_t> mode(sup ? n : 0), active(sup ? n : 0);
-  double *o_tq = torque.mutable_data(), *o_ra = ref_angle.mutable_data(), *o_rv = ref_velocity.mutable_data(),
-         *o_wa = raw_angle.mutable_data(), *o_wv = raw_velocity.mutable_data(), *o_sp = speed.mutable_data(),
-         *o_pe = period.mutable_data(), *o_lg = lag.mutable_data(), *o_gp = gait_phase.mutable_data();
-  std::uint32_t* o_f = faults.mutable_data();
-  std::int32_t* o_ph = phase.mutable_data();
-  bool* o_hs = heel.mutable_data();
-  std::uint8_t *o_md = sup ? mode.mutable_data() : nullptr, *o_ac = sup ? active.mutable_data() : nullptr;
-  // (a default-constructed array_t is an empty array, not null: test the argument, not the array)
-  const std::uint32_t* seq = seq_in.is_none() ? nullptr : seq_arr.data();
+  const Outputs o(n, sup);
+  double *o_tq = o.at<double>(0), *o_ra = o.at<double>(1), *o_rv = o.at<double>(2), *o_wa = o.at<double>(3),
+         *o_wv = o.at<double>(4), *o_sp = o.at<double>(5), *o_pe = o.at<double>(6), *o_lg = o.at<double>(7),
+         *o_gp = o.at<double>(8);
+  std::uint32_t* o_f = o.at<std::uint32_t>(9);
+  std::int32_t* o_ph = o.at<std::int32_t>(10);
+  bool* o_hs = o.at<bool>(11);
+  std::uint8_t *o_md = sup ? o.at<std::uint8_t>(12) : nullptr, *o_ac = sup ? o.at<std::uint8_t>(13) : nullptr;
+  const std::uint32_t* seq = seq_arr ? seq_arr.data() : nullptr;
   const bool* es = estop_broadcast ? nullptr : estop_arr.data();
   const double ratio = c.ratio();
   Controller<double>& ctl = c.ctl();
   SupervisedController<double>* sc = sup ? &c.sup() : nullptr;
 
-  // One sample for the whole loop: the channels not given stay 0, the others are overwritten. The GIL
-  // stays held: two Python threads never step one controller at once.
-  Sample<double> s;
-  s.estop = estop_scalar;
+  // The samples in chunks: the given channels copied column by column into a block of samples (the
+  // channels not given stay 0), each sample stepped into a block of commands, the commands copied
+  // column by column into the outputs; simple loops over contiguous columns instead of one loop
+  // touching two dozen arrays per sample. The GIL stays held: two Python threads never step one
+  // controller at once.
+  constexpr py::ssize_t kChunk = 64;
+  // (raw storage: only the samples a short call uses are zeroed, the commands are built in place)
+  alignas(Sample<double>) unsigned char sb_bytes[sizeof(Sample<double>) * kChunk];
+  alignas(Command<double>) unsigned char cb_bytes[sizeof(Command<double>) * kChunk];
+  Sample<double>* sb = reinterpret_cast<Sample<double>*>(sb_bytes);
+  Command<double>* cb = reinterpret_cast<Command<double>*>(cb_bytes);
+  for (py::ssize_t r = 0; r < std::min(kChunk, n); ++r) new (&sb[r]) Sample<double>{};
+  for (py::ssize_t r = 0; r < std::min(kChunk, n); ++r) sb[r].estop = estop_scalar;
   std::uint32_t q = c.next_seq;
-  for (py::ssize_t i = 0; i < n; ++i) {
-    s.t = t[i];
-    s.seq = seq ? seq[i] : q;
-    for (py::ssize_t j = 0; j < ha.k; ++j) s.human_angle[j] = ha.p[i * ha.k + j];
-    for (py::ssize_t j = 0; j < hv.k; ++j) s.human_velocity[j] = hv.p[i * hv.k + j];
-    for (py::ssize_t j = 0; j < hc.k; ++j) s.human_accel[j] = hc.p[i * hc.k + j];
-    if (th.given) s.thigh_angle = th[i];
-    if (lf.given) s.load_fz = lf[i];
-    if (ma.given) s.motor_angle = knee_a ? ma[i] * ratio : ma[i];
-    if (mv.given) s.motor_velocity = knee_v ? mv[i] * ratio : mv[i];
-    if (es) s.estop = es[i];
-    const Command<double> k = ctl.step(s);
-    q = s.seq + 1;
-    o_tq[i] = k.torque;
-    o_ra[i] = k.ref_angle;
-    o_rv[i] = k.ref_velocity;
-    o_wa[i] = k.raw_angle;
-    o_wv[i] = k.raw_velocity;
-    o_sp[i] = k.speed;
-    o_pe[i] = k.period;
-    o_lg[i] = k.lag;
-    o_gp[i] = k.gait_phase;
-    o_f[i] = k.faults;
-    o_ph[i] = k.phase;
-    o_hs[i] = k.heel_strike;
-    if (sc) {
-      o_md[i] = static_cast<std::uint8_t>(sc->supervisor().mode);
-      o_ac[i] = static_cast<std::uint8_t>(sc->active());
+  for (py::ssize_t i0 = 0; i0 < n; i0 += kChunk) {
+    const py::ssize_t m = std::min(kChunk, n - i0);
+    for (py::ssize_t r = 0; r < m; ++r) sb[r].t = t[i0 + r];
+    if (seq) {
+      for (py::ssize_t r = 0; r < m; ++r) sb[r].seq = seq[i0 + r];
+    } else {
+      for (py::ssize_t r = 0; r < m; ++r) sb[r].seq = q + static_cast<std::uint32_t>(r);
     }
+    const auto human = [&](const Joints& jt, double(Sample<double>::*f)[kMaxHumanJoints]) {
+      if (jt.k == kMaxHumanJoints) {  // the usual (n, 6) array: one fixed-size copy per sample
+        for (py::ssize_t r = 0; r < m; ++r)
+          std::memcpy(sb[r].*f, jt.p + (i0 + r) * kMaxHumanJoints, sizeof(double) * kMaxHumanJoints);
+      } else {
+        for (py::ssize_t r = 0; r < m; ++r)
+          for (py::ssize_t j = 0; j < jt.k; ++j) (sb[r].*f)[j] = jt.p[(i0 + r) * jt.k + j];
+      }
+    };
+    human(ha, &Sample<double>::human_angle);
+    human(hv, &Sample<double>::human_velocity);
+    human(hc, &Sample<double>::human_accel);
+    const auto channel = [&](const Column& col, double Sample<double>::*f, double scale) {
+      if (!col.given) return;
+      if (col.broadcast) {
+        for (py::ssize_t r = 0; r < m; ++r) sb[r].*f = col.scalar * scale;
+      } else {
+        for (py::ssize_t r = 0; r < m; ++r) sb[r].*f = col.p[i0 + r] * scale;
+      }
+    };
+    channel(th, &Sample<double>::thigh_angle, 1.0);
+    channel(lf, &Sample<double>::load_fz, 1.0);
+    channel(ma, &Sample<double>::motor_angle, knee_a ? ratio : 1.0);
+    channel(mv, &Sample<double>::motor_velocity, knee_v ? ratio : 1.0);
+    if (es)
+      for (py::ssize_t r = 0; r < m; ++r) sb[r].estop = es[i0 + r];
+    for (py::ssize_t r = 0; r < m; ++r) {
+      // built in place: copying a returned temporary reads its 8-byte stores back 16 bytes at a time
+      // (a store-forwarding stall that cost more than the FSM step itself)
+      new (&cb[r]) Command<double>(ctl.step(sb[r]));
+      if (sc) {
+        o_md[i0 + r] = static_cast<std::uint8_t>(sc->supervisor().mode);
+        o_ac[i0 + r] = static_cast<std::uint8_t>(sc->active());
+      }
+    }
+    q = sb[m - 1].seq + 1;
+    const auto put = [&](auto* dst, auto Command<double>::*f) {
+      for (py::ssize_t r = 0; r < m; ++r) dst[i0 + r] = cb[r].*f;
+    };
+    put(o_tq, &Command<double>::torque);
+    put(o_ra, &Command<double>::ref_angle);
+    put(o_rv, &Command<double>::ref_velocity);
+    put(o_wa, &Command<double>::raw_angle);
+    put(o_wv, &Command<double>::raw_velocity);
+    put(o_sp, &Command<double>::speed);
+    put(o_pe, &Command<double>::period);
+    put(o_lg, &Command<double>::lag);
+    put(o_gp, &Command<double>::gait_phase);
+    put(o_f, &Command<double>::faults);
+    put(o_ph, &Command<double>::phase);
+    put(o_hs, &Command<double>::heel_strike);
   }
   c.next_seq = q;
-  py::dict out;
-  out["torque"] = torque;
-  out["ref_angle"] = ref_angle;
-  out["ref_velocity"] = ref_velocity;
-  out["raw_angle"] = raw_angle;
-  out["raw_velocity"] = raw_velocity;
-  out["speed"] = speed;
-  out["period"] = period;
-  out["lag"] = lag;
-  out["gait_phase"] = gait_phase;
-  out["faults"] = faults;
-  out["phase"] = phase;
-  out["heel_strike"] = heel;
-  if (sup) {
-    out["supervisor_mode"] = mode;
-    out["active"] = active;
-  }
+  PyObject* out = o.dict();
+  if (!out) throw py::error_already_set();
   return out;
 }
+
+PyObject* step_many_fastcall(PyObject* self, PyObject* const* args, Py_ssize_t nargs, PyObject* kwnames) {
+  PyObject* v[kStepArgs] = {};
+  if (!parse_step_args("step_many", args, nargs, kwnames, v)) return nullptr;
+  return guarded([&] { return step_many(self_controller(self), v); });
+}
+
 
 py::dict counters_dict(const FaultCounters& fc) {
   py::dict faults;
@@ -505,17 +689,6 @@ void bind_controller(py::module_& m) {
                      "sequence number the next step without `seq` uses (reset() sets 0)")
       .def("reset", &PyController::reset,
            "Back to the initial state (activation); a supervisor returns to disabled (call enable()).")
-      .def("step_many", &step_many, py::arg("t"), py::kw_only(), py::arg("seq") = py::none(),
-           py::arg("human_angle") = py::none(), py::arg("human_velocity") = py::none(),
-           py::arg("human_accel") = py::none(), py::arg("thigh_angle") = py::none(), py::arg("load_fz") = py::none(),
-           py::arg("motor_angle") = py::none(), py::arg("motor_velocity") = py::none(),
-           py::arg("knee_angle") = py::none(), py::arg("knee_velocity") = py::none(), py::arg("estop") = py::none(),
-           R"doc(One step per entry of t (numpy arrays, the fields of step()); continues from the current state.
-
-human_*: shape (n,) for joint 0 or (n, k), k <= 6; the other channels shape (n,) or a scalar (the same
-every step). Returns a dict of numpy arrays, one entry per sample: torque, ref_angle, ref_velocity,
-raw_angle, raw_velocity, speed, period, lag, gait_phase (float64), faults (uint32), phase (int32),
-heel_strike (bool), and with a supervisor supervisor_mode and active (uint8).)doc")
       .def("counters", [](const PyController& c) { return counters_dict(c.ctl().counters()); },
            "Steps, faulty steps and how often each fault bit was raised since reset().")
       .def(
@@ -578,10 +751,30 @@ human joints in the parameter file's order (CLME: sound hip, sound knee). thigh_
 prosthetic-side hip input (MLCM). load_fz: N, prosthesis load cell, compression positive.
 motor_angle / motor_velocity: the knee encoder, motor side (rad, rad/s); or knee_angle /
 knee_velocity on the joint side (multiplied by transmission_ratio). estop: emergency stop.)doc"};
+  // step_many(): the same (step_many_fastcall above).
+  static PyMethodDef step_many_def = {
+      "step_many", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(&step_many_fastcall)),
+      METH_FASTCALL | METH_KEYWORDS,
+      "step_many($self, t, *, seq=None, human_angle=None, human_velocity=None, human_accel=None, thigh_angle=None, "
+      "load_fz=None, motor_angle=None, motor_velocity=None, knee_angle=None, knee_velocity=None, estop=None)\n--\n\n"
+      "step_many(self: tandem._tandem.Controller, t: numpy.ndarray[numpy.float64], *, seq: object = None, "
+      "human_angle: object = None, human_velocity: object = None, human_accel: object = None, thigh_angle: object = "
+      "None, load_fz: object = None, motor_angle: object = None, motor_velocity: object = None, knee_angle: object = "
+      "None, knee_velocity: object = None, estop: object = None) -> dict\n\n"
+      R"doc(One step per entry of t (numpy arrays, the fields of step()); continues from the current state.
+
+human_*: shape (n,) for joint 0 or (n, k), k <= 6; the other channels shape (n,) or a scalar (the same
+every step). float64 C-contiguous arrays (uint32 for seq, bool for estop) are read in place, anything
+else is converted first. Returns a dict of numpy arrays, one entry per sample: torque, ref_angle,
+ref_velocity, raw_angle, raw_velocity, speed, period, lag, gait_phase (float64), faults (uint32),
+phase (int32), heel_strike (bool), and with a supervisor supervisor_mode and active (uint8); the
+arrays are views of one buffer allocated per call.)doc"};
   py::object cls = m.attr("Controller");
-  PyObject* descr = PyDescr_NewMethod(reinterpret_cast<PyTypeObject*>(cls.ptr()), &step_def);
-  if (!descr) throw py::error_already_set();
-  cls.attr("step") = py::reinterpret_steal<py::object>(descr);
+  for (PyMethodDef* def : {&step_def, &step_many_def}) {
+    PyObject* descr = PyDescr_NewMethod(reinterpret_cast<PyTypeObject*>(cls.ptr()), def);
+    if (!descr) throw py::error_already_set();
+    cls.attr(def->ml_name) = py::reinterpret_steal<py::object>(descr);
+  }
 }
 
 }  // namespace tandem::python

@@ -186,6 +186,72 @@ def test_step_takes_its_arguments_as_a_python_function_would():
     assert ctl.step(0.1, knee_angle=0.2, estop=1).faults & tandem.Fault.ESTOP  # any truth value
 
 
+def test_step_many_takes_its_arguments_as_a_python_function_would():
+    ctl = tandem.load_controller(src("params/fsm/default_knee.json"))
+    t = np.arange(3) * 0.01
+    a = ctl.step_many(t, knee_angle=0.2, load_fz=600.0)
+    ctl.reset()
+    b = ctl.step_many(t=t, load_fz=600.0, knee_angle=0.2)
+    np.testing.assert_array_equal(a["torque"], b["torque"])
+    import inspect
+    sig = inspect.signature(ctl.step_many)
+    assert list(sig.parameters)[0] == "t" and sig.parameters["estop"].default is None
+    assert sig.parameters["load_fz"].kind is inspect.Parameter.KEYWORD_ONLY
+    for call, match in [(lambda: ctl.step_many(), "missing required argument 't'"),
+                        (lambda: ctl.step_many(t, t), "1 positional argument"),
+                        (lambda: ctl.step_many(t, loadfz=t), "unexpected keyword argument 'loadfz'"),
+                        (lambda: ctl.step_many(t, t=t), "multiple values for argument 't'"),
+                        (lambda: ctl.step_many("now"), "t: expected numbers")]:
+        with pytest.raises(TypeError, match=match):
+            call()
+    for call, match in [(lambda: ctl.step_many(np.zeros((3, 2))), "t: expected a 1-D array"),
+                        (lambda: ctl.step_many(t, load_fz="heavy"), "load_fz: expected numbers"),
+                        (lambda: ctl.step_many(t, knee_angle=np.zeros(4)), "knee_angle: expected 3 values"),
+                        (lambda: ctl.step_many(t, human_angle=np.zeros((3, 7))), "human_angle: expected shape"),
+                        (lambda: ctl.step_many(t, seq=[0, 1]), "seq: expected 3 sequence numbers"),
+                        (lambda: ctl.step_many(t, estop=[True]), "estop: expected 3 values")]:
+        with pytest.raises(ValueError, match=match):
+            call()
+
+
+def test_step_many_reads_every_array_layout_alike():
+    # float64 C-contiguous arrays are read in place, anything else converted first: strided views,
+    # Fortran order, big-endian, read-only, lists, other integer types give the same numbers
+    ctl, _, s = samples_for(*CASES[0])
+    ref = ctl.step_many(**s)
+    ctl.reset()
+    n = len(s["t"])
+    doubled = np.repeat(s["load_fz"], 2)
+    ro = s["motor_angle"].copy()
+    ro.flags.writeable = False
+    other = {"t": list(s["t"]), "seq": s["seq"].astype(np.int64), "human_angle": np.asfortranarray(s["human_angle"]),
+             "human_velocity": s["human_velocity"].astype(">f8"), "human_accel": s["human_accel"],
+             "thigh_angle": s["thigh_angle"].astype(">f8"), "load_fz": doubled[::2], "motor_angle": ro,
+             "motor_velocity": s["motor_velocity"]}
+    assert not other["load_fz"].flags.c_contiguous and not other["human_angle"].flags.c_contiguous
+    out = ctl.step_many(**other)
+    assert list(out) == list(ref)
+    for k in ref:
+        np.testing.assert_array_equal(out[k], ref[k], err_msg=k)
+    # the documented columns and types, each its own n values (writing one leaves the others)
+    want = {"torque": np.float64, "ref_angle": np.float64, "ref_velocity": np.float64, "raw_angle": np.float64,
+            "raw_velocity": np.float64, "speed": np.float64, "period": np.float64, "lag": np.float64,
+            "gait_phase": np.float64, "faults": np.uint32, "phase": np.int32, "heel_strike": np.bool_}
+    assert {k: v.dtype for k, v in out.items()} == {k: np.dtype(v) for k, v in want.items()}
+    assert all(v.shape == (n,) for v in out.values())
+    before = {k: v.copy() for k, v in out.items()}
+    out["torque"][:] = 1e9
+    out["gait_phase"][:] = 7.0
+    for k in want:
+        if k not in ("torque", "gait_phase"):
+            np.testing.assert_array_equal(out[k], before[k], err_msg=k)
+    sup = tandem.load_controller(src(CASES[2][0]), supervisor=True)
+    m = sup.step_many(np.arange(4) * 0.01, knee_angle=0.1, load_fz=600.0)
+    assert m["supervisor_mode"].dtype == np.uint8 and m["active"].dtype == np.uint8
+    assert list(m)[-2:] == ["supervisor_mode", "active"]
+    assert np.all(m["supervisor_mode"] == tandem.SupervisorMode.DISABLED)
+
+
 def test_gains_are_the_impedance_of_the_current_phase():
     # params/fsm/default_knee.json holds the Open Source Leg example's impedances converted to N m/deg:
     # early stance k = 99.372 N m/rad, b = 3.180 N m s/rad, swing flexion k = 39.749, b = 0.063
