@@ -508,7 +508,7 @@ PyObject* step_many(PyController& c, PyObject* const (&v)[kStepArgs]) {
   // column by column into the outputs; simple loops over contiguous columns instead of one loop
   // touching two dozen arrays per sample. The GIL stays held: two Python threads never step one
   // controller at once.
-  constexpr py::ssize_t kChunk = 64;
+  constexpr py::ssize_t kChunk = 16;  // measured: 16 as fast as 64 for the FSM, faster for CLME and MLCM
   // (raw storage: only the samples a short call uses are zeroed, the commands are built in place)
   alignas(Sample<double>) unsigned char sb_bytes[sizeof(Sample<double>) * kChunk];
   alignas(Command<double>) unsigned char cb_bytes[sizeof(Command<double>) * kChunk];
