@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "apps/cli_run.hpp"
 #include "io/temp_files.hpp"
 #include "tandem/io/params.hpp"
 #include "tandem/io/run_record.hpp"
@@ -25,24 +26,10 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-struct CliRun {
-  int rc;
-  std::string out, err;
-};
-
-// Runs `tandem ARGS` in `cwd` (the current directory matters here).
-CliRun run_in(const test::TempDir& cwd, const std::string& args) {
-  const std::string o = cwd.path("stdout.txt"), e = cwd.path("stderr.txt");
-  const std::string cmd = "cd '" + cwd.path("") + "' && " + std::string(TANDEM_CLI) + " " + args + " >" + o + " 2>" + e;
-  const int st = std::system(cmd.c_str());
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, test::slurp(o), test::slurp(e)};
-}
-
-int lines(const std::string& s) {
-  int n = 0;
-  for (char c : s) n += c == '\n';
-  return n;
-}
+using test::CliRun;
+using test::count_lines;
+// `tandem ARGS` run in `cwd` (the current directory matters here)
+constexpr auto& run_in = test::run_cli_in;
 
 void copy_preset(const test::TempDir& d, const std::string& rel) {
   fs::create_directories(fs::path(d.path(rel)).parent_path());
@@ -121,7 +108,7 @@ TEST(CliInputs, DataDirOverridesWhereBundledNamesResolve) {
   EXPECT_EQ(io::read_run(d.path("b")).params_name, "from_data_dir");
   const CliRun bad = run_in(d, "replay --params preset:fsm/none" + kTrial + " --out c");
   EXPECT_EQ(bad.rc, 2);
-  EXPECT_EQ(lines(bad.err), 1) << bad.err;
+  EXPECT_EQ(count_lines(bad.err), 1) << bad.err;
   EXPECT_NE(bad.err.find("no such bundled preset"), std::string::npos) << bad.err;
   EXPECT_NE(bad.err.find("clme/vallery2009_level"), std::string::npos) << "the message lists the presets: " << bad.err;
 }
@@ -133,7 +120,7 @@ TEST(CliInputs, RunDirectoriesAndReportsAreNotReplacedWithoutForce) {
   const std::string before = test::slurp(d.path("run/run.json"));
   const CliRun again = run_in(d, rep);
   EXPECT_EQ(again.rc, 1);
-  EXPECT_EQ(lines(again.err), 1) << again.err;
+  EXPECT_EQ(count_lines(again.err), 1) << again.err;
   EXPECT_NE(again.err.find("exists (give --force to replace it)"), std::string::npos) << again.err;
   EXPECT_EQ(test::slurp(d.path("run/run.json")), before);
   EXPECT_EQ(run_in(d, rep + " --force").rc, 0);
@@ -171,7 +158,7 @@ TEST(CliInputs, FitNeverOverwritesItsTemplateOrAnExistingFile) {
   // --output T --template T used to overwrite the template with the fit
   const CliRun same = run_in(d, fit + " --template " + t + " --output " + t + " --force");
   EXPECT_EQ(same.rc, 2);
-  EXPECT_EQ(lines(same.err), 1) << same.err;
+  EXPECT_EQ(count_lines(same.err), 1) << same.err;
   EXPECT_NE(same.err.find("same file"), std::string::npos) << same.err;
   EXPECT_EQ(test::slurp(d.path(t)), before);
   // through a symlink too
@@ -205,7 +192,7 @@ TEST(CliInputs, RunLogNeverReplacesTheRecordingItReplays) {
   const CliRun r = run_in(d, "run --params preset:fsm/default_knee --backend replay --input rec.tlog --virtual-clock "
                              "--no-rt --log rec.tlog --force");
   EXPECT_EQ(r.rc, 2);
-  EXPECT_EQ(lines(r.err), 1) << r.err;
+  EXPECT_EQ(count_lines(r.err), 1) << r.err;
   EXPECT_NE(r.err.find("--log rec.tlog and --input rec.tlog are the same file"), std::string::npos) << r.err;
   EXPECT_EQ(test::slurp(d.path("rec.tlog")), before);
   fs::create_hard_link(d.path("rec.tlog"), d.path("alias.tlog"));
@@ -235,14 +222,14 @@ TEST(CliInputs, ImplausibleOptionValuesAreUsageErrors) {
   for (const char* rate : {"0", "-100", "nan", "1e300", "5"}) {
     const CliRun r = run_in(d, std::string("sim --controller fsm --scenario recorded --out s --rate ") + rate);
     EXPECT_EQ(r.rc, 2) << rate << ": " << r.err;
-    EXPECT_EQ(lines(r.err), 1) << r.err;
+    EXPECT_EQ(count_lines(r.err), 1) << r.err;
     EXPECT_NE(r.err.find("--rate"), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(d.path("s")));
   }
   for (const char* opt : {"--synth-load -700", "--synth-load nan", "--reference-speed -1", "--velocity-cutoff -3"}) {
     const CliRun r = run_in(d, "replay --params preset:fsm/default_knee" + kTrial + " --out r " + opt);
     EXPECT_EQ(r.rc, 2) << opt << ": " << r.err;
-    EXPECT_EQ(lines(r.err), 1) << r.err;
+    EXPECT_EQ(count_lines(r.err), 1) << r.err;
   }
   const CliRun bm = run_in(d, "sim --controller fsm --scenario recorded --out s --body-mass -75");
   EXPECT_EQ(bm.rc, 2) << bm.err;
@@ -263,12 +250,12 @@ TEST(CliInputs, AnImplausibleRecordingIsNamedWithItsLineNotLater) {
   fs::copy_file(test::repo_path("data/btk_plugingait/PiG_Motion3_FF_events.csv"), d.path("bad_events.csv"));
   const CliRun r = run_in(d, "replay --params preset:clme/vallery2009_level --trial bad_angles.csv --out r");
   EXPECT_EQ(r.rc, 1);
-  EXPECT_EQ(lines(r.err), 1) << r.err;
+  EXPECT_EQ(count_lines(r.err), 1) << r.err;
   EXPECT_NE(r.err.find("bad_angles.csv:4"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("outside the plausible angle range"), std::string::npos) << r.err;
   const CliRun s = run_in(d, "sim --controller clme --scenario bad_angles.csv --out s");
   EXPECT_EQ(s.rc, 1);
-  EXPECT_EQ(lines(s.err), 1) << s.err;
+  EXPECT_EQ(count_lines(s.err), 1) << s.err;
   EXPECT_NE(s.err.find("bad_angles.csv:4"), std::string::npos) << s.err;
   EXPECT_NE(s.err.find("[-360, 360] deg"), std::string::npos) << s.err;
 }
@@ -311,7 +298,7 @@ TEST(CliInputs, ExitCodesAndOneLineOnStderrForEverySubcommand) {
     const CliRun r = run_in(d, c.args);
     EXPECT_EQ(r.rc, c.rc) << c.args << "\nstderr: " << r.err;
     if (c.rc == 0) continue;
-    EXPECT_EQ(lines(r.err), 1) << c.args << ": one line on stderr, got:\n" << r.err;
+    EXPECT_EQ(count_lines(r.err), 1) << c.args << ": one line on stderr, got:\n" << r.err;
     EXPECT_NE(r.err.find(c.says), std::string::npos) << c.args << ": " << r.err;
     EXPECT_EQ(r.err.rfind(c.rc == 2 ? "tandem: usage error: " : "tandem: error: ", 0), 0u) << c.args << ": " << r.err;
   }

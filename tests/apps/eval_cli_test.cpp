@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "apps/cli_run.hpp"
 #include "io/temp_files.hpp"
 #include "tandem/eval/report.hpp"
 #include "test_util.hpp"
@@ -19,22 +20,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct CliRun {
-  int rc;
-  std::string out, err;
-};
-
-CliRun run_cli(const test::TempDir& dir, const std::string& args) {
-  const std::string o = dir.path("stdout.txt"), e = dir.path("stderr.txt");
-  const int rc = std::system((std::string(TANDEM_CLI) + " " + args + " >" + o + " 2>" + e).c_str());
-  return {rc, test::slurp(o), test::slurp(e)};
-}
-
-int lines(const std::string& s) {
-  int n = 0;
-  for (char c : s) n += c == '\n';
-  return n;
-}
+using test::CliRun;
+using test::count_lines;
+using test::run_cli;
 
 std::string vendored_c3d_args() {
   std::string a;
@@ -49,7 +37,7 @@ TEST(EvalCli, BundledSubjectsGiveTableJsonAndPage) {
   const std::string preset = test::repo_path("params/mlcm/lv2024_subject1.json");
   const std::string report = dir.path("page");
   const CliRun t = run_cli(dir, "eval" + vendored_c3d_args() + " --params " + preset + " --report " + report);
-  ASSERT_EQ(t.rc, 0) << t.err;
+  ASSERT_EQ(t.status, 0) << t.err;
   for (const char* s : {"leave-one-subject-out over 5 subjects", "20 trial sides", "oracle", "causal", "clme_raw",
                         "clme_kalman", "mlcm", "phase", "lv2024_subject1", "mean", "pooled", "summary", "2014015"})
     EXPECT_NE(t.out.find(s), std::string::npos) << s << "\n" << t.out;
@@ -66,7 +54,7 @@ TEST(EvalCli, BundledSubjectsGiveTableJsonAndPage) {
   }
 
   const CliRun j = run_cli(dir, "eval" + vendored_c3d_args() + " --methods mean_curve,mlcm --json");
-  ASSERT_EQ(j.rc, 0) << j.err;
+  ASSERT_EQ(j.status, 0) << j.err;
   const nlohmann::json js = nlohmann::json::parse(j.out);
   EXPECT_EQ(js["subjects"].size(), 5u);
   EXPECT_EQ(js["trial_sides"], 20);
@@ -99,7 +87,7 @@ TEST(EvalCli, ManifestTrialsJoinMarkerTrials) {
                                    "\"btk\", \"file\": \"") +
                            test::repo_path("data/btk_plugingait/PiG_Motion3_FF.c3d") + "\"}]}");
   const CliRun j = run_cli(dir, "eval --manifest " + man + vendored_c3d_args() + " --json");
-  ASSERT_EQ(j.rc, 0) << j.err;
+  ASSERT_EQ(j.status, 0) << j.err;
   const nlohmann::json js = nlohmann::json::parse(j.out);
   ASSERT_EQ(js["subjects"].size(), 6u);
   EXPECT_EQ(js["subjects"][0], "btk");
@@ -121,8 +109,8 @@ TEST(EvalCli, ErrorsExitNonZeroWithOneLine) {
         "eval --manifest " + test::repo_path("data/schreiber2019_subset/manifest.json") + " --leg-markers A,B,C",
         "eval" + vendored_c3d_args() + " --clme-template " + test::repo_path("params/mlcm/lv2024_subject1.json")}) {
     const CliRun r = run_cli(dir, args);
-    EXPECT_NE(r.rc, 0) << args;
-    EXPECT_EQ(lines(r.err), 1) << args << "\n" << r.err;
+    EXPECT_NE(r.status, 0) << args;
+    EXPECT_EQ(count_lines(r.err), 1) << args << "\n" << r.err;
     EXPECT_TRUE(r.out.empty()) << args << "\n" << r.out;
   }
 }
@@ -136,7 +124,7 @@ TEST(EvalCliShared, TenSchreiberSubjectsAllMethods) {
       for (const auto& f : fs::directory_iterator(s.path() / "dynamic"))
         if (f.path().extension() == ".c3d") args += " --c3d " + f.path().string();
   const CliRun j = run_cli(dir, "eval" + args + " --json");
-  ASSERT_EQ(j.rc, 0) << j.err;
+  ASSERT_EQ(j.status, 0) << j.err;
   const nlohmann::json js = nlohmann::json::parse(j.out);
   ASSERT_EQ(js["subjects"].size(), 10u);
   EXPECT_EQ(js["strides"], 40);

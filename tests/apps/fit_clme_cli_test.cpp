@@ -13,6 +13,7 @@
 #include <random>
 #include <string>
 
+#include "apps/cli_run.hpp"
 #include "io/temp_files.hpp"
 #include "tandem/io/params.hpp"
 #include "test_util.hpp"
@@ -22,22 +23,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct CliRun {
-  int rc;
-  std::string out, err;
-};
-
-CliRun run_cli(const test::TempDir& dir, const std::string& args) {
-  const std::string o = dir.write("stdout.txt", ""), e = dir.write("stderr.txt", "");
-  const int rc = std::system((std::string(TANDEM_CLI) + " " + args + " >" + o + " 2>" + e).c_str());
-  return {rc, test::slurp(o), test::slurp(e)};
-}
-
-int lines(const std::string& s) {
-  int n = 0;
-  for (char c : s) n += c == '\n';
-  return n;
-}
+using test::CliRun;
+using test::count_lines;
+using test::run_cli;
 
 // time, left hip/knee angles and velocities, right knee angle and velocity (deg, deg/s), 100 Hz;
 // the right knee = Eq. 1 with the paper's level K, k (Appendix) + 0.3 deg / 3 deg/s noise.
@@ -76,10 +64,10 @@ TEST(FitClmeCli, CsvWithColumnMapToParameterFileRecoversThePaperMapping) {
   const std::string b = dir.write("b.csv", generated_csv(2, 2 * 3.14159265358979 / 1.0));
   const std::string map = dir.write("map.json", kMap);
   const std::string out = (fs::path(a).parent_path() / "fit.json").string();
-  EXPECT_EQ(run_cli(dir, "fit clme --help").rc, 0);
+  EXPECT_EQ(run_cli(dir, "fit clme --help").status, 0);
   const CliRun r = run_cli(dir, "fit clme --trial " + a + " --subject s1 --trial " + b + " --subject s2 --map " + map +
                                  " --prosthetic-side right --activity stair_descent --name gen --output " + out);
-  ASSERT_EQ(r.rc, 0) << r.err;
+  ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_NE(r.out.find("leave-one-subject-out, raw"), std::string::npos) << r.out;
   const io::LoadedClme<double> got = io::load_clme<double>(out);
   const Eigen::MatrixXd K = got.params.mapping.K;
@@ -111,7 +99,7 @@ TEST(FitClmeCli, TheFittedFileRecordsItsProstheticSide) {
            {"", "right"}, {" --prosthetic-side Both", "any"}}) {
     const std::string out = dir.path("side.json");
     const CliRun r = run_cli(dir, base + opt + " --output " + out + " --json");
-    ASSERT_EQ(r.rc, 0) << opt << "\n" << r.err;
+    ASSERT_EQ(r.status, 0) << opt << "\n" << r.err;
     EXPECT_NE(test::slurp(out).find("\"prosthetic_side\": \"" + want + "\""), std::string::npos) << opt;
     const io::ParamInfo info = io::read_param_info(out);
     EXPECT_EQ(info.prosthetic_side,
@@ -123,7 +111,7 @@ TEST(FitClmeCli, VendoredSchreiberManifestJsonReportsLeaveOneSubjectOut) {
   test::TempDir dir;
   const CliRun r = run_cli(dir, "fit clme --manifest " + test::repo_path("data/schreiber2019_subset/manifest.json") +
                                  " --prosthetic-side right --json");
-  ASSERT_EQ(r.rc, 0) << r.err;
+  ASSERT_EQ(r.status, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["subjects"].size(), 5u);
   EXPECT_EQ(j["trials"], 8);
@@ -144,8 +132,8 @@ TEST(FitClmeCli, C3dAndItsExportedCsvGiveTheSameMapping) {
   const CliRun b = run_cli(dir, "fit clme --trial " + test::repo_path("data/btk_plugingait/PiG_Motion3_FF_angles.csv") +
                                     " --subject a --map " + test::repo_path("data/btk_plugingait/angles_map.json") +
                                     " --prosthetic-side right --json");
-  ASSERT_EQ(a.rc, 0) << a.err;
-  ASSERT_EQ(b.rc, 0) << b.err;
+  ASSERT_EQ(a.status, 0) << a.err;
+  ASSERT_EQ(b.status, 0) << b.err;
   const nlohmann::json ja = nlohmann::json::parse(a.out), jb = nlohmann::json::parse(b.out);
   EXPECT_EQ(ja["in_sample"]["raw"]["samples"], 293);  // the C3D's 293 frames
   EXPECT_EQ(jb["in_sample"]["raw"]["samples"], 293);
@@ -189,16 +177,16 @@ TEST(FitClmeCli, ErrorsExitNonZeroWithOneLineAndWriteNothing) {
   };
   {
     const CliRun r = run_cli(dir, "fit clme --trial " + csv + ok + " --output " + csv + ".nodir/out.json");
-    EXPECT_NE(r.rc, 0);
-    EXPECT_EQ(lines(r.err), 1) << r.err;
+    EXPECT_NE(r.status, 0);
+    EXPECT_EQ(count_lines(r.err), 1) << r.err;
     EXPECT_NE(r.err.find("does not exist"), std::string::npos) << r.err;
   }
   for (const Case& c : cases) {
     for (const std::string& target : {out, keep}) {
       // an existing output is replaced only with --force, and even then not when the fit fails
       const CliRun r = run_cli(dir, "fit clme " + c.args + " --output " + target + (target == keep ? " --force" : ""));
-      EXPECT_NE(r.rc, 0) << c.args;
-      EXPECT_EQ(lines(r.err), 1) << c.args << "\n" << r.err;
+      EXPECT_NE(r.status, 0) << c.args;
+      EXPECT_EQ(count_lines(r.err), 1) << c.args << "\n" << r.err;
       EXPECT_TRUE(r.err.rfind("tandem: error: ", 0) == 0 || r.err.rfind("tandem: usage error: ", 0) == 0) << r.err;
       EXPECT_NE(r.err.find(c.fragment), std::string::npos) << c.args << "\n" << r.err;
       EXPECT_TRUE(r.out.empty()) << r.out;
@@ -208,7 +196,7 @@ TEST(FitClmeCli, ErrorsExitNonZeroWithOneLineAndWriteNothing) {
   }
   // One subject: no cross-validation, said so, still a valid file.
   const CliRun r = run_cli(dir, "fit clme --trial " + csv + ok + " --output " + out);
-  EXPECT_EQ(r.rc, 0) << r.err;
+  EXPECT_EQ(r.status, 0) << r.err;
   EXPECT_NE(r.out.find("no cross-validation: one subject only"), std::string::npos) << r.out;
   EXPECT_TRUE(fs::exists(out));
 }

@@ -8,8 +8,8 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
-#include <sys/wait.h>
 
+#include "apps/cli_run.hpp"
 #include "io/temp_files.hpp"
 #include "tandem/eval/phase_training.hpp"
 #include "tandem/eval/replay_trial.hpp"
@@ -19,22 +19,9 @@
 namespace tandem {
 namespace {
 
-struct CliRun {
-  int rc;
-  std::string out, err;
-};
-
-CliRun run_cli(const test::TempDir& dir, const std::string& args) {
-  const std::string o = dir.write("stdout.txt", ""), e = dir.write("stderr.txt", "");
-  const int st = std::system((std::string(TANDEM_CLI) + " " + args + " >" + o + " 2>" + e).c_str());
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, test::slurp(o), test::slurp(e)};
-}
-
-int lines(const std::string& s) {
-  int n = 0;
-  for (char c : s) n += c == '\n';
-  return n;
-}
+using test::CliRun;
+using test::count_lines;
+using test::run_cli;
 
 std::string bundled_c3d() {
   std::string s;
@@ -99,7 +86,7 @@ TEST(FitPhaseCli, ErrorsAreOneLineAndLeaveTheOutputAlone) {
   for (const auto& [args, rc] : cases) {
     const CliRun r = run_cli(dir, args);
     EXPECT_EQ(r.rc, rc) << args << "\n" << r.err;
-    EXPECT_EQ(lines(r.err), 1) << args << "\n" << r.err;
+    EXPECT_EQ(count_lines(r.err), 1) << args << "\n" << r.err;
     EXPECT_EQ(r.err.rfind(rc == 2 ? "tandem: usage error: " : "tandem: error: ", 0), 0u) << r.err;
     EXPECT_EQ(test::slurp(out), "old") << args;
   }

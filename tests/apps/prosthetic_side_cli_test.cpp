@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "apps/cli_run.hpp"
 #include "io/temp_files.hpp"
 #include "tandem/io/run_record.hpp"
 #include "tandem/io/table.hpp"
@@ -20,16 +21,8 @@
 namespace tandem {
 namespace {
 
-struct CliRun {
-  int rc;
-  std::string out, err;
-};
-
-CliRun run_cli(const test::TempDir& dir, const std::string& args) {
-  const std::string o = dir.path("stdout.txt"), e = dir.path("stderr.txt");
-  const int rc = std::system((std::string(TANDEM_CLI) + " " + args + " >" + o + " 2>" + e).c_str());
-  return {WEXITSTATUS(rc), test::slurp(o), test::slurp(e)};
-}
+using test::CliRun;
+using test::run_cli;
 
 const std::string kAngles = "data/btk_plugingait/PiG_Motion3_FF_angles.csv";
 

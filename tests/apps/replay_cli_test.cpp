@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
+#include "apps/cli_run.hpp"
 #include "io/temp_files.hpp"
 #include "tandem/io/run_record.hpp"
 #include "test_util.hpp"
@@ -15,16 +16,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct CliRun {
-  int rc;
-  std::string out, err;
-};
-
-CliRun run_cli(const test::TempDir& dir, const std::string& args) {
-  const std::string o = dir.path("stdout.txt"), e = dir.path("stderr.txt");
-  const int rc = std::system((std::string(TANDEM_CLI) + " " + args + " >" + o + " 2>" + e).c_str());
-  return {WEXITSTATUS(rc), test::slurp(o), test::slurp(e)};
-}
+using test::CliRun;
+using test::run_cli;
 
 TEST(ReplayCli, AManifestReplaysEveryTrialAndWritesOneSummary) {
   test::TempDir dir;

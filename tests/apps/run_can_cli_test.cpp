@@ -9,33 +9,17 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "apps/cli_run.hpp"
 #include "tandem/runtime/socketcan.hpp"
 #include "test_util.hpp"
 
 namespace tandem {
 namespace {
 
-struct CliRun {
-  int rc;
-  std::string out, err;
-};
+using test::CliRun;
 
-std::string slurp(const std::string& p) {
-  std::FILE* f = std::fopen(p.c_str(), "rb");
-  std::string s;
-  if (!f) return s;
-  char b[4096];
-  std::size_t n;
-  while ((n = std::fread(b, 1, sizeof(b), f)) > 0) s.append(b, n);
-  std::fclose(f);
-  return s;
-}
-
-CliRun run_cli(const std::string& args) {
-  const std::string o = test::temp_path("stdout.txt"), e = test::temp_path("stderr.txt");
-  const int st = std::system((std::string(TANDEM_CLI) + " run " + args + " >" + o + " 2>" + e).c_str());
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, slurp(o), slurp(e)};
-}
+/// `tandem run ARGS`, its output captured in the test's temporary folder.
+CliRun run_cli(const std::string& args) { return test::run_cli(test::test_temp_dir().string(), "run " + args); }
 
 const std::string kArgs = "--backend can --iface virtual --virtual-clock --duration 1.5 --params " +
                           test::repo_path("params/clme/vallery2009_level_ak80-9.json") + " --trial " +
@@ -71,7 +55,7 @@ TEST(RunCanCli, SigintFadesOutThenSendsZeroTorqueAndExitMotorMode) {
                           " & p=$!; sleep 0.5; kill -INT $p; wait $p";
   const int st = std::system(("sh -c '" + cmd + "'").c_str());
   ASSERT_TRUE(WIFEXITED(st));
-  const std::string out = slurp(o), err = slurp(e);
+  const std::string out = test::slurp(o), err = test::slurp(e);
   EXPECT_EQ(WEXITSTATUS(st), 0) << err;
   EXPECT_NE(err.find("interrupted after"), std::string::npos) << err;
   EXPECT_NE(out.find("final mode disabled"), std::string::npos) << out;
