@@ -20,19 +20,24 @@
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
-#include "eval_job.hpp"
-#include "sim_job.hpp"
+#include "tandem/eval/eval_job.hpp"
 #include "tandem/eval/offline.hpp"
 #include "tandem/eval/report.hpp"
 #include "tandem/fit/clme_fit.hpp"
 #include "tandem/fit/signal.hpp"
 #include "tandem/io/params.hpp"
 #include "tandem/io/run_record.hpp"
+#include "tandem/runtime/sim_job.hpp"
 #include "tandem/sim/faults.hpp"
 #include "tandem/sim/scenarios.hpp"
 
 namespace tandem::app {
 namespace {
+
+using eval::EvalJob;
+using eval::EvalJobResult;
+using runtime::SimJob;
+using runtime::SimJobResult;
 
 struct DemoOptions {
   std::string params = "preset:clme/vallery2009_level";
@@ -60,8 +65,9 @@ void run_evaluation(const DemoOptions& o, nlohmann::json& out) {
   for (const char* t : kEvalTrials) job.c3d.push_back(std::string("data:schreiber2019_subset/") + t + ".c3d");
   job.report = (std::filesystem::path(o.out) / "eval").string();
   job.force = o.force;
+  job.data_root = data_root();
   job.command = "tandem eval --c3d data/schreiber2019_subset/<10 trials>.c3d --report " + job.report + " (run by tandem demo)";
-  const EvalJobResult r = run_eval_job(job);
+  const EvalJobResult r = eval::run_eval_job(job);
   out["evaluation"] = r.to_json();
   if (o.json) return;
   std::printf("\n3. Knee estimators on unseen subjects (tandem eval): leave one subject out over the %zu bundled\n"
@@ -221,8 +227,8 @@ int run_demo(const DemoOptions& o) {
     std::string name, params;
   };
   const std::vector<Entry> controllers = {{"clme", clme_path},
-                                          {"mlcm", resolve_input(default_params("mlcm"))},
-                                          {"fsm", resolve_input(default_params("fsm"))}};
+                                          {"mlcm", resolve_input(runtime::default_params("mlcm"))},
+                                          {"fsm", resolve_input(runtime::default_params("fsm"))}};
   std::vector<SimJobResult> results, fault_results;
   std::vector<std::string> dirs;
   // The fault run of each controller: level 1 only (the walker has no fault injector), and only when the
@@ -243,31 +249,35 @@ int run_demo(const DemoOptions& o) {
   }
   for (const Entry& e : controllers) {
     SimJob job;
+    job.data_root = data_root();
+    job.command = invocation();
     job.params = e.params;
     job.scenario = o.scenario;
     job.level = o.level;
     job.out = (fs::path(o.out) / ("sim_" + e.name)).string();
     job.force = o.force;
-    results.push_back(run_sim_job(job));
+    results.push_back(runtime::run_sim_job(job));
     dirs.push_back(job.out);
     if (with_fault) {
       job.faults = {o.fault};
       job.out = (fs::path(o.out) / ("sim_" + e.name + "_fault")).string();
-      fault_results.push_back(run_sim_job(job));
+      fault_results.push_back(runtime::run_sim_job(job));
       dirs.push_back(job.out);
     }
   }
   // Level 2 (when built): the same three stacks on the MuJoCo walker following the recorded trial.
   std::vector<SimJobResult> walker_results;
-  if (o.walker && o.level == 1 && level2_available()) {
+  if (o.walker && o.level == 1 && runtime::level2_available()) {
     for (const Entry& e : controllers) {
       SimJob job;
+      job.data_root = data_root();
+      job.command = invocation();
       job.params = e.params;
       job.scenario = "recorded";
       job.level = 2;
       job.out = (fs::path(o.out) / ("walker_" + e.name)).string();
       job.force = o.force;
-      walker_results.push_back(run_sim_job(job));
+      walker_results.push_back(runtime::run_sim_job(job));
       dirs.push_back(job.out);
     }
   }

@@ -2,15 +2,19 @@
 // Per fold (one held-out subject) every method is trained on the other subjects and replayed over the
 // held-out subject's trials through the real step(); whole strides are scored. Prints the per-subject
 // and summary tables (or --json) and writes the HTML page with --report. The engine is
-// tandem::eval (benchmark.hpp); this file parses options and prints.
+// tandem::eval (eval::run_eval_job, tandem/eval/eval_job.hpp); this file parses options and prints.
 #include <cstdio>
 #include <memory>
 
 #include "command.hpp"
-#include "eval_job.hpp"
+#include "progress.hpp"
+#include "tandem/eval/eval_job.hpp"
 
 namespace tandem::app {
 namespace {
+
+using eval::EvalJob;
+using eval::EvalJobResult;
 
 struct EvalCliOptions {
   EvalJob job;
@@ -19,8 +23,12 @@ struct EvalCliOptions {
 
 int run_eval_cmd(EvalCliOptions& o) {
   o.job.command = invocation().empty() ? "tandem eval" : invocation();
-  o.job.progress = true;
-  const EvalJobResult r = run_eval_job(o.job);
+  o.job.data_root = data_root();
+  Progress read_bar("reading trials"), fold_bar("leave-one-subject-out");
+  o.job.progress = [&](const std::string& stage, std::size_t done, std::size_t total) {
+    (stage == "reading trials" ? read_bar : fold_bar)(done, total);
+  };
+  const EvalJobResult r = eval::run_eval_job(o.job);
   if (o.json) {
     std::printf("%s\n", r.to_json().dump(2).c_str());
     return 0;

@@ -12,7 +12,7 @@
 #include <set>
 
 #include "command.hpp"
-#include "fault_summary.hpp"
+#include "tandem/eval/fault_summary.hpp"
 #include "progress.hpp"
 #include "tandem/eval/replay_trial.hpp"
 #include "tandem/io/csv_reader.hpp"
@@ -67,7 +67,7 @@ io::RunRecord replay_trial(const ReplayOptions& o, const std::string& params, co
 FaultCounters faults_of(const io::RunRecord& r) {
   const int c = r.column_index("faults");
   if (c < 0) return FaultCounters{};
-  return fault_counters_of(r.series.col(c));
+  return eval::fault_counters_of(r.series.col(c));
 }
 
 std::vector<std::string> warnings_of(const io::RunRecord& r) {
@@ -123,8 +123,8 @@ int replay_single(const ReplayOptions& o) {
     for (const auto& u : r.files) j["files"].push_back({{"role", u.role}, {"path", u.path}, {"hash", u.hash}});
     j["rows"] = r.series.rows();
     j["metrics"] = metrics_json(r);
-    j["faults"] = fault_summary_json(fc);
-    j["fault_bits"] = fault_bit_table_json();
+    j["faults"] = eval::fault_summary_json(fc);
+    j["fault_bits"] = eval::fault_bit_table_json();
     j["warnings"] = warnings;
     j["notes"] = r.notes;
     std::printf("%s\n", j.dump(2).c_str());
@@ -135,7 +135,7 @@ int replay_single(const ReplayOptions& o) {
               o.out.c_str());
   for (const auto& [k, v] : r.metrics)
     if (k.rfind("fault_", 0) != 0) std::printf("  %-34s %12.4f\n", k.c_str(), v);
-  std::printf("  %s\n", fault_summary_text(fc).c_str());
+  std::printf("  %s\n", eval::fault_summary_text(fc).c_str());
   for (const auto& n : r.notes)
     if (n.rfind("warning: ", 0) != 0) std::printf("  note: %s\n", n.c_str());
   return 0;
@@ -246,7 +246,7 @@ int replay_manifest(const ReplayOptions& o) {
   j["trials_base"] = man.base;
   j["params"] = {{"path", io::absolute_path(params)}, {"hash", io::file_hash(params)}};
   j["command"] = invocation();
-  j["fault_bits"] = fault_bit_table_json();
+  j["fault_bits"] = eval::fault_bit_table_json();
   std::size_t failed = 0;
   std::set<std::string> keys;
   for (const auto& b : runs) {
@@ -262,7 +262,7 @@ int replay_manifest(const ReplayOptions& o) {
       r["controller"] = b.record.controller;
       r["samples"] = b.record.series.rows();
       r["metrics"] = metrics_json(b.record);
-      r["faults"] = fault_summary_json(b.faults);
+      r["faults"] = eval::fault_summary_json(b.faults);
       r["warnings"] = b.warnings;
       for (const auto& [k, v] : b.record.metrics) keys.insert(k);
     }

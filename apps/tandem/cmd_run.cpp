@@ -7,7 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
-#include "fault_summary.hpp"
+#include "tandem/eval/fault_summary.hpp"
 #include "run_can.hpp"
 #include "tandem/io/files.hpp"
 #include "tandem/core/supervisor.hpp"
@@ -100,8 +100,8 @@ int run_cmd(RunOptions& o) {
     for (int b = 0; b < kFaultBitCount; ++b)
       if (s.counters.count[b]) fc[fault_name(1u << b)] = s.counters.count[b];
     j["fault_counts"] = fc;
-    j["faults"] = fault_summary_json(s.counters);
-    j["fault_bits"] = fault_bit_table_json();
+    j["faults"] = eval::fault_summary_json(s.counters);
+    j["fault_bits"] = eval::fault_bit_table_json();
     j["fault_events"] = s.fault_events;
     j["max_abs_torque_nm"] = s.max_abs_torque;
     j["final_supervisor_mode"] = to_string(s.final_mode);
@@ -123,7 +123,7 @@ int run_cmd(RunOptions& o) {
     for (const auto& u : files) std::printf("file: %s %s (hash %s)\n", u.role.c_str(), u.path.c_str(), u.hash.c_str());
     std::printf("%s", runtime::format_timing(s.loop.timing).c_str());
     std::printf("%s\nsupervisor: final mode %s, %llu fault-log events, max |torque| %.3f N m\n",
-                fault_summary_text(s.counters).c_str(), to_string(s.final_mode),
+                eval::fault_summary_text(s.counters).c_str(), to_string(s.final_mode),
                 static_cast<unsigned long long>(s.fault_events), s.max_abs_torque);
     if (!cfg.log_path.empty())
       std::printf("log: %s, %llu records, %llu dropped\n", cfg.log_path.c_str(),

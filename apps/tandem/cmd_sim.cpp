@@ -1,16 +1,44 @@
 // `tandem sim`: one closed-loop simulation of a controller on a scenario, with optional faults; writes
 // the run directory (run.json + timeseries.csv, the format `tandem report` reads) and prints the
-// metrics (docs/simulation.md).
+// metrics (docs/simulation.md). The job is runtime::run_sim_job (tandem/runtime/sim_job.hpp, also
+// tandem.simulate in Python); this file parses options and prints.
+#include <unistd.h>
+
 #include <cstdio>
 #include <memory>
 
 #include "command.hpp"
-#include "fault_summary.hpp"
-#include "sim_job.hpp"
+#include "tandem/eval/fault_summary.hpp"
+#include "tandem/runtime/sim_job.hpp"
 #include "tandem/sim/scenarios.hpp"
 
 namespace tandem::app {
 namespace {
+
+using runtime::SimJob;
+using runtime::SimJobResult;
+using eval::fault_mask_names;
+using eval::fault_summary_text;
+
+/// The progress bar of a long run on stderr (terminals only), one line per run label.
+struct ProgressBar {
+  std::string label;
+  int last = -1;
+  void operator()(const std::string& run, double f) {
+    if (run != label) {
+      label = run;
+      last = -1;
+    }
+    const int pct = static_cast<int>(f * 100.0);
+    if (pct == last) return;
+    last = pct;
+    const int w = 30, fill = pct * w / 100;
+    std::fprintf(stderr, "\r%-24s [%.*s%*s] %3d%%", label.c_str(), fill, "##############################", w - fill, "",
+                 pct);
+    if (pct >= 100) std::fprintf(stderr, "\n");
+    std::fflush(stderr);
+  }
+};
 
 struct SimOptions {
   SimJob job;
@@ -70,7 +98,12 @@ const RegisterCommand reg("sim", [](CLI::App& app) -> std::function<int()> {
   sub->add_flag("--json", o->json, "Print the metrics as JSON");
   sub->add_flag("--no-progress", o->no_progress, "No progress bar on stderr");
   return [o] {
-    o->job.progress = !o->no_progress;
+    o->job.data_root = data_root();
+    o->job.command = invocation();
+    if (!o->no_progress && isatty(STDERR_FILENO)) {
+      auto bar = std::make_shared<ProgressBar>();
+      o->job.progress = [bar](const std::string& label, double f) { (*bar)(label, f); };
+    }
     if (o->rate_given) (void)checked_rate_option("--rate", o->job.rate_hz);  // 0 or NaN never mean the default
     const SimJobResult r = run_sim_job(o->job);
     if (o->json)

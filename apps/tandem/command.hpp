@@ -11,6 +11,8 @@
 #include <vector>
 
 #include "tandem/core/supervisor.hpp"
+#include "tandem/io/errors.hpp"
+#include "tandem/io/files.hpp"
 #include "tandem/io/side.hpp"
 
 namespace tandem::app {
@@ -32,11 +34,9 @@ struct RegisterCommand {
 /// A usage error: the command line itself is wrong (an unknown or missing option, a value outside
 /// its range, options that exclude each other, an output that is also an input). Exit code 2; every
 /// other failure (a file that cannot be read or is malformed, an output that exists, a failed run)
-/// exits with 1. Both print one line on stderr.
-class UsageError : public std::invalid_argument {
- public:
-  explicit UsageError(const std::string& msg) : std::invalid_argument(msg) {}
-};
+/// exits with 1. Both print one line on stderr. The libraries' jobs (runtime::run_sim_job,
+/// eval::run_eval_job) throw the same class for their options.
+using UsageError = io::OptionError;
 
 // ---- files named on the command line (docs/parameter_files.md, "Naming files") ----------------
 
@@ -64,8 +64,7 @@ inline constexpr const char* kForceHelp = "Replace existing outputs (only ones t
 
 /// Refuses (UsageError) an output path that names the same file as one of the inputs, with their
 /// roles for the message ("--log and --input are the same file ...").
-void refuse_output_is_input(const std::string& out_option, const std::string& out,
-                            const std::vector<std::pair<std::string, std::string>>& option_and_input);
+using io::refuse_output_is_input;
 
 /// The one --prosthetic-side option of every command (docs/glossary.md, "Prosthetic side"): left or
 /// right, also l, r, in any case (io::parse_side); with `allow_both` also both (fit, eval: each trial

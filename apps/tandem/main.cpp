@@ -12,6 +12,9 @@
 
 #include "command.hpp"
 #include "tandem/io/run_record.hpp"
+#ifdef TANDEM_HAVE_MUJOCO
+#include "tandem/sim/walker_job.hpp"
+#endif
 
 namespace tandem::app {
 
@@ -34,6 +37,9 @@ const std::string& invocation() { return g_invocation; }
 int main(int argc, char** argv) {
   using namespace tandem::app;
   g_invocation = tandem::io::command_line(argc, argv);
+#ifdef TANDEM_HAVE_MUJOCO
+  tandem::sim::register_walker_job();  // `tandem sim --level 2`, the demo's walker runs
+#endif
   CLI::App app{"tandem: coordination-based control of powered knee prostheses (CLME, MLCM, FSM)"};
   app.require_subcommand(1);
   app.fallthrough();  // --data-dir also after the subcommand

@@ -70,12 +70,4 @@ CLI::Validator finite_range(double lo, double hi, const std::string& unit, bool 
       "NUMBER in " + r.text());
 }
 
-void refuse_output_is_input(const std::string& out_option, const std::string& out,
-                            const std::vector<std::pair<std::string, std::string>>& option_and_input) {
-  for (const auto& [opt, in] : option_and_input)
-    if (io::same_file(out, in))
-      throw UsageError(out_option + " " + out + " and " + opt + " " + in +
-                       " are the same file: an output never replaces one of the run's inputs");
-}
-
 }  // namespace tandem::app

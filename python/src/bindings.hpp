@@ -1,7 +1,8 @@
 // The Python module tandem._tandem (docs/python.md): pybind11 bindings of tandem's libraries. One
 // file per area; each registers its part of the module. The module calls the library functions the
 // command-line program calls (no second implementation): io readers, io::load_controller through the
-// replay and runtime loaders, eval::replay, the training pipelines, the benchmark, the run log.
+// replay and runtime loaders, eval::replay, the training pipelines, the benchmark, the run log, the
+// simulation job (runtime::run_sim_job).
 // Errors: io::DataError -> tandem.DataError, io::ParamError -> tandem.ParamError (both subclasses of
 // tandem.Error), std::invalid_argument -> ValueError; the message is the C++ one unchanged.
 #pragma once
@@ -26,6 +27,7 @@ void bind_gait(py::module_& m);
 void bind_training(py::module_& m);
 void bind_replay(py::module_& m);
 void bind_log(py::module_& m);
+void bind_sim(py::module_& m);
 
 // ---- names of the trial enums, as in column maps ("hip", "left", "angle") ------------------------
 

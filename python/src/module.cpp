@@ -91,4 +91,5 @@ PYBIND11_MODULE(_tandem, m) {
   bind_training(m);
   bind_replay(m);
   bind_log(m);
+  bind_sim(m);
 }

@@ -251,6 +251,56 @@ def replay(params: PathLike, trial: TrialArg, prosthetic_side: str = "right", *,
     return _tandem._replay(p, t, a, f"tandem.replay({str(params)!r}, {str(trial) if isinstance(t, str) else '<trial>'!r})")
 
 
+# ---- simulation --------------------------------------------------------------------------------------
+
+def _scenario_arg(scenario: PathLike) -> str:
+    s = str(scenario)
+    # a scenario name ("steady", "speed_ramp", ...) stays a name; a file goes through resource_path
+    if os.path.splitext(s)[1] or ":" in s or os.sep in s:
+        return resource_path(s)
+    return s
+
+
+def simulate(controller: Optional[str] = None, params: Optional[PathLike] = None, scenario: PathLike = "steady",
+             faults: Iterable[str] = (), *, level: int = 1, seed: int = 1, rate_hz: float = 0.0,
+             body_mass: float = 75.0, prosthetic_side: str = "right", out: Optional[PathLike] = None,
+             force: bool = False, supervisor: Optional[PathLike] = None) -> dict:
+    """``tandem sim``: one closed-loop simulation of a controller stack (the controller behind its
+    supervisor, at its paper's actuator) on a scenario, with optional faults (docs/simulation.md). The
+    same function as the command line (runtime::run_sim_job), so the same checks and messages.
+
+    controller: clme, mlcm, fsm or phase (default: the params file's method); params: a parameter
+    file or preset:<method>/<name> (default: the controller's preset); scenario: a scenario name
+    (steady, ...; ``tandem sim --help`` lists them) or an angle CSV / C3D / .mot file; faults: specs
+    KIND[:CHANNEL]@T0-T1[=VALUE] (then a fault-free baseline runs first, for the recovery times);
+    level: 1 (knee plant; level 2, the MuJoCo walker, is the program's); rate_hz: control rate (0: the
+    file's control_rate); prosthetic_side: the simulated leg, left or right; out: the run directory to
+    write (run.json + timeseries.csv, what ``tandem report`` reads; None: a temporary one, removed
+    afterwards); force: replace an existing run directory; supervisor: a supervisor file.
+
+    Returns what ``tandem sim --json`` prints: {"run_dir" (None without out), "controller", "params",
+    "scenario", "rate_hz", "transmission_ratio", "metrics" (non-finite values None), "faults" (one
+    outcome per fault), "fault_summary", "fault_bits"}. Bad options: ValueError with the command
+    line's message ("--scenario: unknown scenario ..."); bad files: ParamError / DataError."""
+    args = [f"{k}={v!r}" for k, v in (("controller", controller), ("params", params), ("scenario", scenario))
+            if v is not None]
+    if faults:
+        args.append(f"faults={list(faults)!r}")
+    command = f"tandem.simulate({', '.join(args)})"
+    common = dict(controller=controller or "", params="" if params is None else resource_path(params),
+                  scenario=_scenario_arg(scenario), faults=[str(f) for f in faults], level=int(level), seed=int(seed),
+                  rate_hz=float(rate_hz), body_mass=float(body_mass), prosthetic_side=str(prosthetic_side),
+                  force=bool(force), supervisor="" if supervisor is None else resource_path(supervisor),
+                  data_root=_data_root(), command=command)
+    if out is not None:
+        return _tandem._simulate(out=str(out), **common)
+    import tempfile
+    with tempfile.TemporaryDirectory(prefix="tandem_sim_") as tmp:
+        result = _tandem._simulate(out=os.path.join(tmp, "run"), **common)
+    result["run_dir"] = None
+    return result
+
+
 # ---- training ----------------------------------------------------------------------------------------
 
 def fit_clme(trials: Union[PathLike, Sequence[Trial]], subjects: Optional[Sequence[str]] = None,

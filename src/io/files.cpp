@@ -13,6 +13,7 @@
 #include <sstream>
 #include <system_error>
 
+#include "tandem/io/errors.hpp"
 #include "tandem/io/params.hpp"
 
 namespace tandem::io {
@@ -122,6 +123,14 @@ void refuse_same_file(const std::string& output, const std::vector<std::pair<std
     if (same_file(output, in))
       throw DataError(output + ": is also the " + role + " input (" + in +
                       "): an output never replaces one of its own inputs");
+}
+
+void refuse_output_is_input(const std::string& out_option, const std::string& out,
+                            const std::vector<std::pair<std::string, std::string>>& option_and_input) {
+  for (const auto& [opt, in] : option_and_input)
+    if (same_file(out, in))
+      throw OptionError(out_option + " " + out + " and " + opt + " " + in +
+                        " are the same file: an output never replaces one of the run's inputs");
 }
 
 void check_output_free(const std::string& path, Overwrite ow) {

@@ -72,6 +72,13 @@ enum class Overwrite { kRefuse, kReplace };
 /// as any input (symlinks resolved). Inputs that do not exist are ignored.
 void refuse_same_file(const std::string& output, const std::vector<std::pair<std::string, std::string>>& role_and_input);
 
+/// Throws OptionError (errors.hpp) "<out_option> <out> and <option> <input> are the same file: an output
+/// never replaces one of the run's inputs" when `out` names the same file as one of the inputs, given
+/// with the option that named each (the command line's and the jobs' check). Inputs that do not exist
+/// are ignored.
+void refuse_output_is_input(const std::string& out_option, const std::string& out,
+                            const std::vector<std::pair<std::string, std::string>>& option_and_input);
+
 /// Checks an output path before the work that produces it: with kRefuse an existing path is a
 /// DataError "<path>: exists (give --force to replace it)".
 void check_output_free(const std::string& path, Overwrite ow);

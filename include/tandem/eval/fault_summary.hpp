@@ -1,6 +1,6 @@
-// Fault bits in the summaries of `tandem run`, `tandem sim` and `tandem replay`: each raised bit by
-// its name from the core's table (tandem::fault_name, include/tandem/core/types.hpp) with the number
-// of steps it was raised in, as text and as JSON; never a raw bitmask alone.
+// Fault bits in the summaries of runs (`tandem run`, `tandem sim`, `tandem replay`, tandem.simulate):
+// each raised bit by its name from the core's table (tandem::fault_name, include/tandem/core/types.hpp)
+// with the number of steps it was raised in, as text and as JSON; never a raw bitmask alone.
 #pragma once
 
 #include <Eigen/Core>
@@ -11,7 +11,7 @@
 
 #include "tandem/core/types.hpp"
 
-namespace tandem::app {
+namespace tandem::eval {
 
 /// The names of the bits of a mask, "heel_strike_missing, load_cell_stuck" ("none" for 0).
 inline std::string fault_mask_names(std::uint32_t mask) {
@@ -70,4 +70,4 @@ inline nlohmann::json fault_bit_table_json() {
   return t;
 }
 
-}  // namespace tandem::app
+}  // namespace tandem::eval

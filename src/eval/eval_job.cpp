@@ -1,4 +1,4 @@
-#include "eval_job.hpp"
+#include "tandem/eval/eval_job.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -7,22 +7,22 @@
 #include <set>
 #include <stdexcept>
 
-#include "command.hpp"
-#include "progress.hpp"
 #include "tandem/eval/benchmark_report.hpp"
-#include "tandem/io/files.hpp"
 #include "tandem/eval/mlcm_training.hpp"
+#include "tandem/io/errors.hpp"
+#include "tandem/io/files.hpp"
+#include "tandem/io/input_names.hpp"
 #include "tandem/io/manifest.hpp"
 #include "tandem/io/params_mlcm.hpp"
 #include "tandem/io/params_phase.hpp"
 
-namespace tandem::app {
+namespace tandem::eval {
 
 namespace {
 
 nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
-nlohmann::json scores_json(const eval::Scores& s) {
+nlohmann::json scores_json(const Scores& s) {
   return {{"samples", s.samples},
           {"not_ready", s.not_ready},
           {"samples_with_other_faults", s.with_faults},
@@ -38,7 +38,7 @@ nlohmann::json scores_json(const eval::Scores& s) {
           {"timing_abs_error_pct", num(s.timing_abs_error_pct)}};
 }
 
-nlohmann::json stats_json(const eval::Scores& s) {
+nlohmann::json stats_json(const Scores& s) {
   return {{"rmse_deg", num(s.rmse_deg)},
           {"r", num(s.r)},
           {"velocity_rmse_degps", num(s.velocity_rmse_degps)},
@@ -89,64 +89,71 @@ nlohmann::json EvalJobResult::to_json() const {
   return j;
 }
 
+std::string EvalJob::resolve(const std::string& spec) const {
+  try {
+    return io::resolve_input(spec, data_root);
+  } catch (const io::InputNameError& e) {
+    throw io::OptionError(e.what());
+  }
+}
+
 EvalJobResult run_eval_job(const EvalJob& job) {
   const auto t0 = std::chrono::steady_clock::now();
   if (job.manifests.empty() && job.c3d.empty()) throw std::invalid_argument("eval: give --manifest or --c3d trials");
   if ((!job.leg_markers.empty() || !job.side_prefixes.empty() || !job.pelvis_markers.empty()) && job.c3d.empty())
-    throw UsageError("eval: --leg-markers, --side-prefixes and --pelvis-markers belong to --c3d");
-  if (!(job.velocity_cutoff_hz >= 0)) throw UsageError("eval: --velocity-cutoff: expected >= 0 Hz");
+    throw io::OptionError("eval: --leg-markers, --side-prefixes and --pelvis-markers belong to --c3d");
+  if (!(job.velocity_cutoff_hz >= 0)) throw io::OptionError("eval: --velocity-cutoff: expected >= 0 Hz");
   const std::set<std::string> chosen(job.methods.begin(), job.methods.end());
-  if (chosen.count("")) throw UsageError("eval: --methods: empty method name");
+  if (chosen.count("")) throw io::OptionError("eval: --methods: empty method name");
 
-  // Methods: the standard ones chosen (eval::standard_methods, in its order), then the fixed files.
-  eval::MethodTemplates tp;
-  const std::string ct = resolve_input(job.clme_template), mt = resolve_input(job.mlcm_template);
+  // Methods: the standard ones chosen (standard_methods, in its order), then the fixed files.
+  MethodTemplates tp;
+  const std::string ct = job.resolve(job.clme_template), mt = job.resolve(job.mlcm_template);
   tp.clme = io::load_clme<double>(ct).params;
   tp.clme_name = job.clme_template;
   tp.mlcm = io::load_mlcm<double>(mt).params;
   tp.mlcm_name = job.mlcm_template;
   tp.mlcm_hip_def = io::parse_hip_angle_def(job.hip_angle_def, "--hip-angle-def");
-  const io::LoadedPhase<double> phase_template = io::load_phase<double>(resolve_input(job.phase_template));
+  const io::LoadedPhase<double> phase_template = io::load_phase<double>(job.resolve(job.phase_template));
   tp.phase = phase_template.params;
   tp.phase_name = job.phase_template;
   tp.phase_hip_def = phase_template.info.hip_angle_def;
-  std::vector<eval::EvalMethod> standard = eval::standard_methods(tp);
+  std::vector<EvalMethod> standard = standard_methods(tp);
   std::string known;
   for (const auto& m : standard) known += (known.empty() ? "" : ", ") + m.id;
   for (const auto& c : chosen)
-    if (std::none_of(standard.begin(), standard.end(), [&](const eval::EvalMethod& m) { return m.id == c; }))
-      throw UsageError("eval: --methods: unknown method \"" + c + "\" (expected " + known + ")");
-  std::vector<eval::EvalMethod> fixed;
+    if (std::none_of(standard.begin(), standard.end(), [&](const EvalMethod& m) { return m.id == c; }))
+      throw io::OptionError("eval: --methods: unknown method \"" + c + "\" (expected " + known + ")");
+  std::vector<EvalMethod> fixed;
   std::vector<std::string> fixed_paths;
   for (const auto& p : job.params) {
-    fixed_paths.push_back(resolve_input(p));
-    fixed.push_back(eval::fixed_params_method(fixed_paths.back()));
+    fixed_paths.push_back(job.resolve(p));
+    fixed.push_back(fixed_params_method(fixed_paths.back()));
   }
 
   // the page's folder: refused when it exists (unless --force) or names an input, before the work
   const io::Overwrite ow = job.force ? io::Overwrite::kReplace : io::Overwrite::kRefuse;
   if (!job.report.empty()) {
     std::vector<std::pair<std::string, std::string>> ins{
-        {"--clme-template", ct}, {"--mlcm-template", mt}, {"--phase-template", resolve_input(job.phase_template)}};
-    for (const auto& m : job.manifests) ins.emplace_back("--manifest", resolve_input(m));
-    for (const auto& c : job.c3d) ins.emplace_back("--c3d", resolve_input(c));
+        {"--clme-template", ct}, {"--mlcm-template", mt}, {"--phase-template", job.resolve(job.phase_template)}};
+    for (const auto& m : job.manifests) ins.emplace_back("--manifest", job.resolve(m));
+    for (const auto& c : job.c3d) ins.emplace_back("--c3d", job.resolve(c));
     for (const auto& p : fixed_paths) ins.emplace_back("--params", p);
-    refuse_output_is_input("--report", job.report, ins);
+    io::refuse_output_is_input("--report", job.report, ins);
     io::check_output_free(job.report, ow);
   }
 
   EvalJobResult res;
-  eval::EvalInputOptions io_opt;
-  for (const auto& m : job.manifests) io_opt.manifests.push_back(resolve_input(m));
+  EvalInputOptions io_opt;
+  for (const auto& m : job.manifests) io_opt.manifests.push_back(job.resolve(m));
   io_opt.manifest_base = job.manifest_base;
-  for (const auto& c : job.c3d) io_opt.c3d.push_back(resolve_input(c));
-  io_opt.markers = eval::sagittal_marker_set(job.leg_markers, job.side_prefixes, job.pelvis_markers);
+  for (const auto& c : job.c3d) io_opt.c3d.push_back(job.resolve(c));
+  io_opt.markers = sagittal_marker_set(job.leg_markers, job.side_prefixes, job.pelvis_markers);
   io_opt.prosthetic_side = job.prosthetic_side;
   io_opt.hip_angle_def = io::parse_hip_angle_def(job.hip_angle_def, "--hip-angle-def");
   io_opt.velocity_cutoff_hz = job.velocity_cutoff_hz;
-  Progress read_bar("reading trials");
-  if (job.progress) io_opt.progress = [&read_bar](std::size_t d, std::size_t n) { read_bar(d, n); };
-  res.trials = eval::load_eval_trials(io_opt);
+  if (job.progress) io_opt.progress = [&job](std::size_t d, std::size_t n) { job.progress("reading trials", d, n); };
+  res.trials = load_eval_trials(io_opt);
 
   // Inputs and their hashes.
   for (const auto& m : io_opt.manifests) {
@@ -155,10 +162,10 @@ EvalJobResult run_eval_job(const EvalJob& job) {
   }
   for (const auto& c : io_opt.c3d) res.inputs.push_back({"c3d", c, io::file_hash(c)});
 
-  for (eval::EvalMethod& m : standard)
+  for (EvalMethod& m : standard)
     if (chosen.empty() || chosen.count(m.id)) res.methods.push_back(std::move(m));
   const auto used = [&](const char* id) {
-    return std::any_of(res.methods.begin(), res.methods.end(), [&](const eval::EvalMethod& m) { return m.id == id; });
+    return std::any_of(res.methods.begin(), res.methods.end(), [&](const EvalMethod& m) { return m.id == id; });
   };
   if (used("clme")) res.inputs.push_back({"template", ct, io::file_hash(ct)});
   if (used("mlcm")) res.inputs.push_back({"template", mt, io::file_hash(mt)});
@@ -167,19 +174,18 @@ EvalJobResult run_eval_job(const EvalJob& job) {
     res.inputs.push_back({"params", fixed_paths[i], io::file_hash(fixed_paths[i])});
   }
 
-  eval::BenchmarkOptions bo;
-  Progress fold_bar("leave-one-subject-out");
-  if (job.progress) bo.progress = [&fold_bar](std::size_t d, std::size_t n) { fold_bar(d, n); };
-  res.result = eval::run_benchmark(res.trials, res.methods, bo);
+  BenchmarkOptions bo;
+  if (job.progress) bo.progress = [&job](std::size_t d, std::size_t n) { job.progress("leave-one-subject-out", d, n); };
+  res.result = run_benchmark(res.trials, res.methods, bo);
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!job.report.empty()) {
     io::StagedDirectory staged(job.report, ow, "index.html");
-    eval::BenchmarkReportOptions ro;
+    BenchmarkReportOptions ro;
     ro.out_dir = staged.path();
     ro.command = job.command;
     ro.seconds = res.seconds;
     ro.inputs = res.inputs;
-    const eval::ReportResult rr = eval::write_benchmark_report(res.result, res.methods, res.trials, ro);
+    const ReportResult rr = write_benchmark_report(res.result, res.methods, res.trials, ro);
     staged.commit();
     res.report_html = (std::filesystem::path(staged.target()) / "index.html").string();
     res.report_warnings = rr.warnings;
@@ -188,4 +194,4 @@ EvalJobResult run_eval_job(const EvalJob& job) {
   return res;
 }
 
-}  // namespace tandem::app
+}  // namespace tandem::eval

@@ -1,9 +1,11 @@
 // One leave-one-subject-out benchmark as `tandem eval` and `tandem demo` run it (docs/evaluation.md):
 // read the trials, build the method list (the standard methods, then fixed parameter files), run
-// the folds, and optionally write the HTML page. The engine is tandem::eval (benchmark.hpp); this
-// file only resolves paths and options and turns the result into JSON.
+// the folds, and optionally write the HTML page. The engine is benchmark.hpp; the job resolves
+// paths and options and turns the result into JSON (what `tandem eval --json` prints).
 #pragma once
 
+#include <cstddef>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -11,7 +13,7 @@
 #include "tandem/eval/benchmark.hpp"
 #include "tandem/eval/benchmark_report.hpp"
 
-namespace tandem::app {
+namespace tandem::eval {
 
 struct EvalJob {
   std::vector<std::string> manifests, c3d;
@@ -28,22 +30,29 @@ struct EvalJob {
   std::string report;                   ///< HTML page folder ("": none)
   bool force = false;                   ///< replace an existing page folder
   std::string command;                  ///< shown in the page and the JSON
-  bool progress = false;                ///< progress bars on stderr (terminals only)
+  std::string data_root;                ///< folder of the bundled params/ and data/ (preset: and data: names)
+  /// Progress of the two long stages, "reading trials" (per trial file) and "leave-one-subject-out"
+  /// (per fold): done of total. Empty: none.
+  std::function<void(const std::string& stage, std::size_t done, std::size_t total)> progress;
+
+  /// A file argument resolved under data_root (io::resolve_input); an unknown preset is an
+  /// io::OptionError listing the presets. "" stays "".
+  std::string resolve(const std::string& spec) const;
 };
 
 struct EvalJobResult {
-  std::vector<eval::EvalTrial> trials;
-  std::vector<eval::EvalMethod> methods;
-  eval::BenchmarkResult result;
-  std::vector<eval::ReportInput> inputs;  ///< files with their hashes
+  std::vector<EvalTrial> trials;
+  std::vector<EvalMethod> methods;
+  BenchmarkResult result;
+  std::vector<ReportInput> inputs;  ///< files with their hashes
   std::string report_html;                ///< "" without --report
   std::vector<std::string> report_warnings;
   double seconds = 0;                     ///< wall time (reading, folds, page)
   nlohmann::json to_json() const;
 };
 
-/// Runs the benchmark. Throws (std::invalid_argument, io::DataError, io::ParamError) with a one-line
-/// message on bad options or files.
+/// Runs the benchmark. Throws io::OptionError (bad options, named as the command line spells them),
+/// io::DataError or io::ParamError (bad files) with a one-line message.
 EvalJobResult run_eval_job(const EvalJob& job);
 
-}  // namespace tandem::app
+}  // namespace tandem::eval
