@@ -11,6 +11,8 @@
 //  2. The offline CLME estimate on the bundled recordings (paper preset vs. leave-one-trial-out fit).
 //  3. `tandem eval` on the bundled Schreiber C3D trials (5 subjects): every estimator fitted on the
 //     other subjects and scored on the held-out one, with its HTML page in --out/eval/.
+// The work is the libraries' (runtime::run_sim_job, eval::compare_clme_offline and fit_clme_on,
+// eval::run_eval_job, eval::write_report); this file chooses the runs and prints the tables.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -23,8 +25,6 @@
 #include "tandem/eval/eval_job.hpp"
 #include "tandem/eval/offline.hpp"
 #include "tandem/eval/report.hpp"
-#include "tandem/fit/clme_fit.hpp"
-#include "tandem/fit/signal.hpp"
 #include "tandem/io/params.hpp"
 #include "tandem/io/run_record.hpp"
 #include "tandem/runtime/sim_job.hpp"
@@ -81,41 +81,16 @@ void run_evaluation(const DemoOptions& o, nlohmann::json& out) {
 
 // ---- 2. offline CLME (the demo before the simulation existed) ----------------------------------
 
-struct Errors {
-  double raw_deg, kf_deg, kf_degps;
-  int faulty;
-};
-
-Errors evaluate(const ClmeParams<double>& p, const eval::SagittalTrial& t) {
-  const eval::ClmeOfflineResult r = eval::run_clme_offline(p, t.t, t.H);
-  const double r2d = 180.0 / kPi<double>;
-  return {fit::rmse(r.raw.col(0), t.P.col(0)) * r2d, fit::rmse(r.filtered.col(0), t.P.col(0)) * r2d,
-          fit::rmse(r.filtered.col(1), t.P.col(1)) * r2d, static_cast<int>((r.faults.array() != 0).count())};
-}
-
-/// CLME fitted (BLUE, Eq. 2-6) on the given trials (both legs), Kalman noise from its residuals,
-/// every other setting from the preset.
-ClmeParams<double> fit_on(const std::vector<eval::SagittalTrial>& train, const ClmeParams<double>& preset) {
-  Eigen::MatrixXd H, P;
-  eval::stack_trials(train, H, P);
-  const fit::ClmeFitResult f = fit::fit_clme(H, P, 2, 2, 1, 2);
-  ClmeParams<double> p = preset;
-  p.mapping.K = f.mapping.K;
-  p.mapping.k = f.mapping.k;
-  p.kalman[0].R = f.residual_cov[0];
-  const Status st = p.configure();
-  if (!st.ok()) throw std::runtime_error(std::string("fitted CLME: ") + st.error);
-  return p;
-}
-
 void run_offline(const DemoOptions& o, const io::LoadedClme<double>& loaded,
                  const std::vector<std::vector<eval::SagittalTrial>>& per_file, nlohmann::json& out) {
-  auto row = [&](const char* section, const eval::SagittalTrial& t, const Errors& e) {
-    out[section].push_back({{"trial", t.name}, {"samples", t.t.size()}, {"rmse_raw_deg", e.raw_deg},
+  const eval::ClmeOfflineComparison c = eval::compare_clme_offline(loaded.params, per_file);
+  auto row = [&](const char* section, const eval::ClmeOfflineRow& r) {
+    const eval::ClmeOfflineErrors& e = r.errors;
+    out[section].push_back({{"trial", r.trial}, {"samples", r.samples}, {"rmse_raw_deg", e.raw_deg},
                             {"rmse_kf_deg", e.kf_deg}, {"rmse_kf_velocity_degps", e.kf_degps},
                             {"samples_with_faults", e.faulty}});
     if (!o.json)
-      std::printf("  %-42s %7ld %10.2f %10.2f %12.1f %8d\n", t.name.c_str(), static_cast<long>(t.t.size()), e.raw_deg,
+      std::printf("  %-42s %7ld %10.2f %10.2f %12.1f %8d\n", r.trial.c_str(), static_cast<long>(r.samples), e.raw_deg,
                   e.kf_deg, e.kf_degps, e.faulty);
   };
   auto header = [] {
@@ -127,19 +102,12 @@ void run_offline(const DemoOptions& o, const io::LoadedClme<double>& loaded,
     std::printf("  a. Paper preset '%s' (%s, hash %s)\n", loaded.info.name.c_str(), o.params.c_str(), loaded.info.hash.c_str());
     header();
   }
-  for (const auto& f : per_file)
-    for (const auto& t : f) row("paper_preset", t, evaluate(loaded.params, t));
+  for (const auto& r : c.preset) row("paper_preset", r);
   if (!o.json) {
     std::printf("  b. CLME fitted on the other bundled trial, both legs; Kalman noise from its residuals\n");
     header();
   }
-  for (std::size_t i = 0; i < per_file.size() && per_file.size() > 1; ++i) {
-    std::vector<eval::SagittalTrial> train;
-    for (std::size_t j = 0; j < per_file.size(); ++j)
-      if (j != i) train.insert(train.end(), per_file[j].begin(), per_file[j].end());
-    const ClmeParams<double> p = fit_on(train, loaded.params);
-    for (const auto& t : per_file[i]) row("leave_one_trial_out", t, evaluate(p, t));
-  }
+  for (const auto& r : c.leave_one_file_out) row("leave_one_trial_out", r);
   if (!o.json)
     std::printf("  The preset was fitted to another subject and other sensors (goniometers, 3 km/h): its velocity\n"
                 "  offset k2 = -573.82 deg/s presumes that subject's mean hip and knee angles, so on this data the\n"
@@ -211,7 +179,7 @@ int run_demo(const DemoOptions& o) {
   std::vector<eval::SagittalTrial> train;
   for (std::size_t j = 1; j < per_file.size(); ++j) train.insert(train.end(), per_file[j].begin(), per_file[j].end());
   if (train.empty()) train = per_file[0];
-  const ClmeParams<double> fitted = fit_on(train, loaded.params);
+  const ClmeParams<double> fitted = eval::fit_clme_on(train, loaded.params);
   fs::create_directories(fs::path(o.out) / "params");
   const std::string clme_path = (fs::path(o.out) / "params" / "clme_fitted_btk.json").string();
   io::ClmeFileMeta meta;

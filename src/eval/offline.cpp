@@ -2,6 +2,7 @@
 
 #include <stdexcept>
 
+#include "tandem/fit/clme_fit.hpp"
 #include "tandem/fit/signal.hpp"
 #include "tandem/io/table.hpp"
 
@@ -79,5 +80,40 @@ ClmeOfflineResult run_clme_offline(const ClmeParams<S>& p, const Eigen::VectorXd
 template ClmeOfflineResult run_clme_offline<float>(const ClmeParams<float>&, const Eigen::VectorXd&, const Eigen::MatrixXd&);
 template ClmeOfflineResult run_clme_offline<double>(const ClmeParams<double>&, const Eigen::VectorXd&,
                                                     const Eigen::MatrixXd&);
+
+ClmeOfflineErrors clme_offline_errors(const ClmeParams<double>& p, const SagittalTrial& t) {
+  const ClmeOfflineResult r = run_clme_offline(p, t.t, t.H);
+  const double r2d = 180.0 / kPi<double>;
+  return {fit::rmse(r.raw.col(0), t.P.col(0)) * r2d, fit::rmse(r.filtered.col(0), t.P.col(0)) * r2d,
+          fit::rmse(r.filtered.col(1), t.P.col(1)) * r2d, static_cast<int>((r.faults.array() != 0).count())};
+}
+
+ClmeParams<double> fit_clme_on(const std::vector<SagittalTrial>& train, const ClmeParams<double>& preset) {
+  Eigen::MatrixXd H, P;
+  stack_trials(train, H, P);
+  const fit::ClmeFitResult f = fit::fit_clme(H, P, 2, 2, 1, 2);
+  ClmeParams<double> p = preset;
+  p.mapping.K = f.mapping.K;
+  p.mapping.k = f.mapping.k;
+  p.kalman[0].R = f.residual_cov[0];
+  const Status st = p.configure();
+  if (!st.ok()) throw std::runtime_error(std::string("fitted CLME: ") + st.error);
+  return p;
+}
+
+ClmeOfflineComparison compare_clme_offline(const ClmeParams<double>& preset,
+                                           const std::vector<std::vector<SagittalTrial>>& per_file) {
+  ClmeOfflineComparison c;
+  for (const auto& f : per_file)
+    for (const auto& t : f) c.preset.push_back({t.name, t.t.size(), clme_offline_errors(preset, t)});
+  for (std::size_t i = 0; i < per_file.size() && per_file.size() > 1; ++i) {
+    std::vector<SagittalTrial> train;
+    for (std::size_t j = 0; j < per_file.size(); ++j)
+      if (j != i) train.insert(train.end(), per_file[j].begin(), per_file[j].end());
+    const ClmeParams<double> p = fit_clme_on(train, preset);
+    for (const auto& t : per_file[i]) c.leave_one_file_out.push_back({t.name, t.t.size(), clme_offline_errors(p, t)});
+  }
+  return c;
+}
 
 }  // namespace tandem::eval

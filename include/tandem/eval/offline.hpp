@@ -38,4 +38,34 @@ void stack_trials(const std::vector<SagittalTrial>& trials, Eigen::MatrixXd& H, 
 template <typename S>
 ClmeOfflineResult run_clme_offline(const ClmeParams<S>& p, const Eigen::VectorXd& t, const Eigen::MatrixXd& H);
 
+/// The errors of the offline CLME on one trial against its other knee: RMSE of the raw Eq. 1 angle,
+/// of the Kalman-filtered angle (deg) and velocity (deg/s), and the samples whose estimate carried
+/// fault bits.
+struct ClmeOfflineErrors {
+  double raw_deg = 0, kf_deg = 0, kf_degps = 0;
+  int faulty = 0;
+};
+ClmeOfflineErrors clme_offline_errors(const ClmeParams<double>& p, const SagittalTrial& t);
+
+/// CLME fitted (BLUE, Eq. 2-6; fit::fit_clme) on the trials, the Kalman measurement noise R from
+/// its residuals, every other setting from `preset`; configured (std::runtime_error "fitted CLME:
+/// ..." if the result is not a valid parameter set).
+ClmeParams<double> fit_clme_on(const std::vector<SagittalTrial>& train, const ClmeParams<double>& preset);
+
+/// One row of compare_clme_offline.
+struct ClmeOfflineRow {
+  std::string trial;
+  Eigen::Index samples = 0;
+  ClmeOfflineErrors errors;
+};
+
+/// The offline CLME of `tandem demo` (docs/simulation.md, "make demo"): `preset` on every trial, and
+/// leave one file out (fit_clme_on the other files' trials, scored on the held-out file's; only with
+/// two files or more). `per_file`: the trials of each recording (both legs as the sound side).
+struct ClmeOfflineComparison {
+  std::vector<ClmeOfflineRow> preset, leave_one_file_out;
+};
+ClmeOfflineComparison compare_clme_offline(const ClmeParams<double>& preset,
+                                           const std::vector<std::vector<SagittalTrial>>& per_file);
+
 }  // namespace tandem::eval
