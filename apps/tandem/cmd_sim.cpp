@@ -105,7 +105,7 @@ const RegisterCommand reg("sim", [](CLI::App& app) -> std::function<int()> {
       o->job.progress = [bar](const std::string& label, double f) { (*bar)(label, f); };
     }
     if (o->rate_given) (void)checked_rate_option("--rate", o->job.rate_hz);  // 0 or NaN never mean the default
-    const SimJobResult r = run_sim_job(o->job);
+    const SimJobResult r = runtime::run_sim_job(o->job);
     if (o->json)
       std::printf("%s\n", r.to_json().dump(2).c_str());
     else
