@@ -1,12 +1,14 @@
 // Offline replay (eval/replay.hpp, eval/replay_trial.hpp), run records (io/run_record.hpp) and the
-// leave-one-subject-out benchmark of `tandem eval` (eval/benchmark.hpp) from Python.
+// leave-one-subject-out benchmark of `tandem eval` (the same job: eval::run_eval_job) from Python.
 #include <cmath>
+#include <optional>
 #include <set>
 #include <stdexcept>
 
 #include "bindings.hpp"
 #include "tandem/eval/benchmark.hpp"
 #include "tandem/eval/benchmark_report.hpp"
+#include "tandem/eval/eval_job.hpp"
 #include "tandem/eval/replay_trial.hpp"
 #include "tandem/io/files.hpp"
 #include "tandem/io/params.hpp"
@@ -105,62 +107,47 @@ py::dict scores_dict(const eval::Scores& s) {
                   py::arg("timing_abs_error_pct") = s.timing_abs_error_pct);
 }
 
-/// What evaluate() returns: the benchmark result and the table `tandem eval` prints.
+/// What evaluate() returns: the job's result (eval::run_eval_job, as `tandem eval` runs it).
 struct Evaluation {
-  eval::BenchmarkResult r;
-  std::vector<std::string> methods;
-  std::string report_html;
-  std::vector<std::string> report_warnings;
+  eval::EvalJobResult job;
+  const eval::BenchmarkResult& r() const { return job.result; }
 };
 
 Evaluation evaluate(const std::vector<std::string>& manifests, const std::vector<std::string>& c3d,
                     const std::vector<std::string>& methods, const std::vector<std::string>& params,
                     const std::string& clme_template, const std::string& mlcm_template,
-                    const std::string& prosthetic_side, const std::string& hip_angle_def, double velocity_cutoff_hz,
-                    const io::SagittalMarkerSet& markers, const std::string& report) {
-  if (manifests.empty() && c3d.empty()) throw std::invalid_argument("evaluate: give manifests or c3d trials");
-  eval::MethodTemplates tp;
-  tp.clme = io::load_clme<double>(clme_template).params;
-  tp.clme_name = clme_template;
-  tp.mlcm = io::load_mlcm<double>(mlcm_template).params;
-  tp.mlcm_name = mlcm_template;
-  tp.mlcm_hip_def = io::parse_hip_angle_def(hip_angle_def, "hip_angle_def");
-  std::vector<eval::EvalMethod> standard = eval::standard_methods(tp), chosen;
-  const std::set<std::string> want(methods.begin(), methods.end());
-  for (const auto& w : want) {
-    bool known = false;
-    for (const auto& m : standard) known = known || m.id == w;
-    if (!known) {
-      std::string ids;
-      for (const auto& m : standard) ids += (ids.empty() ? "" : ", ") + m.id;
-      throw std::invalid_argument("evaluate: methods: unknown method \"" + w + "\" (expected " + ids + ")");
-    }
+                    const std::string& phase_template, const std::string& prosthetic_side,
+                    const std::string& hip_angle_def, double velocity_cutoff_hz,
+                    const std::optional<io::SagittalMarkerSet>& markers, const std::string& report, bool force,
+                    const std::string& data_root, const std::string& command) {
+  eval::EvalJob job;
+  job.manifests = manifests;
+  job.c3d = c3d;
+  job.methods = methods;
+  job.params = params;
+  job.clme_template = clme_template;
+  job.mlcm_template = mlcm_template;
+  job.phase_template = phase_template;
+  job.prosthetic_side = prosthetic_side;
+  job.hip_angle_def = hip_angle_def;
+  job.velocity_cutoff_hz = velocity_cutoff_hz;
+  if (markers) {
+    // the job takes the marker names as the command line gives them
+    const io::SagittalMarkerSet& m = *markers;
+    if (m.pelvis_anterior.size() != 2 || m.pelvis_posterior.size() != 2)
+      throw std::invalid_argument("evaluate: markers: expected two anterior and two posterior pelvis markers");
+    job.leg_markers = {m.hip, m.knee, m.ankle};
+    job.side_prefixes = {m.left_prefix, m.right_prefix};
+    job.pelvis_markers = {m.pelvis_anterior[0], m.pelvis_anterior[1], m.pelvis_posterior[0], m.pelvis_posterior[1]};
   }
-  for (auto& m : standard)
-    if (want.empty() || want.count(m.id)) chosen.push_back(std::move(m));
-  for (const auto& p : params) chosen.push_back(eval::fixed_params_method(p));
-
-  eval::EvalInputOptions io_opt;
-  io_opt.manifests = manifests;
-  io_opt.c3d = c3d;
-  io_opt.markers = markers;
-  io_opt.prosthetic_side = prosthetic_side;
-  io_opt.hip_angle_def = tp.mlcm_hip_def;
-  io_opt.velocity_cutoff_hz = velocity_cutoff_hz;
-  const std::vector<eval::EvalTrial> trials = eval::load_eval_trials(io_opt);
+  job.report = report;
+  job.force = force;
+  job.data_root = data_root;
+  job.command = command;
   Evaluation e;
-  e.r = eval::run_benchmark(trials, chosen);
-  for (const auto& m : chosen) e.methods.push_back(m.id);
-  if (!report.empty()) {
-    eval::BenchmarkReportOptions ro;
-    ro.out_dir = report;
-    ro.command = "tandem.evaluate (Python)";
-    for (const auto& f : manifests) ro.inputs.push_back({"manifest", f, io::file_hash(f)});
-    for (const auto& f : c3d) ro.inputs.push_back({"c3d", f, io::file_hash(f)});
-    for (const auto& f : params) ro.inputs.push_back({"params", f, io::file_hash(f)});
-    const eval::ReportResult rr = eval::write_benchmark_report(e.r, chosen, trials, ro);
-    e.report_html = rr.html;
-    e.report_warnings = rr.warnings;
+  {
+    py::gil_scoped_release nogil;  // the job touches no Python object
+    e.job = eval::run_eval_job(job);
   }
   return e;
 }
@@ -267,21 +254,25 @@ void bind_replay(py::module_& m) {
   m.def("_replay", &replay, py::arg("params"), py::arg("trial"), py::arg("args"), py::arg("command"));
 
   py::class_<Evaluation>(m, "Evaluation", "The result of evaluate(): the leave-one-subject-out benchmark.")
-      .def_property_readonly("table", [](const Evaluation& e) { return eval::benchmark_table(e.r); },
+      .def_property_readonly("table", [](const Evaluation& e) { return eval::benchmark_table(e.r()); },
                              "the per-subject and summary tables, as tandem eval prints them")
-      .def_property_readonly("subjects", [](const Evaluation& e) { return e.r.subjects; })
-      .def_property_readonly("methods", [](const Evaluation& e) { return e.methods; })
-      .def_property_readonly("trials", [](const Evaluation& e) { return e.r.trials; }, "trial sides scored")
-      .def_property_readonly("strides", [](const Evaluation& e) { return e.r.strides; })
-      .def_property_readonly("notes", [](const Evaluation& e) { return e.r.notes; })
-      .def_property_readonly("method_seconds", [](const Evaluation& e) { return e.r.method_seconds; })
-      .def_property_readonly("report_html", [](const Evaluation& e) { return e.report_html; })
-      .def_property_readonly("report_warnings", [](const Evaluation& e) { return e.report_warnings; })
+      .def_property_readonly("subjects", [](const Evaluation& e) { return e.r().subjects; })
+      .def_property_readonly("methods", [](const Evaluation& e) {
+                               std::vector<std::string> ids;
+                               for (const auto& meth : e.job.methods) ids.push_back(meth.id);
+                               return ids;
+                             })
+      .def_property_readonly("trials", [](const Evaluation& e) { return e.r().trials; }, "trial sides scored")
+      .def_property_readonly("strides", [](const Evaluation& e) { return e.r().strides; })
+      .def_property_readonly("notes", [](const Evaluation& e) { return e.r().notes; })
+      .def_property_readonly("method_seconds", [](const Evaluation& e) { return e.r().method_seconds; })
+      .def_property_readonly("report_html", [](const Evaluation& e) { return e.job.report_html; })
+      .def_property_readonly("report_warnings", [](const Evaluation& e) { return e.job.report_warnings; })
       .def_property_readonly(
           "summary",
           [](const Evaluation& e) {
             py::dict d;
-            for (const auto& o : e.r.outputs)
+            for (const auto& o : e.r().outputs)
               d[py::str(o.output.key)] =
                   py::dict(py::arg("label") = o.output.label, py::arg("method") = o.method, py::arg("fitted") = o.fitted,
                            py::arg("subjects_scored") = o.subjects_scored, py::arg("mean") = scores_dict(o.mean),
@@ -293,26 +284,31 @@ void bind_replay(py::module_& m) {
           "per_subject",
           [](const Evaluation& e) {
             py::list out;
-            for (const auto& s : e.r.per_subject) {
+            for (const auto& s : e.r().per_subject) {
               py::dict sc;
               for (std::size_t k = 0; k < s.outputs.size(); ++k)
-                sc[py::str(e.r.outputs[k].output.key)] = scores_dict(s.outputs[k]);
+                sc[py::str(e.r().outputs[k].output.key)] = scores_dict(s.outputs[k]);
               out.append(py::dict(py::arg("subject") = s.subject, py::arg("trials") = s.trials,
                                   py::arg("strides") = s.strides, py::arg("scores") = sc));
             }
             return out;
           })
+      .def_property_readonly(
+          "json",
+          [](const Evaluation& e) { return py::module_::import("json").attr("loads")(e.job.to_json().dump()); },
+          "what `tandem eval --json` prints, as a dict")
       .def_property_readonly("folds", [](const Evaluation& e) {
         py::list out;
-        for (const auto& f : e.r.folds)
+        for (const auto& f : e.r().folds)
           out.append(py::dict(py::arg("held_out") = f.held_out, py::arg("train_subjects") = f.train_subjects,
                               py::arg("train_trials") = f.train_trials, py::arg("train_strides") = f.train_strides,
                               py::arg("test_trials") = f.test_trials, py::arg("notes") = f.notes));
         return out;
       });
   m.def("_evaluate", &evaluate, py::arg("manifests"), py::arg("c3d"), py::arg("methods"), py::arg("params"),
-        py::arg("clme_template"), py::arg("mlcm_template"), py::arg("prosthetic_side"), py::arg("hip_angle_def"),
-        py::arg("velocity_cutoff_hz"), py::arg("markers"), py::arg("report"));
+        py::arg("clme_template"), py::arg("mlcm_template"), py::arg("phase_template"), py::arg("prosthetic_side"),
+        py::arg("hip_angle_def"), py::arg("velocity_cutoff_hz"), py::arg("markers"), py::arg("report"),
+        py::arg("force"), py::arg("data_root"), py::arg("command"));
 }
 
 }  // namespace tandem::python

@@ -358,19 +358,31 @@ def cross_validate_mlcm(groups: Sequence[MlcmGroup], *, template: PathLike = "pa
 
 def evaluate(manifests: Iterable[PathLike] = (), c3d: Iterable[PathLike] = (), *,
              methods: Optional[Iterable[str]] = None, params: Iterable[PathLike] = (),
-             clme_template: PathLike = "params/clme/vallery2009_level.json",
-             mlcm_template: PathLike = "params/mlcm/lv2024_subject1.json", prosthetic_side: str = "",
+             clme_template: PathLike = "preset:clme/vallery2009_level",
+             mlcm_template: PathLike = "preset:mlcm/lv2024_subject1",
+             phase_template: PathLike = "preset:phase/schreiber2019", prosthetic_side: str = "",
              hip_angle_def: str = "thigh_inclination", velocity_cutoff_hz: float = 0.0,
-             markers: Optional[SagittalMarkerSet] = None, report: Optional[PathLike] = None) -> Evaluation:
-    """``tandem eval``: the leave-one-subject-out benchmark of every knee estimator (docs/evaluation.md).
-    Trials from manifests and C3D marker trials; methods: standard method ids (mean_curve, clme, mlcm;
-    default all); params: parameter files scored without fitting. report: a folder for the HTML page.
-    Returns an Evaluation: table (as tandem eval prints it), summary, per_subject, folds."""
-    return _tandem._evaluate([str(m) for m in manifests], [str(c) for c in c3d], list(methods or []),
-                             [resource_path(p) for p in params], resource_path(clme_template),
-                             resource_path(mlcm_template), prosthetic_side, hip_angle_def, float(velocity_cutoff_hz),
-                             markers if markers is not None else SagittalMarkerSet(),
-                             "" if report is None else str(report))
+             markers: Optional[SagittalMarkerSet] = None, report: Optional[PathLike] = None,
+             force: bool = False) -> Evaluation:
+    """``tandem eval``: the leave-one-subject-out benchmark of every knee estimator (docs/evaluation.md),
+    the same job as the command line (eval::run_eval_job), so the same checks and messages.
+    Trials from manifests and C3D marker trials (markers: their marker names, C3D only); methods:
+    standard method ids (mean_curve, clme, mlcm, phase; default all); params: parameter files scored
+    without fitting; the templates give the fitted methods' untrained fields. report: a folder for the
+    HTML page (an existing one is refused unless force=True). Returns an Evaluation: table (as tandem
+    eval prints it), summary, per_subject, folds, json (what ``tandem eval --json`` prints)."""
+    ms, cs = [str(m) for m in manifests], [str(c) for c in c3d]
+    command = f"tandem.evaluate(manifests={ms!r}, c3d={cs!r})"
+    # preset: and data: names go to the job as the program passes them (so its notes and inputs are
+    # the program's); other paths through resource_path
+    def spec(p: PathLike) -> str:
+        s = str(p)
+        return s if s.startswith(("preset:", "data:")) else resource_path(s)
+    return _tandem._evaluate([spec(m) for m in ms], [spec(c) for c in cs], list(methods or []),
+                             [spec(p) for p in params], spec(clme_template), spec(mlcm_template),
+                             spec(phase_template), prosthetic_side,
+                             hip_angle_def, float(velocity_cutoff_hz), markers, "" if report is None else str(report),
+                             bool(force), _data_root(), command)
 
 
 # ---- run logs ----------------------------------------------------------------------------------------
