@@ -11,6 +11,8 @@
 //  2. The offline CLME estimate on the bundled recordings (paper preset vs. leave-one-trial-out fit).
 //  3. `tandem eval` on the bundled Schreiber C3D trials (5 subjects): every estimator fitted on the
 //     other subjects and scored on the held-out one, with its HTML page in --out/eval/.
+// The work is the libraries' (runtime::run_sim_job, eval::compare_clme_offline and fit_clme_on,
+// eval::run_eval_job, eval::write_report); this file chooses the runs and prints the tables.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -20,19 +22,22 @@
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
-#include "eval_job.hpp"
-#include "sim_job.hpp"
+#include "tandem/eval/eval_job.hpp"
 #include "tandem/eval/offline.hpp"
 #include "tandem/eval/report.hpp"
-#include "tandem/fit/clme_fit.hpp"
-#include "tandem/fit/signal.hpp"
 #include "tandem/io/params.hpp"
 #include "tandem/io/run_record.hpp"
+#include "tandem/runtime/sim_job.hpp"
 #include "tandem/sim/faults.hpp"
 #include "tandem/sim/scenarios.hpp"
 
 namespace tandem::app {
 namespace {
+
+using eval::EvalJob;
+using eval::EvalJobResult;
+using runtime::SimJob;
+using runtime::SimJobResult;
 
 struct DemoOptions {
   std::string params = "preset:clme/vallery2009_level";
@@ -60,8 +65,9 @@ void run_evaluation(const DemoOptions& o, nlohmann::json& out) {
   for (const char* t : kEvalTrials) job.c3d.push_back(std::string("data:schreiber2019_subset/") + t + ".c3d");
   job.report = (std::filesystem::path(o.out) / "eval").string();
   job.force = o.force;
+  job.data_root = data_root();
   job.command = "tandem eval --c3d data/schreiber2019_subset/<10 trials>.c3d --report " + job.report + " (run by tandem demo)";
-  const EvalJobResult r = run_eval_job(job);
+  const EvalJobResult r = eval::run_eval_job(job);
   out["evaluation"] = r.to_json();
   if (o.json) return;
   std::printf("\n3. Knee estimators on unseen subjects (tandem eval): leave one subject out over the %zu bundled\n"
@@ -75,41 +81,16 @@ void run_evaluation(const DemoOptions& o, nlohmann::json& out) {
 
 // ---- 2. offline CLME (the demo before the simulation existed) ----------------------------------
 
-struct Errors {
-  double raw_deg, kf_deg, kf_degps;
-  int faulty;
-};
-
-Errors evaluate(const ClmeParams<double>& p, const eval::SagittalTrial& t) {
-  const eval::ClmeOfflineResult r = eval::run_clme_offline(p, t.t, t.H);
-  const double r2d = 180.0 / kPi<double>;
-  return {fit::rmse(r.raw.col(0), t.P.col(0)) * r2d, fit::rmse(r.filtered.col(0), t.P.col(0)) * r2d,
-          fit::rmse(r.filtered.col(1), t.P.col(1)) * r2d, static_cast<int>((r.faults.array() != 0).count())};
-}
-
-/// CLME fitted (BLUE, Eq. 2-6) on the given trials (both legs), Kalman noise from its residuals,
-/// every other setting from the preset.
-ClmeParams<double> fit_on(const std::vector<eval::SagittalTrial>& train, const ClmeParams<double>& preset) {
-  Eigen::MatrixXd H, P;
-  eval::stack_trials(train, H, P);
-  const fit::ClmeFitResult f = fit::fit_clme(H, P, 2, 2, 1, 2);
-  ClmeParams<double> p = preset;
-  p.mapping.K = f.mapping.K;
-  p.mapping.k = f.mapping.k;
-  p.kalman[0].R = f.residual_cov[0];
-  const Status st = p.configure();
-  if (!st.ok()) throw std::runtime_error(std::string("fitted CLME: ") + st.error);
-  return p;
-}
-
 void run_offline(const DemoOptions& o, const io::LoadedClme<double>& loaded,
                  const std::vector<std::vector<eval::SagittalTrial>>& per_file, nlohmann::json& out) {
-  auto row = [&](const char* section, const eval::SagittalTrial& t, const Errors& e) {
-    out[section].push_back({{"trial", t.name}, {"samples", t.t.size()}, {"rmse_raw_deg", e.raw_deg},
+  const eval::ClmeOfflineComparison c = eval::compare_clme_offline(loaded.params, per_file);
+  auto row = [&](const char* section, const eval::ClmeOfflineRow& r) {
+    const eval::ClmeOfflineErrors& e = r.errors;
+    out[section].push_back({{"trial", r.trial}, {"samples", r.samples}, {"rmse_raw_deg", e.raw_deg},
                             {"rmse_kf_deg", e.kf_deg}, {"rmse_kf_velocity_degps", e.kf_degps},
                             {"samples_with_faults", e.faulty}});
     if (!o.json)
-      std::printf("  %-42s %7ld %10.2f %10.2f %12.1f %8d\n", t.name.c_str(), static_cast<long>(t.t.size()), e.raw_deg,
+      std::printf("  %-42s %7ld %10.2f %10.2f %12.1f %8d\n", r.trial.c_str(), static_cast<long>(r.samples), e.raw_deg,
                   e.kf_deg, e.kf_degps, e.faulty);
   };
   auto header = [] {
@@ -121,19 +102,12 @@ void run_offline(const DemoOptions& o, const io::LoadedClme<double>& loaded,
     std::printf("  a. Paper preset '%s' (%s, hash %s)\n", loaded.info.name.c_str(), o.params.c_str(), loaded.info.hash.c_str());
     header();
   }
-  for (const auto& f : per_file)
-    for (const auto& t : f) row("paper_preset", t, evaluate(loaded.params, t));
+  for (const auto& r : c.preset) row("paper_preset", r);
   if (!o.json) {
     std::printf("  b. CLME fitted on the other bundled trial, both legs; Kalman noise from its residuals\n");
     header();
   }
-  for (std::size_t i = 0; i < per_file.size() && per_file.size() > 1; ++i) {
-    std::vector<eval::SagittalTrial> train;
-    for (std::size_t j = 0; j < per_file.size(); ++j)
-      if (j != i) train.insert(train.end(), per_file[j].begin(), per_file[j].end());
-    const ClmeParams<double> p = fit_on(train, loaded.params);
-    for (const auto& t : per_file[i]) row("leave_one_trial_out", t, evaluate(p, t));
-  }
+  for (const auto& r : c.leave_one_file_out) row("leave_one_trial_out", r);
   if (!o.json)
     std::printf("  The preset was fitted to another subject and other sensors (goniometers, 3 km/h): its velocity\n"
                 "  offset k2 = -573.82 deg/s presumes that subject's mean hip and knee angles, so on this data the\n"
@@ -205,7 +179,7 @@ int run_demo(const DemoOptions& o) {
   std::vector<eval::SagittalTrial> train;
   for (std::size_t j = 1; j < per_file.size(); ++j) train.insert(train.end(), per_file[j].begin(), per_file[j].end());
   if (train.empty()) train = per_file[0];
-  const ClmeParams<double> fitted = fit_on(train, loaded.params);
+  const ClmeParams<double> fitted = eval::fit_clme_on(train, loaded.params);
   fs::create_directories(fs::path(o.out) / "params");
   const std::string clme_path = (fs::path(o.out) / "params" / "clme_fitted_btk.json").string();
   io::ClmeFileMeta meta;
@@ -221,8 +195,8 @@ int run_demo(const DemoOptions& o) {
     std::string name, params;
   };
   const std::vector<Entry> controllers = {{"clme", clme_path},
-                                          {"mlcm", resolve_input(default_params("mlcm"))},
-                                          {"fsm", resolve_input(default_params("fsm"))}};
+                                          {"mlcm", resolve_input(runtime::default_params("mlcm"))},
+                                          {"fsm", resolve_input(runtime::default_params("fsm"))}};
   std::vector<SimJobResult> results, fault_results;
   std::vector<std::string> dirs;
   // The fault run of each controller: level 1 only (the walker has no fault injector), and only when the
@@ -243,31 +217,35 @@ int run_demo(const DemoOptions& o) {
   }
   for (const Entry& e : controllers) {
     SimJob job;
+    job.data_root = data_root();
+    job.command = invocation();
     job.params = e.params;
     job.scenario = o.scenario;
     job.level = o.level;
     job.out = (fs::path(o.out) / ("sim_" + e.name)).string();
     job.force = o.force;
-    results.push_back(run_sim_job(job));
+    results.push_back(runtime::run_sim_job(job));
     dirs.push_back(job.out);
     if (with_fault) {
       job.faults = {o.fault};
       job.out = (fs::path(o.out) / ("sim_" + e.name + "_fault")).string();
-      fault_results.push_back(run_sim_job(job));
+      fault_results.push_back(runtime::run_sim_job(job));
       dirs.push_back(job.out);
     }
   }
   // Level 2 (when built): the same three stacks on the MuJoCo walker following the recorded trial.
   std::vector<SimJobResult> walker_results;
-  if (o.walker && o.level == 1 && level2_available()) {
+  if (o.walker && o.level == 1 && runtime::level2_available()) {
     for (const Entry& e : controllers) {
       SimJob job;
+      job.data_root = data_root();
+      job.command = invocation();
       job.params = e.params;
       job.scenario = "recorded";
       job.level = 2;
       job.out = (fs::path(o.out) / ("walker_" + e.name)).string();
       job.force = o.force;
-      walker_results.push_back(run_sim_job(job));
+      walker_results.push_back(runtime::run_sim_job(job));
       dirs.push_back(job.out);
     }
   }
