@@ -99,7 +99,8 @@ io::RunRecord replay(const std::string& params, py::handle trial, InputArgs a, c
 
 py::dict scores_dict(const eval::Scores& s) {
   return py::dict(py::arg("samples") = s.samples, py::arg("not_ready") = s.not_ready,
-                  py::arg("samples_with_other_faults") = s.with_faults, py::arg("strides") = s.strides,
+                  py::arg("samples_with_other_faults") = s.with_faults,
+                  py::arg("samples_period_assumed") = s.period_assumed, py::arg("strides") = s.strides,
                   py::arg("peak_strides") = s.peak_strides, py::arg("coverage") = s.coverage(),
                   py::arg("rmse_deg") = s.rmse_deg, py::arg("r") = s.r,
                   py::arg("velocity_rmse_degps") = s.velocity_rmse_degps, py::arg("peak_error_deg") = s.peak_error_deg,

@@ -49,6 +49,7 @@ class Fault(enum.IntFlag):
     REFERENCE_LIMITED = 8388608
     NOT_READY = 16777216
     ACTUATOR = 33554432
+    PERIOD_ASSUMED = 67108864
     @classmethod
     def names(cls, mask: int) -> list[str]: ...
 

@@ -300,6 +300,9 @@ Command<S> mlcm_step(const MlcmParams<S>& p, MlcmState<S>& s, const Sample<S>& i
   // would be its oldest sample, a constant: the reference is the mapping of that sample, flagged
   // not ready (evaluation does not score it).
   if (S(s.delay.max_lag()) < lag_samples + S(1)) faults |= kFaultNotReady;
+  // Until a gait period has been measured between two heel strikes (after a start, a reset or a
+  // stop) the lag and the speed come from the start/stop values, not from the wearer: a status.
+  if (!est.walking) faults |= kFaultPeriodAssumed;
   const S h_prev = s.delay.at(lag_samples + S(1));
   const S h_now = s.delay.at(lag_samples);
   const S h_next = s.delay.at(lag_samples - S(1));

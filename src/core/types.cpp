@@ -30,6 +30,7 @@ const char* fault_name(std::uint32_t bit) {
     case kFaultReferenceLimited: return "reference_limited";
     case kFaultNotReady: return "not_ready";
     case kFaultActuator: return "actuator";
+    case kFaultPeriodAssumed: return "period_assumed";
     default: return "unknown";
   }
 }

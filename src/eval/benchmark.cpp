@@ -257,7 +257,8 @@ void ScoreAccumulator::add(const EvalTrial& trial, const KneeEstimate& e) {
       if (!std::isfinite(x) || !std::isfinite(e.velocity(i)))
         throw std::invalid_argument(trial.name + ": the estimate is not finite at t = " + std::to_string(in.t(i)) + " s");
       ++n_;
-      if (fl & ~static_cast<std::uint32_t>(kFaultNotReady)) ++faulty_;
+      if (fl & ~static_cast<std::uint32_t>(kFaultNotReady | kFaultPeriodAssumed)) ++faulty_;
+      if (fl & kFaultPeriodAssumed) ++assumed_;
       se_ += (x - y) * (x - y);
       sev_ += dv * dv;
       sx_ += x;
@@ -283,6 +284,7 @@ void ScoreAccumulator::add(const ScoreAccumulator& o) {
   n_ += o.n_;
   not_ready_ += o.not_ready_;
   faulty_ += o.faulty_;
+  assumed_ += o.assumed_;
   strides_ += o.strides_;
   peak_strides_ += o.peak_strides_;
   se_ += o.se_;
@@ -303,6 +305,7 @@ Scores ScoreAccumulator::scores() const {
   s.samples = n_;
   s.not_ready = not_ready_;
   s.with_faults = faulty_;
+  s.period_assumed = assumed_;
   s.strides = strides_;
   s.peak_strides = peak_strides_;
   if (n_ > 0) {
@@ -793,6 +796,7 @@ std::string benchmark_table(const BenchmarkResult& r) {
          std::to_string(r.subjects.size()) + " subjects, " + std::to_string(o.pooled.samples) + " samples scored, " +
          std::to_string(o.pooled.not_ready) + " not ready, peaks over " + std::to_string(o.pooled.peak_strides) + "/" +
          std::to_string(o.pooled.strides) + " strides" +
+         (o.pooled.period_assumed ? ", " + std::to_string(o.pooled.period_assumed) + " scored with the start-up gait period (period_assumed)" : "") +
          (o.pooled.with_faults ? ", " + std::to_string(o.pooled.with_faults) + " scored samples with other fault bits" : "") +
          "\n";
   bool any = false;

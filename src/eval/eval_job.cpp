@@ -26,6 +26,7 @@ nlohmann::json scores_json(const Scores& s) {
   return {{"samples", s.samples},
           {"not_ready", s.not_ready},
           {"samples_with_other_faults", s.with_faults},
+          {"samples_period_assumed", s.period_assumed},
           {"strides", s.strides},
           {"peak_strides", s.peak_strides},
           {"coverage", num(s.coverage())},

@@ -107,7 +107,14 @@ TYPED_TEST(MlcmControl, ReferenceIsTheMappingOfTheLaggedHipAtAnySampleRate) {
     std::uint32_t seq = 0;
     const std::vector<Rec> r = run<S>(c, g, 0.0, 12.0, rate, seq);
     expect_bounded(r, "walk");
-    EXPECT_EQ(faults_in(r, 0.4) & ~std::uint32_t(kFaultTorqueLimited), 0u) << rate << " Hz (after the first lag)";
+    EXPECT_EQ(faults_in(r, 0.4) & ~std::uint32_t(kFaultTorqueLimited | kFaultPeriodAssumed), 0u)
+        << rate << " Hz (after the first lag)";
+    // the start values (T = 0.9 s) are in use, and flagged, exactly until the first measured period
+    // (1.1 s, heel strikes at 0.3 and 1.4 s)
+    for (const Rec& x : r)
+      ASSERT_EQ((x.faults & kFaultPeriodAssumed) != 0, x.period == double(S(0.9))) << rate << " Hz, t = " << x.t;
+    EXPECT_TRUE(r.front().faults & kFaultPeriodAssumed);
+    EXPECT_EQ(faults_in(r, 1.5) & ~std::uint32_t(kFaultTorqueLimited), 0u) << rate << " Hz (after the first period)";
     double worst = 0;
     for (const Rec& x : r) {
       if (x.t < 6.0) continue;  // the rate estimate and the gait estimates have settled
@@ -143,7 +150,7 @@ TYPED_TEST(MlcmControl, TheFirstLagIsFlaggedNotReadyAndNothingElseIs) {
     EXPECT_EQ(nr, static_cast<int>(k) < need) << "sample " << k << " of a lag of " << lag0 << " s";
   }
   EXPECT_EQ(flagged, need);
-  EXPECT_EQ(faults_in(r) & ~std::uint32_t(kFaultNotReady | kFaultTorqueLimited), 0u);
+  EXPECT_EQ(faults_in(r) & ~std::uint32_t(kFaultNotReady | kFaultTorqueLimited | kFaultPeriodAssumed), 0u);
   // a reset starts over: the first lag is not ready again
   c.reset();
   const std::vector<Rec> again = run<S>(c, g, 6.0, 1.0, 100.0, seq);
@@ -270,7 +277,9 @@ TYPED_TEST(MlcmControl, StandingStillBeforeTheFirstCycleGivesLimitValuesAndACons
   EXPECT_NEAR(ms2kmh(r.back().speed), 4.1253, 1e-3);
   EXPECT_LT(range_in(r, 0.0, 5.0), 1e-3);
   EXPECT_NEAR(r.back().ref, map_deg(MlcmMapping<double>{}, 5.0, double(fb.speed)), test::tol<S>(1e-6, 1e-3));
-  EXPECT_EQ(faults_in(r, 0.4), 0u) << "after the first lag (not ready before it)";
+  // after the first lag (not ready before it) the start values stay in use, flagged on every sample
+  EXPECT_EQ(faults_in(r, 0.4), std::uint32_t(kFaultPeriodAssumed)) << "after the first lag (not ready before it)";
+  for (const Rec& x : r) ASSERT_TRUE(x.faults & kFaultPeriodAssumed) << "t = " << x.t;
 }
 
 TYPED_TEST(MlcmControl, AfterWalkingStopsTheEstimatesFallBackAndTheKneeStaysNearlyConstant) {
@@ -293,6 +302,9 @@ TYPED_TEST(MlcmControl, AfterWalkingStopsTheEstimatesFallBackAndTheKneeStaysNear
   const GaitEstimate<S> fb = gait_fallback(p.gait);
   EXPECT_EQ(r2.back().period, double(S(0.9)));
   EXPECT_EQ(r2.back().speed, double(fb.speed));
+  // walking: the measured period, no status; standing: the start values again, flagged
+  EXPECT_EQ(faults_in(r, 2.0) & kFaultPeriodAssumed, 0u);
+  EXPECT_TRUE(r2.back().faults & kFaultPeriodAssumed);
   // the knee reference: constant once the lag has passed, apart from C_m(v) following v slowly
   EXPECT_LT(range_in(r2, 10.5, 18.0), 0.5);
   EXPECT_EQ(faults_in(r2) & (kFaultHeelStrikeMissing | kFaultLoadCellStuck), 0u);
@@ -302,6 +314,7 @@ TYPED_TEST(MlcmControl, AfterWalkingStopsTheEstimatesFallBackAndTheKneeStaysNear
   const std::vector<Rec> r3 = run<S>(c, again, 18.0, 8.0, 100.0, seq);
   EXPECT_NEAR(r3.back().period, 1.1, 0.011);
   EXPECT_EQ(faults_in(r3) & (kFaultHeelStrikeMissing | kFaultLoadCellStuck), 0u);
+  EXPECT_EQ(faults_in(r3, 21.0) & kFaultPeriodAssumed, 0u) << "measured again from the second heel strike";
 }
 
 TYPED_TEST(MlcmControl, ControllerPeriodOnRealTreadmillLoadDataMatchesTheCheckedMedian) {

@@ -100,8 +100,13 @@ enum Fault : std::uint32_t {
   /// The actuator device reported a fault or stopped answering (a motor error code, over-temperature,
   /// bus-off, a lost or late reply): the runtime latches the safe state (runtime/control_tick.hpp).
   kFaultActuator = 1u << 25,
+  /// Status, not a failure: the gait period and speed (and the lag made from them) are the defined
+  /// start/stop values, not yet measured from two heel strikes of this wearer (MLCM after a start,
+  /// a reset or a stop; paper 2, Sec. IV-B.3). The reference is the estimator's own; evaluation
+  /// scores it and counts it.
+  kFaultPeriodAssumed = 1u << 26,
 };
-inline constexpr int kFaultBitCount = 26;
+inline constexpr int kFaultBitCount = 27;
 static_assert(kFaultBitCount < 32, "fault bits are a std::uint32_t");
 
 /// Human-readable name of a single fault bit (static storage), for logs and reports.

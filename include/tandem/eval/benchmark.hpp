@@ -98,7 +98,8 @@ struct KneeEstimate {
 struct Scores {
   std::size_t samples = 0;       ///< scored (inside whole strides and ready)
   std::size_t not_ready = 0;     ///< inside whole strides but flagged kFaultNotReady (excluded)
-  std::size_t with_faults = 0;   ///< scored samples that carried other fault bits (kept)
+  std::size_t with_faults = 0;   ///< scored samples that carried other fault bits (kept; not kFaultPeriodAssumed)
+  std::size_t period_assumed = 0;  ///< scored samples flagged kFaultPeriodAssumed (the start/stop gait values; kept)
   std::size_t strides = 0;       ///< whole strides offered
   std::size_t peak_strides = 0;  ///< strides with every sample ready: the peak figures' strides
   double rmse_deg = std::nan(""), r = std::nan(""), velocity_rmse_degps = std::nan("");
@@ -120,7 +121,7 @@ class ScoreAccumulator {
   Scores scores() const;
 
  private:
-  std::size_t n_ = 0, not_ready_ = 0, faulty_ = 0, strides_ = 0, peak_strides_ = 0;
+  std::size_t n_ = 0, not_ready_ = 0, faulty_ = 0, assumed_ = 0, strides_ = 0, peak_strides_ = 0;
   double se_ = 0, sev_ = 0;                             // squared errors, rad^2, (rad/s)^2
   double sx_ = 0, sy_ = 0, sxx_ = 0, syy_ = 0, sxy_ = 0;  // for r (x estimate, y measured, rad)
   double peak_ = 0, peak_abs_ = 0, timing_ = 0, timing_abs_ = 0;
