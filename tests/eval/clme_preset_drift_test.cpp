@@ -11,9 +11,9 @@
 //   - every preset, every run: the filtered knee angle stays inside the preset's joint range
 //     (limits.output_angle_min/max) and its velocity inside limits.output_velocity_abs_max;
 //   - the level presets, every bundled run: the filtered knee's RMSE against the measured knee is at
-//     most the raw regression's + 1 deg. On the shared runs 4 of 88 exceed it (+1.3..+3.9 deg, all
-//     half-stride OpenSim IK windows of subjects 2014022 and 2014048, docs/clme.md): the test pins
-//     that count, so a regression shows.
+//     most the raw regression's + 1 deg. On the shared runs 3 of 88 exceed it (+1.1..+3.0 deg, all
+//     half-stride OpenSim IK windows of 45-57 samples (0.45-0.57 s), subjects 2014022 and 2014048, docs/clme.md):
+//     the test pins that count, so a regression shows.
 //   - the stair presets are run on level walking only (no stair data here): their raw regression is
 //     50-70 deg off and only the bounds are checked.
 // The per-run figures are printed: ./build/tests/tandem_tests --gtest_filter='ClmePresetDrift*'
@@ -183,12 +183,12 @@ TEST(ClmePresetDrift, PaperPresetsStayInRangeAndLevelPresetsWithinOneDegreeOfRaw
   for (const char* preset : kStairPresets) expect_no_drift(test::repo_path(preset), runs, -1);
 }
 
-TEST(ClmePresetDriftOptional, PaperPresetsStayInRangeOnEverySharedTrialLevelPresetsAtMostFourRunsAboveRawPlusOneDegree) {
+TEST(ClmePresetDriftOptional, PaperPresetsStayInRangeOnEverySharedTrialLevelPresetsAtMostThreeRunsAboveRawPlusOneDegree) {
   TANDEM_REQUIRE_SHARED(root, "schreiber2019_subset");
   const std::vector<fit::ClmeTrialData> runs = shared_runs(fs::path(root).parent_path().string());
   // 20 IK windows + 20 C3D trials of the 10 subjects + 2 BTK C3D + lauflabor + OpenSim, both directions
   ASSERT_EQ(runs.size(), 88u);
-  for (const char* preset : kLevelPresets) expect_no_drift(test::repo_path(preset), runs, 4);
+  for (const char* preset : kLevelPresets) expect_no_drift(test::repo_path(preset), runs, 3);
   for (const char* preset : kStairPresets) expect_no_drift(test::repo_path(preset), runs, -1);
 }
 
