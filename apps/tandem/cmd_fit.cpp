@@ -181,7 +181,8 @@ int run_fit_mlcm(const MlcmOptions& o) {
     so.samples_per_cycle = o.samples_per_stride;
     const io::SagittalMarkerSet ms = marker_set(o.leg_markers, o.side_prefixes, o.pelvis_markers);
     for (const std::string& file : c3d) {
-      const fit::SagittalKinematics k = io::sagittal_from_markers(io::read_c3d(file), ms);
+      const io::C3dFile c3d_file = io::read_c3d(file);
+      const fit::SagittalKinematics k = io::sagittal_from_markers(c3d_file, ms);
       const double a = k.trial.metadata.at("marker_frames_trimmed_start"), b = k.trial.metadata.at("marker_frames_trimmed_end");
       if (a > 0 || b > 0)
         notes.push_back(file + ": " + std::to_string(static_cast<int>(a)) + " leading and " +
@@ -734,7 +735,8 @@ int run_fit_phase(const PhaseOptions& o) {
     std::size_t done = 0;
     const io::SagittalMarkerSet ms = marker_set(o.leg_markers, o.side_prefixes, o.pelvis_markers);
     for (const std::string& file : c3d) {
-      const fit::SagittalKinematics k = io::sagittal_from_markers(io::read_c3d(file), ms);
+      const io::C3dFile c3d_file = io::read_c3d(file);
+      const fit::SagittalKinematics k = io::sagittal_from_markers(c3d_file, ms);
       const double a = k.trial.metadata.at("marker_frames_trimmed_start"), b = k.trial.metadata.at("marker_frames_trimmed_end");
       if (a > 0 || b > 0)
         notes.push_back(file + ": " + std::to_string(static_cast<int>(a)) + " leading and " +
@@ -745,7 +747,7 @@ int run_fit_phase(const PhaseOptions& o) {
         eval::ReplayTrialOptions ro;
         ro.sound_side = ps == 'L' ? 'R' : 'L';
         ro.hip_angle_def = hdef;
-        eval::ReplayInputs in = eval::replay_inputs_from_markers(k, ro);
+        eval::ReplayInputs in = eval::replay_inputs_from_c3d_markers(c3d_file, k, ro);
         in.source = file + " (prosthetic " + std::string(1, ps) + ")";
         trials.push_back(std::move(in));
         keys.push_back(key_of(file, subject));

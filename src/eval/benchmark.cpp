@@ -211,7 +211,8 @@ std::vector<EvalTrial> load_eval_trials(const EvalInputOptions& o) {
   }
   const std::vector<char> c3d_sides = prosthetic_sides(o.prosthetic_side.empty() ? "both" : o.prosthetic_side);
   for (const std::string& file : o.c3d) {
-    const fit::SagittalKinematics k = io::sagittal_from_markers(io::read_c3d(file), o.markers);
+    const io::C3dFile c3d = io::read_c3d(file);
+    const fit::SagittalKinematics k = io::sagittal_from_markers(c3d, o.markers);
     std::vector<std::string> notes;
     const auto trim = [&](const char* key) {
       auto it = k.trial.metadata.find(key);
@@ -223,7 +224,7 @@ std::vector<EvalTrial> load_eval_trials(const EvalInputOptions& o) {
                       " trailing frames without every marker left out");
     for (char p : c3d_sides)
       add(c3d_subject_key(file), fs::path(file).filename().string(), file, p,
-          [&](const ReplayTrialOptions& ro) { return replay_inputs_from_markers(k, ro); }, notes);
+          [&](const ReplayTrialOptions& ro) { return replay_inputs_from_c3d_markers(c3d, k, ro); }, notes);
     if (o.progress) o.progress(++done, total);
   }
   return out;

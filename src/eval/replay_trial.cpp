@@ -357,6 +357,11 @@ ReplayInputs replay_inputs_from_markers(const fit::SagittalKinematics& k, const 
   return in;
 }
 
+ReplayInputs replay_inputs_from_c3d_markers(const io::C3dFile& f, const fit::SagittalKinematics& k,
+                                            const ReplayTrialOptions& o) {
+  return replay_inputs_from_markers(k, o, o.use_force_plates ? grf_from_c3d_plates(f, o) : GrfSource{});
+}
+
 ReplayInputs load_replay_trial(const ReplayTrialOptions& o) {
   if (o.sound_side != 'L' && o.sound_side != 'R') throw std::invalid_argument("sound side: expected L or R");
   const std::string ext = lower_ext(o.trial);
@@ -393,8 +398,7 @@ ReplayInputs load_replay_trial(const ReplayTrialOptions& o) {
       if (!o.map.empty()) throw std::invalid_argument(o.trial + ": a column map and marker angles exclude each other");
       if (!o.events.empty() || !o.grf.empty())
         throw std::invalid_argument(o.trial + ": marker angles use the C3D's own events; --events / --grf do not apply");
-      ReplayInputs mk = replay_inputs_from_markers(io::sagittal_from_markers(f, o.markers), o,
-                                                   o.use_force_plates ? grf_from_c3d_plates(f, o) : GrfSource{});
+      ReplayInputs mk = replay_inputs_from_c3d_markers(f, io::sagittal_from_markers(f, o.markers), o);
       mk.files = {{"trial", o.trial}};
       return mk;
     }

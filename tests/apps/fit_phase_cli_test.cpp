@@ -48,13 +48,13 @@ TEST(FitPhaseCli, CrossValidatesWritesAFileThatLoadsAndMatchesTheLibrary) {
   std::vector<eval::ReplayInputs> trials;
   std::vector<std::string> keys;
   for (const char* f : {"2014001_C4_05.c3d", "2014001_C5_01.c3d", "2014004_C4_02.c3d"}) {
-    const fit::SagittalKinematics k =
-        io::sagittal_from_markers(io::read_c3d(test::repo_path(std::string("data/schreiber2019_subset/") + f)));
+    const io::C3dFile c3d = io::read_c3d(test::repo_path(std::string("data/schreiber2019_subset/") + f));
+    const fit::SagittalKinematics k = io::sagittal_from_markers(c3d);
     for (char ps : {'L', 'R'}) {
       eval::ReplayTrialOptions o;
       o.sound_side = ps == 'L' ? 'R' : 'L';
       o.hip_angle_def = io::HipAngleDef::kThighInclination;
-      trials.push_back(eval::replay_inputs_from_markers(k, o));
+      trials.push_back(eval::replay_inputs_from_c3d_markers(c3d, k, o));  // the C3D's force plates
       keys.push_back(std::string(f).substr(0, 7));
     }
   }

@@ -526,6 +526,30 @@ TEST(EvalMlcmTraining, MarkerSetOptionsAndSubjectKeys) {
   EXPECT_EQ(eval::c3d_subject_key("walk.c3d"), "walk");
 }
 
+// One C3D file, one load: tandem eval --c3d (and fit phase --c3d) take the load from the file's
+// force plates exactly as tandem replay does, not a load synthesised from the events.
+TEST(EvalBenchmark, AC3dTrialsLoadIsItsForcePlatesAsInReplay) {
+  const std::string file = test::repo_path("data/schreiber2019_subset/2014001_C4_05.c3d");
+  eval::EvalInputOptions o;
+  o.c3d = {file};
+  o.prosthetic_side = "right";
+  const std::vector<eval::EvalTrial> ev = eval::load_eval_trials(o);
+  ASSERT_EQ(ev.size(), 1u);
+  eval::ReplayTrialOptions ro;
+  ro.trial = file;
+  ro.sound_side = 'L';
+  const eval::ReplayInputs rp = eval::load_replay_trial(ro);
+  ASSERT_EQ(ev[0].inputs.load.size(), rp.load.size());
+  EXPECT_EQ((ev[0].inputs.load - rp.load).cwiseAbs().maxCoeff(), 0.0);
+  bool plates = false;
+  for (const std::string& n : ev[0].inputs.notes) plates = plates || n.find("force plate") != std::string::npos;
+  EXPECT_TRUE(plates) << "the load comes from the force plates";
+  // and it is not the synthesised one: zero where the foot is off the plates, not a 700 N plateau
+  ro.use_force_plates = false;
+  const eval::ReplayInputs syn = eval::load_replay_trial(ro);
+  EXPECT_GT((ev[0].inputs.load - syn.load).cwiseAbs().maxCoeff(), 50.0);
+}
+
 TEST(EvalBenchmark, StandardMethodsOnTheVendoredSubjectsScoreEveryStride) {
   // 5 subjects x 2 trials x 2 sides; every method scores every stride of every subject; the oracle
   // bound is below every other method but the phase estimator (measured: oracle 5.9 deg, CLME, MLCM
@@ -559,7 +583,7 @@ TEST(EvalBenchmark, StandardMethodsOnTheVendoredSubjectsScoreEveryStride) {
   }
   const eval::OutputSummary& ph = r.outputs[5];
   EXPECT_LE(ph.mean.rmse_deg, 5.0);  // the goal, also met on these 5 subjects
-  EXPECT_NEAR(ph.mean.rmse_deg, 4.89, 0.02);  // change indicator (measured)
+  EXPECT_NEAR(ph.mean.rmse_deg, 4.94, 0.02);  // change indicator (measured)
   EXPECT_LT(ph.mean.rmse_deg, oracle);
   // the start-up blend (0.1 s per trial side) is not ready, counted and excluded where it falls inside
   // a whole stride (measured: 56 of 2028 samples)

@@ -78,8 +78,8 @@ struct EvalInputOptions {
 };
 
 /// Reads every trial (manifest trials through io::read_gait_trial and replay_inputs_from_trial,
-/// marker trials through io::sagittal_from_markers and replay_inputs_from_markers). DataError naming
-/// the file on any problem.
+/// marker trials through io::sagittal_from_markers and replay_inputs_from_c3d_markers: the load from
+/// the file's force plates, as tandem replay reads it). DataError naming the file on any problem.
 std::vector<EvalTrial> load_eval_trials(const EvalInputOptions& o);
 
 /// Distinct subjects in order of first appearance.

@@ -79,6 +79,13 @@ GrfSource grf_from_c3d_plates(const io::C3dFile& f, const ReplayTrialOptions& o)
 ReplayInputs replay_inputs_from_markers(const fit::SagittalKinematics& k, const ReplayTrialOptions& o);
 ReplayInputs replay_inputs_from_markers(const fit::SagittalKinematics& k, const ReplayTrialOptions& o, const GrfSource& grf);
 
+/// A C3D marker trial as `tandem replay`, `tandem eval --c3d` and `tandem fit phase --c3d` all read
+/// it: `k` = io::sagittal_from_markers(f, ...), the load from the file's force plates
+/// (grf_from_c3d_plates, when o.use_force_plates) where they show the prosthetic foot, else
+/// synthesised from its events.
+ReplayInputs replay_inputs_from_c3d_markers(const io::C3dFile& f, const fit::SagittalKinematics& k,
+                                            const ReplayTrialOptions& o);
+
 /// Reads the trial (and its events / GRF) and prepares the inputs: angles in rad, velocities by
 /// fit::angular_velocity, accelerations by differentiating those, the load, the progression, the
 /// reference speed (option, else the least-squares slope of pelvis_tx), and notes saying what was
