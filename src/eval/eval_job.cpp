@@ -22,23 +22,7 @@ namespace {
 
 nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
-nlohmann::json scores_json(const Scores& s) {
-  return {{"samples", s.samples},
-          {"not_ready", s.not_ready},
-          {"samples_with_other_faults", s.with_faults},
-          {"samples_period_assumed", s.period_assumed},
-          {"strides", s.strides},
-          {"peak_strides", s.peak_strides},
-          {"coverage", num(s.coverage())},
-          {"rmse_deg", num(s.rmse_deg)},
-          {"r", num(s.r)},
-          {"velocity_rmse_degps", num(s.velocity_rmse_degps)},
-          {"peak_error_deg", num(s.peak_error_deg)},
-          {"peak_abs_error_deg", num(s.peak_abs_error_deg)},
-          {"timing_error_pct", num(s.timing_error_pct)},
-          {"timing_abs_error_pct", num(s.timing_abs_error_pct)}};
-}
-
+// The figures of a Scores (mean and sd rows carry only these)
 nlohmann::json stats_json(const Scores& s) {
   return {{"rmse_deg", num(s.rmse_deg)},
           {"r", num(s.r)},
@@ -47,6 +31,19 @@ nlohmann::json stats_json(const Scores& s) {
           {"peak_abs_error_deg", num(s.peak_abs_error_deg)},
           {"timing_error_pct", num(s.timing_error_pct)},
           {"timing_abs_error_pct", num(s.timing_abs_error_pct)}};
+}
+
+// The figures and the counts behind them
+nlohmann::json scores_json(const Scores& s) {
+  nlohmann::json j = {{"samples", s.samples},
+                      {"not_ready", s.not_ready},
+                      {"samples_with_other_faults", s.with_faults},
+                      {"samples_period_assumed", s.period_assumed},
+                      {"strides", s.strides},
+                      {"peak_strides", s.peak_strides},
+                      {"coverage", num(s.coverage())}};
+  j.update(stats_json(s));
+  return j;
 }
 
 }  // namespace
