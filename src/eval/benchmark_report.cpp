@@ -92,6 +92,7 @@ ReportResult write_benchmark_report(const BenchmarkResult& r, const std::vector<
       << mean_sd(s, &Scores::peak_abs_error_deg, 1) << "</td><td class=\"n\">" << mean_sd(s, &Scores::timing_abs_error_pct, 1)
       << "</td><td class=\"n\">" << mean_sd(s, &Scores::velocity_rmse_degps, 0) << "</td><td class=\"n\">"
       << num(100 * s.pooled.coverage(), 1) << " %<br><small>" << s.pooled.samples << " / " << s.pooled.not_ready
+      << (s.pooled.period_assumed ? "<br>" + std::to_string(s.pooled.period_assumed) + " period assumed" : std::string())
       << "</small></td></tr>\n";
   }
   h << "</table>\n"
@@ -102,7 +103,8 @@ ReportResult write_benchmark_report(const BenchmarkResult& r, const std::vector<
            "samples; mean and sd over the subjects; pooled: over every scored sample of every subject. Peak flexion: "
            "the largest knee angle of a stride, estimate minus measured, and its timing in % of the stride, mean of "
            "the absolute values over the strides whose samples are all ready. Shaded rows: the baselines; the oracle bound "
-           "knows each scored stride's heel strikes in advance.");
+           "knows each scored stride's heel strikes in advance. Period assumed: scored samples on MLCM's start values of "
+           "period and speed (no period measured between two heel strikes yet).");
 
   // ---- per subject -----------------------------------------------------------------------------
   h << "<h2>Per subject</h2>\n";
