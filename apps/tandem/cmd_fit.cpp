@@ -1,6 +1,7 @@
 // `tandem fit <method>`: training of a coordination mapping from recorded gait, writing a parameter
 // file and a report. Methods: `clme` (paper 1), `mlcm` (paper 2) and `phase` (docs/phase.md);
-// docs/training.md.
+// docs/training.md. The phase fit is a job of tandem::eval (eval::run_phase_fit_job,
+// tandem/eval/phase_job.hpp), shared with the Python module.
 //
 // Adding a method: write a `FitMethod setup_<method>(CLI::App& fit)` that adds its sub-subcommand
 // to `fit` and returns the action, and list it in kFitMethods below.
@@ -19,8 +20,7 @@
 #include "tandem/io/files.hpp"
 #include "tandem/eval/clme_training.hpp"
 #include "tandem/eval/mlcm_training.hpp"
-#include "tandem/eval/phase_training.hpp"
-#include "tandem/eval/replay_trial.hpp"
+#include "tandem/eval/phase_job.hpp"
 #include "tandem/fit/cross_validation.hpp"
 #include "tandem/fit/mlcm_fit.hpp"
 #include "tandem/fit/mlcm_strides.hpp"
@@ -29,7 +29,6 @@
 #include "tandem/io/markers.hpp"
 #include "tandem/io/mlcm_groups.hpp"
 #include "tandem/io/params_mlcm.hpp"
-#include "tandem/io/params_phase.hpp"
 
 namespace tandem::app {
 namespace {
@@ -682,199 +681,31 @@ FitAction setup_clme(CLI::App& fit) {
 }
 
 // ---- fit phase --------------------------------------------------------------------------------
+// The job is tandem::eval (eval::run_phase_fit_job, tandem/eval/phase_job.hpp); this part parses the
+// options, draws the progress bars and prints.
 
-struct PhaseOptions {
-  std::vector<std::string> c3d, trials, subjects;
-  std::vector<std::string> leg_markers, side_prefixes, pelvis_markers;
-  std::string side = "both";
-  std::string hip_angle_def = "thigh_inclination";
-  std::string cv_by = "subject";
-  std::string tmpl = "preset:phase/schreiber2019";
-  std::string output;
-  bool force = false;
-  std::string name = "phase_fit";
-  std::string data_source;
-  int harmonics = 4;
-  bool no_load_cell = false, no_toe_off = false;
-  bool cv = false;
+struct PhaseCliOptions {
+  eval::PhaseFitJob job;
   bool json = false;
 };
 
-nlohmann::json phase_scores_json(const eval::PhaseScores& s) {
-  return {{"samples", s.samples},          {"samples_not_ready", s.samples_not_ready},
-          {"samples_faulty", s.samples_faulty}, {"strides", s.strides},
-          {"rmse_angle_deg", s.rmse_angle_deg}, {"rmse_velocity_degps", s.rmse_velocity_degps},
-          {"r_angle", s.r_angle}};
-}
-
-int run_fit_phase(const PhaseOptions& o) {
-  const auto t0 = std::chrono::steady_clock::now();
-  const std::string tmpl = resolve_input(o.tmpl);
-  std::vector<std::string> c3d, other;
-  for (const std::string& f : o.c3d) c3d.push_back(resolve_input(f));
-  for (const std::string& f : o.trials) other.push_back(resolve_input(f));
-  {
-    std::vector<std::pair<std::string, std::string>> inputs{{"--template", tmpl}};
-    for (const std::string& f : c3d) inputs.emplace_back("--c3d", f);
-    for (const std::string& f : other) inputs.emplace_back("--trial", f);
-    check_fit_output(o.output, o.force, inputs);
-  }
-  io::LoadedPhase<double> base = io::load_phase<double>(tmpl);  // before the trials: a bad template costs nothing
-  std::vector<char> pros;  // prosthetic sides to train
-  for (io::Side sd : eval::sides_of(eval::parse_prosthetic_side(o.side))) pros.push_back(io::side_letter(sd));
-  const io::HipAngleDef hdef = io::parse_hip_angle_def(o.hip_angle_def, "--hip-angle-def");
-  std::vector<eval::ReplayInputs> trials;
-  std::vector<std::string> keys, subjects, notes;
-  auto key_of = [&](const std::string& file, const std::string& subject) {
-    const std::string stem = std::filesystem::path(file).stem().string();
-    return o.cv_by == "file" ? stem : subject;
+int run_fit_phase(PhaseCliOptions& o) {
+  o.job.data_root = data_root();
+  Progress read_bar("reading trials"), fold_bar("leave-one-" + o.job.cv_by + "-out");
+  o.job.progress = [&](const std::string& stage, std::size_t done, std::size_t total) {
+    (stage == "reading trials" ? read_bar : fold_bar)(done, total);
   };
-  {
-    const std::size_t total = c3d.size() + other.size();
-    Progress bar("reading trials");
-    std::size_t done = 0;
-    const io::SagittalMarkerSet ms = marker_set(o.leg_markers, o.side_prefixes, o.pelvis_markers);
-    for (const std::string& file : c3d) {
-      const io::C3dFile c3d_file = io::read_c3d(file);
-      const fit::SagittalKinematics k = io::sagittal_from_markers(c3d_file, ms);
-      const double a = k.trial.metadata.at("marker_frames_trimmed_start"), b = k.trial.metadata.at("marker_frames_trimmed_end");
-      if (a > 0 || b > 0)
-        notes.push_back(file + ": " + std::to_string(static_cast<int>(a)) + " leading and " +
-                        std::to_string(static_cast<int>(b)) + " trailing frames without every marker left out");
-      const std::string stem = std::filesystem::path(file).stem().string();
-      const std::string subject = stem.substr(0, stem.find('_'));
-      for (char ps : pros) {
-        eval::ReplayTrialOptions ro;
-        ro.sound_side = ps == 'L' ? 'R' : 'L';
-        ro.hip_angle_def = hdef;
-        eval::ReplayInputs in = eval::replay_inputs_from_c3d_markers(c3d_file, k, ro);
-        in.source = file + " (prosthetic " + std::string(1, ps) + ")";
-        trials.push_back(std::move(in));
-        keys.push_back(key_of(file, subject));
-        subjects.push_back(subject);
-      }
-      bar(++done, total);
-    }
-    for (std::size_t i = 0; i < other.size(); ++i) {
-      const std::string& file = other[i];
-      const std::string stem = std::filesystem::path(file).stem().string();
-      const std::string subject = o.subjects.empty() ? stem.substr(0, stem.find('_'))
-                                                     : o.subjects[o.subjects.size() == 1 ? 0 : i];
-      for (char ps : pros) {
-        eval::ReplayTrialOptions ro;
-        ro.trial = file;
-        ro.sound_side = ps == 'L' ? 'R' : 'L';
-        ro.hip_angle_def = hdef;
-        eval::ReplayInputs in = eval::load_replay_trial(ro);
-        in.source = file + " (prosthetic " + std::string(1, ps) + ")";
-        trials.push_back(std::move(in));
-        keys.push_back(key_of(file, subject));
-        subjects.push_back(subject);
-      }
-      bar(++done, total);
-    }
-  }
-
-  if (o.no_load_cell) base.params.load.use = false;
-  if (o.no_toe_off) base.params.load.use_toe_off = false;
-  eval::PhaseTrainingOptions to;
-  to.knee_harmonics = o.harmonics;
-  const eval::PhaseFit fit = eval::fit_phase(trials, base.params, to);
-
-  // in-sample: the parameters to write, replayed over the training trials
-  std::vector<eval::PhaseTrialScores> in_trials;
-  eval::PhaseScores in_pooled;
-  for (std::size_t i = 0; i < trials.size(); ++i) {
-    in_trials.push_back(eval::score_phase_trial(fit.params, trials[i], subjects[i]));
-    in_pooled.add(in_trials.back().scores);
-  }
-  std::vector<std::string> distinct;
-  for (const std::string& k : keys)
-    if (std::find(distinct.begin(), distinct.end(), k) == distinct.end()) distinct.push_back(k);
-  eval::PhaseLosoResult cv;
-  const bool do_cv = o.cv && distinct.size() >= 2;
-  if (o.cv && !do_cv) notes.push_back("--cv: one " + o.cv_by + " only, no cross-validation");
-  if (do_cv) {
-    Progress cvbar("leave-one-" + o.cv_by + "-out");
-    cv = eval::loso_phase(trials, keys, base.params, to, [&cvbar](std::size_t d, std::size_t n) { cvbar(d, n); });
-  }
-
-  std::string subject_list;
-  for (const std::string& s : subjects)
-    if (subject_list.find(s) == std::string::npos) subject_list += (subject_list.empty() ? "" : ",") + s;
-  const std::string load_desc = !fit.params.load.use ? "no load cell (thigh only)"
-                                : fit.params.load.use_toe_off ? "load cell heel strikes and toe offs"
-                                                              : "load cell heel strikes";
-  const std::string source = "tandem fit phase on " + std::to_string(o.c3d.size()) + " C3D marker trial(s) and " +
-                             std::to_string(o.trials.size()) + " other trial(s) of subjects " + subject_list +
-                             " (prosthetic side " + o.side + ", " + o.hip_angle_def + ", " + load_desc + ", " +
-                             std::to_string(fit.report.strides) + " whole strides); untrained fields from " + o.tmpl +
-                             (o.data_source.empty() ? "" : "; data: " + o.data_source);
-  if (!o.output.empty()) {
-    io::PhaseFileMeta meta;
-    meta.name = o.name;
-    meta.source = source;
-    meta.activity = base.info.activity.empty() ? "level" : base.info.activity;
-    meta.hip_angle_def = hdef;
-    meta.prosthetic_side = eval::single_side(eval::parse_prosthetic_side(o.side));  // both: "any"
-    io::save_phase(o.output, fit.params, meta);
-  }
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  const double r2d = 180.0 / kPi<double>;
-  const PhaseParams<double>& p = fit.params;
-  const eval::PhaseFitReport& fr = fit.report;
-
+  const eval::PhaseFitJobResult r = eval::run_phase_fit_job(o.job);
   if (o.json) {
-    nlohmann::json j;
-    j["c3d"] = o.c3d;
-    j["trials"] = o.trials;
-    j["notes"] = notes;
-    j["prosthetic_side"] = o.side;
-    j["hip_angle_def"] = o.hip_angle_def;
-    j["load_cell"] = load_desc;
-    j["template"] = o.tmpl;
-    j["output"] = o.output.empty() ? nlohmann::json(nullptr) : nlohmann::json(o.output);
-    j["fit"] = {{"trials", fr.trials},
-                {"strides", fr.strides},
-                {"thigh_center_deg", p.portrait.thigh_center * r2d},
-                {"velocity_scale_per_s", p.portrait.velocity_scale},
-                {"amplitude_deg", p.portrait.amplitude * r2d},
-                {"period_mean_s", fr.period_mean_s},
-                {"period_sd_s", fr.period_sd_s},
-                {"heel_strike_phase", p.load.heel_strike_phase},
-                {"toe_off_phase", p.load.toe_off_phase},
-                {"heel_strikes", fr.heel_strikes},
-                {"toe_offs", fr.toe_offs},
-                {"map_samples", fr.map_samples},
-                {"map_rmse_cycles", fr.map_rmse_cycles},
-                {"knee_samples", fr.knee_samples},
-                {"knee_rmse_deg", fr.knee_rmse_deg}};
-    nlohmann::json ji;
-    ji["pooled"] = phase_scores_json(in_pooled);
-    for (const auto& t : in_trials)
-      ji["trials"].push_back({{"source", t.source}, {"subject", t.subject}, {"scores", phase_scores_json(t.scores)}});
-    j["in_sample"] = ji;
-    if (do_cv) {
-      nlohmann::json c;
-      c["scheme"] = "leave-one-" + o.cv_by + "-out through the real-time step; whole strides; not-ready samples excluded";
-      for (const auto& s : cv.subjects) c["folds"].push_back({{"held_out", s.subject}, {"scores", phase_scores_json(s.scores)}});
-      for (const auto& t : cv.trials)
-        c["trials"].push_back({{"source", t.source}, {"subject", t.subject}, {"gait_phase_rmse", t.gait_phase_rmse},
-                               {"scores", phase_scores_json(t.scores)}});
-      c["mean_rmse_angle_deg"] = cv.mean_rmse_angle_deg;
-      c["mean_rmse_velocity_degps"] = cv.mean_rmse_velocity_degps;
-      c["pooled"] = phase_scores_json(cv.pooled);
-      j["cross_validation"] = c;
-    } else {
-      j["cross_validation"] = nullptr;
-    }
-    j["seconds"] = seconds;
-    std::printf("%s\n", j.dump(2).c_str());
+    std::printf("%s\n", r.to_json().dump(2).c_str());
     return 0;
   }
-  std::printf("tandem fit phase: %zu prosthetic-side trials from %zu files, %zu whole strides; %s; %s\n", trials.size(),
-              o.c3d.size() + o.trials.size(), fr.strides, o.hip_angle_def.c_str(), load_desc.c_str());
-  for (const auto& n : notes) std::printf("  note: %s\n", n.c_str());
+  const double r2d = 180.0 / kPi<double>;
+  const PhaseParams<double>& p = r.fit.params;
+  const eval::PhaseFitReport& fr = r.fit.report;
+  std::printf("tandem fit phase: %zu prosthetic-side trials from %zu files, %zu whole strides; %s; %s\n", r.trial_sides,
+              r.c3d.size() + r.trials.size(), fr.strides, r.hip_angle_def.c_str(), r.load_cell.c_str());
+  for (const auto& n : r.notes) std::printf("  note: %s\n", n.c_str());
   std::printf("  portrait: thigh centre %.2f deg, velocity scale %.3f 1/s, amplitude %.2f deg\n",
               p.portrait.thigh_center * r2d, p.portrait.velocity_scale, p.portrait.amplitude * r2d);
   std::printf("  stride period prior %.3f +- %.3f s; portrait map RMS %.4f cycles over %zu samples\n", fr.period_mean_s,
@@ -890,63 +721,60 @@ int run_fit_phase(const PhaseOptions& o) {
     std::printf("  %-50s %8zu %8zu %10.2f %11.1f %7.3f\n", what.c_str(), s.samples, s.samples_not_ready,
                 s.rmse_angle_deg, s.rmse_velocity_degps, s.r_angle);
   };
-  line("in-sample, all trials", in_pooled);
-  if (do_cv) {
-    std::printf("\n  leave-one-%s-out (fit on the others, the held-out one replayed):\n", o.cv_by.c_str());
+  line("in-sample, all trials", r.in_sample);
+  if (r.cross_validated) {
+    const eval::PhaseLosoResult& cv = r.cross_validation;
+    std::printf("\n  leave-one-%s-out (fit on the others, the held-out one replayed):\n", r.cv_by.c_str());
     for (const auto& s : cv.subjects) line("held out " + s.subject, s.scores);
     line("pooled", cv.pooled);
     std::printf("  mean over %zu held-out %ss: knee %.2f deg, velocity %.1f deg/s\n", cv.subjects.size(),
-                o.cv_by.c_str(), cv.mean_rmse_angle_deg, cv.mean_rmse_velocity_degps);
+                r.cv_by.c_str(), cv.mean_rmse_angle_deg, cv.mean_rmse_velocity_degps);
   }
-  return print_fit_footer(seconds, o.output);
+  return print_fit_footer(r.seconds, r.output);
 }
 
 FitAction setup_phase(CLI::App& fit) {
-  auto o = std::make_shared<PhaseOptions>();
+  auto o = std::make_shared<PhaseCliOptions>();
   CLI::App* s = fit.add_subcommand(
       "phase", "Fit the phase estimator (docs/phase.md): thigh phase portrait -> gait phase (load cell aligned) -> "
                "knee, from C3D marker trials or replay trials; leave-one-subject-out with --cv");
-  s->add_option("--c3d", o->c3d,
+  s->add_option("--c3d", o->job.c3d,
                 "C3D trial with markers and Foot Strike / Foot Off events, repeatable: angles from the lateral leg and "
                 "pelvis markers (as fit mlcm --c3d); a path or data:<path>");
-  add_marker_options(s, o->leg_markers, o->side_prefixes, o->pelvis_markers);
-  s->add_option("--trial", o->trials,
+  add_marker_options(s, o->job.leg_markers, o->job.side_prefixes, o->job.pelvis_markers);
+  s->add_option("--trial", o->job.trials,
                 "Another trial (angle CSV, OpenSim .mot, Plug-in-Gait C3D, read as tandem replay does), repeatable");
-  s->add_option("--subject", o->subjects,
+  s->add_option("--subject", o->job.subjects,
                 "Subject id of each --trial (or one for all); default: the file name up to its first '_'");
-  add_prosthetic_side_option(s, o->side,
+  add_prosthetic_side_option(s, o->job.prosthetic_side,
                              "Which leg stands in for the prosthesis: left, right (also l, r; any case) or both (each "
                              "trial used once per side; the file says \"any\")",
                              true)
       ->capture_default_str();
-  s->add_option("--hip-angle-def", o->hip_angle_def,
+  s->add_option("--hip-angle-def", o->job.hip_angle_def,
                 "The thigh input: thigh_inclination (thigh IMU) or hip_joint (motion capture); written to the file")
       ->check(CLI::IsMember({"hip_joint", "thigh_inclination"}))
       ->capture_default_str();
-  s->add_option("--template", o->tmpl, "Phase parameter file giving every untrained field (controller, limits, "
-                                       "observer constants, load-cell thresholds): a file or preset:<name>")
+  s->add_option("--template", o->job.template_file,
+                "Phase parameter file giving every untrained field (controller, limits, observer constants, load-cell "
+                "thresholds): a file or preset:<name>")
       ->capture_default_str();
-  s->add_option("--harmonics", o->harmonics, "Harmonics of the knee model")->check(CLI::Range(1, kPhaseMaxHarmonics))
+  s->add_option("--harmonics", o->job.harmonics, "Harmonics of the knee model")->check(CLI::Range(1, kPhaseMaxHarmonics))
       ->capture_default_str();
-  s->add_flag("--no-load-cell", o->no_load_cell, "Train for a device without a load cell (thigh only)");
-  s->add_flag("--no-toe-off", o->no_toe_off, "Align the phase at heel strikes only, not at toe offs");
-  add_reread_output_options(s, o->output, o->force, o->name, "load_phase");
-  s->add_option("--data-source", o->data_source,
+  s->add_flag("--no-load-cell", o->job.no_load_cell, "Train for a device without a load cell (thigh only)");
+  s->add_flag("--no-toe-off", o->job.no_toe_off, "Align the phase at heel strikes only, not at toe offs");
+  add_reread_output_options(s, o->job.output, o->job.force, o->job.name, "load_phase");
+  s->add_option("--data-source", o->job.data_source,
                 "Where the training data come from and their licence, appended to the file's \"source\"");
-  s->add_flag("--cv", o->cv, "Also cross-validate through the real-time step");
-  s->add_option("--cv-by", o->cv_by,
+  s->add_flag("--cv", o->job.cv, "Also cross-validate through the real-time step");
+  s->add_option("--cv-by", o->job.cv_by,
                 "Folds of --cv: subject (the file name up to its first '_', or --subject) or file")
       ->check(CLI::IsMember({"subject", "file"}))
       ->capture_default_str();
   s->add_flag("--json", o->json, "Machine-readable output");
   return [o, s]() -> int {
     if (!s->parsed()) return -1;
-    if (o->c3d.empty() && o->trials.empty()) throw UsageError("fit phase: give --c3d or --trial files");
-    if (!o->subjects.empty() && o->subjects.size() != 1 && o->subjects.size() != o->trials.size())
-      throw UsageError("fit phase: give one --subject per --trial (" + std::to_string(o->trials.size()) +
-                                  " trials, " + std::to_string(o->subjects.size()) + " subjects), or one for all");
-    if (o->c3d.empty() && (!o->leg_markers.empty() || !o->side_prefixes.empty() || !o->pelvis_markers.empty()))
-      throw UsageError("fit phase: --leg-markers, --side-prefixes and --pelvis-markers belong to --c3d");
+    // the checks of the options together (inputs, --subject, the marker options) are the job's
     return run_fit_phase(*o);
   };
 }
