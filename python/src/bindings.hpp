@@ -12,8 +12,11 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <optional>
 #include <string>
+#include <vector>
 
+#include "tandem/io/markers.hpp"
 #include "tandem/io/trial.hpp"
 
 namespace py = pybind11;
@@ -36,5 +39,11 @@ io::Joint parse_joint(const std::string& s);      ///< hip | knee | ankle | pelv
 io::Quantity parse_quantity(const std::string& s);  ///< angle | velocity | force
 char side_letter(const std::string& s);           ///< 'L' or 'R' (left, right, l, r, L, R)
 const char* unit_of(io::Quantity q);              ///< rad, rad/s, N
+
+/// A marker set as the jobs take it, the names the command line gives (--leg-markers,
+/// --side-prefixes, --pelvis-markers); nullopt: all empty (the ISB defaults). ValueError naming
+/// `where` for a set without two anterior and two posterior pelvis markers.
+void marker_names(const std::optional<io::SagittalMarkerSet>& markers, const std::string& where,
+                  std::vector<std::string>& leg, std::vector<std::string>& prefixes, std::vector<std::string>& pelvis);
 
 }  // namespace tandem::python

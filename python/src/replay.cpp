@@ -132,15 +132,7 @@ Evaluation evaluate(const std::vector<std::string>& manifests, const std::vector
   job.prosthetic_side = prosthetic_side;
   job.hip_angle_def = hip_angle_def;
   job.velocity_cutoff_hz = velocity_cutoff_hz;
-  if (markers) {
-    // the job takes the marker names as the command line gives them
-    const io::SagittalMarkerSet& m = *markers;
-    if (m.pelvis_anterior.size() != 2 || m.pelvis_posterior.size() != 2)
-      throw std::invalid_argument("evaluate: markers: expected two anterior and two posterior pelvis markers");
-    job.leg_markers = {m.hip, m.knee, m.ankle};
-    job.side_prefixes = {m.left_prefix, m.right_prefix};
-    job.pelvis_markers = {m.pelvis_anterior[0], m.pelvis_anterior[1], m.pelvis_posterior[0], m.pelvis_posterior[1]};
-  }
+  marker_names(markers, "evaluate", job.leg_markers, job.side_prefixes, job.pelvis_markers);
   job.report = report;
   job.force = force;
   job.data_root = data_root;
@@ -154,6 +146,17 @@ Evaluation evaluate(const std::vector<std::string>& manifests, const std::vector
 }
 
 }  // namespace
+
+void marker_names(const std::optional<io::SagittalMarkerSet>& markers, const std::string& where,
+                  std::vector<std::string>& leg, std::vector<std::string>& prefixes, std::vector<std::string>& pelvis) {
+  if (!markers) return;
+  const io::SagittalMarkerSet& m = *markers;
+  if (m.pelvis_anterior.size() != 2 || m.pelvis_posterior.size() != 2)
+    throw std::invalid_argument(where + ": markers: expected two anterior and two posterior pelvis markers");
+  leg = {m.hip, m.knee, m.ankle};
+  prefixes = {m.left_prefix, m.right_prefix};
+  pelvis = {m.pelvis_anterior[0], m.pelvis_anterior[1], m.pelvis_posterior[0], m.pelvis_posterior[1]};
+}
 
 void bind_replay(py::module_& m) {
   py::class_<eval::ReplayInputs>(m, "ReplayInputs",

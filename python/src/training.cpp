@@ -1,14 +1,17 @@
 // Training from Python: the CLME pipeline of `tandem fit clme` (eval/clme_training.hpp) and the MLCM
 // pipeline of `tandem fit mlcm` / `tandem eval` (eval/mlcm_training.hpp, fit/mlcm_fit.hpp), their
-// training groups and cross-validation, and writing the parameter files.
+// training groups and cross-validation, and writing the parameter files; the phase fit of `tandem fit
+// phase` (the same job: eval::run_phase_fit_job).
 #include <cmath>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 
 #include "bindings.hpp"
 #include "tandem/io/files.hpp"
 #include "tandem/eval/clme_training.hpp"
 #include "tandem/eval/mlcm_training.hpp"
+#include "tandem/eval/phase_job.hpp"
 #include "tandem/fit/cross_validation.hpp"
 #include "tandem/fit/mlcm_strides.hpp"
 #include "tandem/io/mlcm_groups.hpp"
@@ -17,6 +20,39 @@
 
 namespace tandem::python {
 namespace {
+
+/// tandem.fit_phase: the job of `tandem fit phase`, its result as the dict `--json` prints.
+py::object fit_phase(const std::vector<std::string>& c3d, const std::vector<std::string>& trials,
+                     const std::vector<std::string>& subjects, const std::string& template_file,
+                     const std::string& prosthetic_side, const std::string& hip_angle_def,
+                     const std::optional<io::SagittalMarkerSet>& markers, int harmonics, bool no_load_cell,
+                     bool no_toe_off, bool cv, const std::string& cv_by, const std::string& output, bool force,
+                     const std::string& name, const std::string& data_source, const std::string& data_root) {
+  eval::PhaseFitJob job;
+  job.c3d = c3d;
+  job.trials = trials;
+  job.subjects = subjects;
+  job.template_file = template_file;
+  job.prosthetic_side = prosthetic_side;
+  job.hip_angle_def = hip_angle_def;
+  marker_names(markers, "fit_phase", job.leg_markers, job.side_prefixes, job.pelvis_markers);
+  job.harmonics = harmonics;
+  job.no_load_cell = no_load_cell;
+  job.no_toe_off = no_toe_off;
+  job.cv = cv;
+  job.cv_by = cv_by;
+  job.output = output;
+  job.force = force;
+  job.name = name;
+  job.data_source = data_source;
+  job.data_root = data_root;
+  std::string text;
+  {
+    py::gil_scoped_release nogil;  // the job touches no Python object
+    text = eval::run_phase_fit_job(job).to_json().dump();
+  }
+  return py::module_::import("json").attr("loads")(text);
+}
 
 py::dict scores_dict(const eval::ClmeScores& s) {
   return py::dict(py::arg("samples") = s.samples, py::arg("rmse_angle_deg") = s.rmse_angle_deg,
@@ -150,6 +186,10 @@ void bind_training(py::module_& m) {
           py::kw_only(), py::arg("force") = false,
           "Writes the parameter file (validated, re-read by load_clme in float and double, then renamed into place; "
           "nothing is written on error), as tandem fit clme --output; an existing file only with force=True.");
+  m.def("_fit_phase", &fit_phase, py::arg("c3d"), py::arg("trials"), py::arg("subjects"), py::arg("template"),
+        py::arg("prosthetic_side"), py::arg("hip_angle_def"), py::arg("markers"), py::arg("harmonics"),
+        py::arg("no_load_cell"), py::arg("no_toe_off"), py::arg("cv"), py::arg("cv_by"), py::arg("output"),
+        py::arg("force"), py::arg("name"), py::arg("data_source"), py::arg("data_root"));
   m.def("_fit_clme", &train_clme, py::arg("trials"), py::arg("subjects"), py::arg("names"), py::arg("prosthetic_side"),
         py::arg("template"), py::arg("process_noise"), py::arg("cross_validate"), py::arg("velocity_cutoff_hz"));
 

@@ -356,6 +356,34 @@ def cross_validate_mlcm(groups: Sequence[MlcmGroup], *, template: PathLike = "pa
                                         bool(fit_lag_model), hip_range_deg, knee_range_deg)
 
 
+def _job_input(p: PathLike) -> str:
+    """A file argument of a job (fit_phase, evaluate): preset: and data: names go to the job as the
+    program passes them (so its JSON, notes and inputs are the program's), other paths through
+    resource_path."""
+    s = str(p)
+    return s if s.startswith(("preset:", "data:")) else resource_path(s)
+
+
+def fit_phase(c3d: Iterable[PathLike] = (), trials: Iterable[PathLike] = (), *,
+              subjects: Optional[Sequence[str]] = None, template: PathLike = "preset:phase/schreiber2019",
+              prosthetic_side: str = "both", hip_angle_def: str = "thigh_inclination",
+              markers: Optional[SagittalMarkerSet] = None, harmonics: int = 4, no_load_cell: bool = False,
+              no_toe_off: bool = False, cv: bool = False, cv_by: str = "subject", output: Optional[PathLike] = None,
+              force: bool = False, name: str = "phase_fit", data_source: str = "") -> dict:
+    """``tandem fit phase``: the phase estimator (docs/phase.md) fitted on C3D marker trials (angles from
+    the lateral leg and pelvis markers; markers: their names) and other trials (angle CSV, .mot,
+    Plug-in-Gait C3D, read as replay does; subjects: one per trial or one for all, default the file
+    name up to its first '_'), each once per prosthetic side (left, right or both); the same job as the
+    command line (eval::run_phase_fit_job), so the same checks and messages. template gives every
+    untrained field; cv: also leave one subject (cv_by="subject") or file ("file") out through the
+    real-time step. output: the parameter file to write (an existing one is refused unless
+    force=True). Returns what ``tandem fit phase --json`` prints, as a dict."""
+    return _tandem._fit_phase([_job_input(c) for c in c3d], [_job_input(t) for t in trials], list(subjects or []),
+                              _job_input(template), prosthetic_side, hip_angle_def, markers, int(harmonics),
+                              bool(no_load_cell), bool(no_toe_off), bool(cv), cv_by,
+                              "" if output is None else str(output), bool(force), name, data_source, _data_root())
+
+
 def evaluate(manifests: Iterable[PathLike] = (), c3d: Iterable[PathLike] = (), *,
              methods: Optional[Iterable[str]] = None, params: Iterable[PathLike] = (),
              clme_template: PathLike = "preset:clme/vallery2009_level",
@@ -373,14 +401,9 @@ def evaluate(manifests: Iterable[PathLike] = (), c3d: Iterable[PathLike] = (), *
     eval prints it), summary, per_subject, folds, json (what ``tandem eval --json`` prints)."""
     ms, cs = [str(m) for m in manifests], [str(c) for c in c3d]
     command = f"tandem.evaluate(manifests={ms!r}, c3d={cs!r})"
-    # preset: and data: names go to the job as the program passes them (so its notes and inputs are
-    # the program's); other paths through resource_path
-    def spec(p: PathLike) -> str:
-        s = str(p)
-        return s if s.startswith(("preset:", "data:")) else resource_path(s)
-    return _tandem._evaluate([spec(m) for m in ms], [spec(c) for c in cs], list(methods or []),
-                             [spec(p) for p in params], spec(clme_template), spec(mlcm_template),
-                             spec(phase_template), prosthetic_side,
+    return _tandem._evaluate([_job_input(m) for m in ms], [_job_input(c) for c in cs], list(methods or []),
+                             [_job_input(p) for p in params], _job_input(clme_template), _job_input(mlcm_template),
+                             _job_input(phase_template), prosthetic_side,
                              hip_angle_def, float(velocity_cutoff_hz), markers, "" if report is None else str(report),
                              bool(force), _data_root(), command)
 
