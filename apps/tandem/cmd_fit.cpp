@@ -1,7 +1,8 @@
 // `tandem fit <method>`: training of a coordination mapping from recorded gait, writing a parameter
 // file and a report. Methods: `clme` (paper 1), `mlcm` (paper 2) and `phase` (docs/phase.md);
-// docs/training.md. The phase fit is a job of tandem::eval (eval::run_phase_fit_job,
-// tandem/eval/phase_job.hpp), shared with the Python module.
+// docs/training.md. The MLCM and phase fits are jobs of tandem::eval (eval::run_mlcm_fit_job,
+// tandem/eval/mlcm_job.hpp; eval::run_phase_fit_job, tandem/eval/phase_job.hpp), shared with the
+// Python module.
 //
 // Adding a method: write a `FitMethod setup_<method>(CLI::App& fit)` that adds its sub-subcommand
 // to `fit` and returns the action, and list it in kFitMethods below.
@@ -19,7 +20,7 @@
 #include "progress.hpp"
 #include "tandem/io/files.hpp"
 #include "tandem/eval/clme_training.hpp"
-#include "tandem/eval/mlcm_training.hpp"
+#include "tandem/eval/mlcm_job.hpp"
 #include "tandem/eval/phase_job.hpp"
 #include "tandem/fit/cross_validation.hpp"
 #include "tandem/fit/mlcm_fit.hpp"
@@ -35,27 +36,6 @@ namespace {
 
 using FitAction = std::function<int()>;
 using FitMethod = FitAction (*)(CLI::App& fit);
-
-/// The marker set of `--c3d` trials from --leg-markers, --side-prefixes, --pelvis-markers (each empty:
-/// the ISB defaults of io::SagittalMarkerSet).
-io::SagittalMarkerSet marker_set(const std::vector<std::string>& leg, const std::vector<std::string>& prefixes,
-                                 const std::vector<std::string>& pelvis) {
-  io::SagittalMarkerSet ms;
-  if (!leg.empty()) {
-    ms.hip = leg.at(0);
-    ms.knee = leg.at(1);
-    ms.ankle = leg.at(2);
-  }
-  if (!prefixes.empty()) {
-    ms.left_prefix = prefixes.at(0);
-    ms.right_prefix = prefixes.at(1);
-  }
-  if (!pelvis.empty()) {
-    ms.pelvis_anterior = {pelvis.at(0), pelvis.at(1)};
-    ms.pelvis_posterior = {pelvis.at(2), pelvis.at(3)};
-  }
-  return ms;
-}
 
 /// The marker options of `--c3d` (shared by fit mlcm and fit phase).
 void add_marker_options(CLI::App* s, std::vector<std::string>& leg, std::vector<std::string>& prefixes,
@@ -73,55 +53,6 @@ void add_marker_options(CLI::App* s, std::vector<std::string>& leg, std::vector<
                 "(default L_IAS,R_IAS,L_IPS,R_IPS)")
       ->expected(4)
       ->delimiter(',');
-}
-
-// ---- fit mlcm ---------------------------------------------------------------------------------
-
-struct MlcmOptions {
-  std::string input;
-  std::vector<std::string> c3d;
-  int samples_per_stride = 100;
-  std::string cv_by = "group";
-  std::vector<std::string> leg_markers, side_prefixes, pelvis_markers;  // --c3d marker set (empty: ISB defaults)
-  std::string group_col, speed_col, froude_col, period_col, phase_col, hip_col, knee_col;
-  std::string speed_unit = "m/s";
-  double leg_length = 0;
-  std::vector<double> period_table;
-  double period = 0;
-  bool negate_hip = false, negate_knee = false;
-  std::vector<double> hip_range, knee_range;  // deg
-  std::string tmpl = "preset:mlcm/lv2024_subject1";
-  std::string output;
-  bool force = false;
-  std::string name = "mlcm_fit";
-  std::string hip_angle_def;
-  int lag_subdivisions = 1;
-  bool no_lag_model = false;
-  bool cv = false;
-  bool json = false;
-};
-
-std::vector<fit::MlcmGroup> read_groups_from_table(const MlcmOptions& o) {
-  io::MlcmGroupColumns c;
-  c.group = o.group_col;
-  c.speed = o.speed_col;
-  c.froude = o.froude_col;
-  if (o.speed_unit == "m/s")
-    c.speed_factor = 1;
-  else if (o.speed_unit == "km/h")
-    c.speed_factor = 1 / 3.6;
-  else
-    throw UsageError("--speed-unit: expected m/s or km/h, got " + o.speed_unit);
-  c.leg_length = o.leg_length;
-  c.period = o.period_col;
-  c.period_table = o.period_table;
-  c.period_fixed = o.period;
-  c.phase = o.phase_col;
-  c.hip_deg = o.hip_col;
-  c.knee_deg = o.knee_col;
-  c.hip_sign = o.negate_hip ? -1 : 1;
-  c.knee_sign = o.negate_knee ? -1 : 1;
-  return io::read_mlcm_groups(resolve_input(o.input), c);
 }
 
 // The output of a fit: never one of its inputs, never an existing file unless --force. Checked before
@@ -156,143 +87,31 @@ std::string provenance(const std::string& role, const std::string& path) {
   return u.role + " " + u.path + " (hash " + u.hash + ")";
 }
 
-int run_fit_mlcm(const MlcmOptions& o) {
-  const auto t0 = std::chrono::steady_clock::now();
-  std::vector<fit::MlcmGroup> groups;
-  std::vector<std::string> fold_keys;  // --cv-by: the fold of each group
-  std::vector<std::string> notes;  // strides refused, marker frames trimmed: printed, never dropped silently
-  std::string input_desc = o.input;
-  const std::string tmpl = resolve_input(o.tmpl);
-  std::vector<std::string> c3d;
-  for (const std::string& f : o.c3d) c3d.push_back(resolve_input(f));
-  {
-    std::vector<std::pair<std::string, std::string>> inputs{{"--template", tmpl}, {"--input", resolve_input(o.input)}};
-    for (const std::string& f : c3d) inputs.emplace_back("--c3d", f);
-    check_fit_output(o.output, o.force, inputs);
-  }
-  std::string provenance_text = provenance("template", tmpl);
-  if (!o.input.empty()) provenance_text += "; " + provenance("input", resolve_input(o.input));
-  for (const std::string& f : c3d) provenance_text += "; " + provenance("c3d", f);
-  if (!o.c3d.empty()) {
-    // Whole strides from marker trajectories (io/markers.hpp): one group per stride and side.
-    fit::MlcmStrideOptions so;
-    so.hip = o.hip_angle_def == "hip_joint" ? io::Joint::kHip : io::Joint::kThigh;
-    so.samples_per_cycle = o.samples_per_stride;
-    const io::SagittalMarkerSet ms = marker_set(o.leg_markers, o.side_prefixes, o.pelvis_markers);
-    for (const std::string& file : c3d) {
-      const io::C3dFile c3d_file = io::read_c3d(file);
-      const fit::SagittalKinematics k = io::sagittal_from_markers(c3d_file, ms);
-      const double a = k.trial.metadata.at("marker_frames_trimmed_start"), b = k.trial.metadata.at("marker_frames_trimmed_end");
-      if (a > 0 || b > 0)
-        notes.push_back(file + ": " + std::to_string(static_cast<int>(a)) + " leading and " +
-                        std::to_string(static_cast<int>(b)) + " trailing frames without every marker left out");
-      std::vector<std::string> rejected;
-      std::vector<fit::MlcmGroup> g = fit::mlcm_groups_from_strides(k, so, &rejected);
-      for (auto& r : rejected) notes.push_back(file + ": " + r);
-      const std::string stem = std::filesystem::path(file).stem().string();
-      for (const auto& x : g)
-        fold_keys.push_back(o.cv_by == "file" ? stem : o.cv_by == "subject" ? stem.substr(0, stem.find('_')) : x.label);
-      groups.insert(groups.end(), std::make_move_iterator(g.begin()), std::make_move_iterator(g.end()));
-    }
-    input_desc = std::to_string(o.c3d.size()) + " C3D file(s) (marker strides, " + o.hip_angle_def + ")";
-  } else {
-    groups = read_groups_from_table(o);
-  }
+// ---- fit mlcm ---------------------------------------------------------------------------------
+// The job is tandem::eval (eval::run_mlcm_fit_job, tandem/eval/mlcm_job.hpp); this part parses the
+// options, draws the progress bars and prints.
 
-  io::LoadedMlcm<double> base = io::load_mlcm<double>(tmpl);
-  if (!o.hip_range.empty()) {
-    base.params.mapping.hip_min = deg2rad(o.hip_range.at(0));
-    base.params.mapping.hip_max = deg2rad(o.hip_range.at(1));
-  }
-  if (!o.knee_range.empty()) {
-    base.params.mapping.knee_min = deg2rad(o.knee_range.at(0));
-    base.params.mapping.knee_max = deg2rad(o.knee_range.at(1));
-  }
-  // The same training as `tandem eval` and Python's fit_mlcm (eval::train_mlcm): a fitted Eq. 9
-  // that is no valid parameter set (a lag <= 0 somewhere in the speed and period ranges) is
-  // replaced by the template's A0..A2, and the notes say so.
-  eval::MlcmTrainingOptions mo;
-  mo.lag_subdivisions = o.lag_subdivisions;
-  mo.fit_lag_model = !o.no_lag_model;
-  mo.lag_fallback_to_template = true;
-  mo.hip_range_from_data = o.hip_range.empty();
-  Progress bar("lag search");
-  mo.progress = [&bar](std::size_t d, std::size_t n) { bar(d, n); };
-  const eval::MlcmTrainingResult trained = eval::train_mlcm(groups, base.params, mo);
-  notes.insert(notes.end(), trained.notes.begin(), trained.notes.end());
-  const fit::MlcmFitResult& r = trained.fit;
-  const fit::MlcmRanges ranges = eval::mlcm_ranges(trained.params);
-  fit::MlcmCvResult cv;
-  if (o.cv) {
-    fit::MlcmFitOptions fo;
-    fo.lag_subdivisions = o.lag_subdivisions;
-    fo.fit_lag_model = !o.no_lag_model;
-    fo.lag_template = base.params.lag;
-    Progress cvbar("leave-one-group-out");
-    fo.progress = [&cvbar](std::size_t d, std::size_t n) { cvbar(d, n); };
-    cv = fit::cross_validate_mlcm(groups, ranges, fo, o.cv_by == "group" ? nullptr : &fold_keys);
-  }
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+struct MlcmCliOptions {
+  eval::MlcmFitJob job;
+  bool json = false;
+};
 
-  std::string source = "tandem fit mlcm on " + input_desc + " (" + std::to_string(groups.size()) +
-                       " groups; lag search at dt/" + std::to_string(o.lag_subdivisions) + "; Eq. 9 " +
-                       (trained.lag_from_template ? "from the template" : "fitted") +
-                       "); speed range from the training speeds; untrained fields from the template; files: " + provenance_text;
-  if (!o.output.empty()) io::save_mlcm(o.output, trained.params, tmpl, o.name, source, o.hip_angle_def);
-
-  const double r2d = 180.0 / kPi<double>;
+int run_fit_mlcm(MlcmCliOptions& o) {
+  o.job.data_root = data_root();
+  Progress lag_bar("lag search"), cv_bar("leave-one-group-out");
+  o.job.progress = [&](const std::string& stage, std::size_t done, std::size_t total) {
+    (stage == "lag search" ? lag_bar : cv_bar)(done, total);
+  };
+  const eval::MlcmFitJobResult res = eval::run_mlcm_fit_job(o.job);
   if (o.json) {
-    nlohmann::json j;
-    j["input"] = input_desc;
-    j["c3d"] = o.c3d;
-    j["notes"] = notes;
-    j["template"] = o.tmpl;
-    j["output"] = o.output.empty() ? nlohmann::json(nullptr) : nlohmann::json(o.output);
-    j["lag_subdivisions"] = o.lag_subdivisions;
-    j["ranges_deg"] = {{"hip", {ranges.hip_min * r2d, ranges.hip_max * r2d}},
-                       {"knee", {ranges.knee_min * r2d, ranges.knee_max * r2d}}};
-    for (const auto& g : r.groups)
-      j["groups"].push_back({{"label", g.label},
-                             {"speed_ms", g.speed_ms},
-                             {"period_s", g.period_s},
-                             {"samples", g.samples},
-                             {"lag_s", g.search.lag_s},
-                             {"lag_samples", g.search.lag_samples},
-                             {"lag_percent", 100 * g.search.lag_s / g.period_s},
-                             {"correlation", g.search.correlation},
-                             {"correlation_phi", g.correlation_phi},
-                             {"rmse_deg", g.rmse_deg},
-                             {"lag_eq9_s", g.lag_model_s}});
-    j["phi_si"] = {r.phi(0), r.phi(1), r.phi(2), r.phi(3), r.phi(4), r.phi(5)};
-    j["phi_kmh"] = {r.phi(0), r.phi(1) / 3.6, r.phi(2), r.phi(3) / 3.6, r.phi(4), r.phi(5) / 3.6};
-    j["lag_model"] = {{"fitted", r.lag_fitted}, {"A0_s", r.lag.a0}, {"A1_s_per_m", r.lag.a1},
-                      {"A1_per_kmh", r.lag.a1 / 3.6}, {"A2", r.lag.a2}, {"rmse_s", r.lag_rmse_s},
-                      {"used", trained.lag_from_template ? "template" : "fitted"}};
-    j["speed_range_ms"] = {trained.params.gait.speed_min, trained.params.gait.speed_max};
-    j["hip_range_deg"] = {rad2deg(trained.params.mapping.hip_min), rad2deg(trained.params.mapping.hip_max)};
-    j["leg_length_m"] = trained.params.gait.leg_length;
-    j["rmse_deg"] = r.rmse_deg;
-    if (o.cv) {
-      nlohmann::json jc;
-      for (const auto& g : cv.groups)
-        jc["groups"].push_back({{"label", g.label},
-                               {"speed_ms", g.speed_ms},
-                               {"period_s", g.period_s},
-                               {"lag_eq9_s", g.lag_s},
-                               {"rmse_deg", g.rmse_deg},
-                               {"correlation", g.correlation}});
-      jc["rmse_deg"] = cv.rmse_deg;
-      jc["rmse_deg_interior"] = cv.rmse_deg_interior;
-      jc["scheme"] = "leave-one-" + o.cv_by + "-out; held-out knee = training Phi on the hip lagged by the training Eq. 9";
-      j["cross_validation"] = jc;
-    }
-    j["seconds"] = seconds;
-    std::printf("%s\n", j.dump(2).c_str());
+    std::printf("%s\n", res.to_json().dump(2).c_str());
     return 0;
   }
-  std::printf("tandem fit mlcm: %zu groups from %s (lag search at dt/%d)\n", groups.size(), input_desc.c_str(),
-              o.lag_subdivisions);
-  for (const auto& n : notes) std::printf("  note: %s\n", n.c_str());
+  const fit::MlcmFitResult& r = res.trained.fit;
+  const MlcmParams<double>& tp = res.trained.params;
+  std::printf("tandem fit mlcm: %zu groups from %s (lag search at dt/%d)\n", res.groups, res.input.c_str(),
+              res.lag_subdivisions);
+  for (const auto& n : res.notes) std::printf("  note: %s\n", n.c_str());
   std::printf("\n");
   std::printf("  %-10s %7s %7s %6s %8s %6s %9s %8s %8s %9s\n", "group", "v m/s", "v km/h", "T s", "lag s", "lag %",
               "Eq.9 s", "r", "r(Phi)", "RMSE deg");
@@ -305,22 +124,22 @@ int run_fit_mlcm(const MlcmOptions& o) {
   std::printf("  Eq. 9 (%s): A0 = %.4f s, A1 = %.4f per km/h (%.4f s/m), A2 = %.4f; RMSE vs searched lags %.4f s\n",
               r.lag_fitted ? "fitted" : "template, not fitted", r.lag.a0, r.lag.a1 / 3.6, r.lag.a1, r.lag.a2,
               r.lag_rmse_s);
-  if (trained.lag_from_template && r.lag_fitted)
+  if (res.trained.lag_from_template && r.lag_fitted)
     std::printf("  Eq. 9 used: the template's A0 = %.4f s, A1 = %.4f per km/h, A2 = %.4f (the fitted one is refused, see "
                 "the note)\n",
-                trained.params.lag.a0, trained.params.lag.a1 / 3.6, trained.params.lag.a2);
+                tp.lag.a0, tp.lag.a1 / 3.6, tp.lag.a2);
   std::printf("  written ranges: speed %.3f..%.3f m/s (the training speeds inside the template's), hip %.1f..%.1f deg (%s), leg length %.3f m "
               "(%s)\n",
-              trained.params.gait.speed_min, trained.params.gait.speed_max, rad2deg(trained.params.mapping.hip_min),
-              rad2deg(trained.params.mapping.hip_max), o.hip_range.empty() ? "the training hip angles" : "--hip-range",
-              trained.params.gait.leg_length,
-              trained.params.gait.leg_length != base.params.gait.leg_length ? "the training trials' metadata"
-                                                                             : "the template's; set the wearer's");
-  std::printf("  knee RMSE of the mapping over all groups: %.2f deg; %.3f s\n", r.rmse_deg, seconds);
-  if (o.cv) {
+              tp.gait.speed_min, tp.gait.speed_max, rad2deg(tp.mapping.hip_min), rad2deg(tp.mapping.hip_max),
+              res.hip_range_given ? "--hip-range" : "the training hip angles", tp.gait.leg_length,
+              tp.gait.leg_length != res.template_params.gait.leg_length ? "the training trials' metadata"
+                                                                         : "the template's; set the wearer's");
+  std::printf("  knee RMSE of the mapping over all groups: %.2f deg; %.3f s\n", r.rmse_deg, res.seconds);
+  if (res.cross_validated) {
+    const fit::MlcmCvResult& cv = res.cross_validation;
     std::printf("\n  Leave-one-%s-out: each group's knee predicted by the fit on the groups of the other %ss (their\n"
                 "  Phi, and the lag of their Eq. 9 at this group's v and T; %s)\n",
-                o.cv_by.c_str(), o.cv_by.c_str(), o.no_lag_model ? "Eq. 9 from the template" : "Eq. 9 refitted per fold");
+                res.cv_by.c_str(), res.cv_by.c_str(), res.no_lag_model ? "Eq. 9 from the template" : "Eq. 9 refitted per fold");
     std::printf("  %-10s %7s %6s %9s %8s %9s\n", "group", "v m/s", "T s", "Eq.9 s", "r", "RMSE deg");
     for (const auto& g : cv.groups)
       std::printf("  %-10s %7.3f %6.3f %9.4f %8.4f %9.2f\n", g.label.c_str(), g.speed_ms, g.period_s, g.lag_s,
@@ -328,73 +147,74 @@ int run_fit_mlcm(const MlcmOptions& o) {
     std::printf("  cross-validated knee RMSE: %.2f deg over all groups, %.2f deg without the lowest and highest speed\n",
                 cv.rmse_deg, cv.rmse_deg_interior);
   }
-  if (!o.output.empty()) std::printf("  wrote %s\n", o.output.c_str());
+  if (!res.output.empty()) std::printf("  wrote %s\n", res.output.c_str());
   return 0;
 }
 
 FitAction setup_mlcm(CLI::App& fit) {
-  auto o = std::make_shared<MlcmOptions>();
+  auto o = std::make_shared<MlcmCliOptions>();
+  eval::MlcmFitJob& j = o->job;
   CLI::App* s = fit.add_subcommand(
       "mlcm", "Fit MLCM (Lv et al. 2024, Eq. 1-9): per-group motion lag, Phi, and A0..A2 of Eq. 9, from a long-format "
               "CSV with one gait cycle per group, or from C3D marker trials, one group per stride (docs/training.md)");
-  auto* in = s->add_option("--input", o->input, "Long-format CSV: one row per sample (a path or data:<path>)");
-  auto* c3 = s->add_option("--c3d", o->c3d,
+  auto* in = s->add_option("--input", j.input, "Long-format CSV: one row per sample (a path or data:<path>)");
+  auto* c3 = s->add_option("--c3d", j.c3d,
                            "C3D trial with markers and Foot Strike events, repeatable: one group per whole stride and "
                            "side, angles from the lateral leg and pelvis markers (docs/training.md)");
   in->excludes(c3);
-  add_marker_options(s, o->leg_markers, o->side_prefixes, o->pelvis_markers);
-  s->add_option("--samples-per-stride", o->samples_per_stride, "With --c3d: uniform samples per stride")
+  add_marker_options(s, j.leg_markers, j.side_prefixes, j.pelvis_markers);
+  s->add_option("--samples-per-stride", j.samples_per_stride, "With --c3d: uniform samples per stride")
       ->check(CLI::Range(10, 10000))
       ->capture_default_str();
-  s->add_option("--group-column", o->group_col, "Numeric column identifying a group (speed x stride mode)");
-  auto* sp = s->add_option("--speed-column", o->speed_col, "Walking-speed column (unit: --speed-unit)");
-  auto* fr = s->add_option("--froude-column", o->froude_col, "Froude-number column: v = Fr sqrt(g l_leg)");
+  s->add_option("--group-column", j.group_column, "Numeric column identifying a group (speed x stride mode)");
+  auto* sp = s->add_option("--speed-column", j.speed_column, "Walking-speed column (unit: --speed-unit)");
+  auto* fr = s->add_option("--froude-column", j.froude_column, "Froude-number column: v = Fr sqrt(g l_leg)");
   sp->excludes(fr);
-  s->add_option("--speed-unit", o->speed_unit, "Unit of --speed-column: m/s or km/h")
+  s->add_option("--speed-unit", j.speed_unit, "Unit of --speed-column: m/s or km/h")
       ->check(CLI::IsMember({"m/s", "km/h"}))
       ->capture_default_str();
-  s->add_option("--leg-length", o->leg_length, "Leg length for --froude-column, m")->check(finite_range(0.2, 2, "m"));
-  auto* pc = s->add_option("--period-column", o->period_col, "Gait-period column, s");
-  auto* pt = s->add_option("--period-table", o->period_table,
+  s->add_option("--leg-length", j.leg_length, "Leg length for --froude-column, m")->check(finite_range(0.2, 2, "m"));
+  auto* pc = s->add_option("--period-column", j.period_column, "Gait-period column, s");
+  auto* pt = s->add_option("--period-table", j.period_table,
                            "Gait periods, s, one per group in ascending order of the group value (comma separated)")
                  ->delimiter(',')
                  ->check(finite_range(0, 10, "s", true));
-  auto* pf = s->add_option("--period", o->period, "One gait period for every group, s")->check(finite_range(0, 10, "s", true));
+  auto* pf = s->add_option("--period", j.period, "One gait period for every group, s")->check(finite_range(0, 10, "s", true));
   pc->excludes(pt)->excludes(pf);
   pt->excludes(pf);
-  s->add_option("--phase-column", o->phase_col, "Cycle-phase column, percent 0..100 (uniform; 100 % repeats 0 %)");
-  s->add_option("--hip-column", o->hip_col, "Hip angle column, deg");
-  s->add_option("--knee-column", o->knee_col, "Knee angle column, deg");
-  s->add_flag("--negate-hip", o->negate_hip, "Negate the hip column (to make flexion positive)");
-  s->add_flag("--negate-knee", o->negate_knee, "Negate the knee column (e.g. OpenSim knee_angle)");
-  s->add_option("--hip-range", o->hip_range, "Eq. 2 normalisation range MIN,MAX deg (default: the training hip angles' smallest and largest)")
+  s->add_option("--phase-column", j.phase_column, "Cycle-phase column, percent 0..100 (uniform; 100 % repeats 0 %)");
+  s->add_option("--hip-column", j.hip_column, "Hip angle column, deg");
+  s->add_option("--knee-column", j.knee_column, "Knee angle column, deg");
+  s->add_flag("--negate-hip", j.negate_hip, "Negate the hip column (to make flexion positive)");
+  s->add_flag("--negate-knee", j.negate_knee, "Negate the knee column (e.g. OpenSim knee_angle)");
+  s->add_option("--hip-range", j.hip_range_deg, "Eq. 2 normalisation range MIN,MAX deg (default: the training hip angles' smallest and largest)")
       ->expected(2)
       ->delimiter(',')
       ->check(finite_range(-360, 360, "deg"));
-  s->add_option("--knee-range", o->knee_range, "Eq. 3 normalisation range MIN,MAX deg (default: the template's)")
+  s->add_option("--knee-range", j.knee_range_deg, "Eq. 3 normalisation range MIN,MAX deg (default: the template's)")
       ->expected(2)
       ->delimiter(',')
       ->check(finite_range(-360, 360, "deg"));
-  s->add_option("--template", o->tmpl,
+  s->add_option("--template", j.template_file,
                 "MLCM parameter file giving every untrained field (gains, limits, units): a file or preset:<name>")
       ->capture_default_str();
-  s->add_option("--output", o->output,
+  s->add_option("--output", j.output,
                 "Parameter file to write (atomically; nothing is written on error; refused if it exists, unless "
                 "--force, and if it is one of the inputs)");
-  s->add_flag("--force", o->force, kForceHelp);
-  s->add_option("--hip-angle-def", o->hip_angle_def,
+  s->add_flag("--force", j.force, kForceHelp);
+  s->add_option("--hip-angle-def", j.hip_angle_def,
                 "What the hip column is: hip_joint (motion capture) or thigh_inclination (thigh IMU, the paper); "
                 "written to the file (required with --output)")
       ->check(CLI::IsMember({"hip_joint", "thigh_inclination"}));
-  s->add_option("--name", o->name, "\"name\" of the written parameter file")->capture_default_str();
-  s->add_option("--lag-subdivisions", o->lag_subdivisions,
+  s->add_option("--name", j.name, "\"name\" of the written parameter file")->capture_default_str();
+  s->add_option("--lag-subdivisions", j.lag_subdivisions,
                 "Candidate lags per sample interval (1 = every sample; k = steps of dt/k, interpolated)")
       ->check(CLI::Range(1, 100))
       ->capture_default_str();
-  s->add_flag("--no-lag-model", o->no_lag_model, "Do not fit Eq. 9; keep the template's A0, A1, A2");
-  s->add_flag("--cv", o->cv,
+  s->add_flag("--no-lag-model", j.no_lag_model, "Do not fit Eq. 9; keep the template's A0, A1, A2");
+  s->add_flag("--cv", j.cv,
               "Also cross-validate: leave one group out, predict its knee from its hip with the other groups' fit");
-  s->add_option("--cv-by", o->cv_by,
+  s->add_option("--cv-by", j.cv_by,
                 "Folds of --cv: group (one group out), or with --c3d: file (one trial out) or subject (the file name "
                 "up to its first '_', e.g. 2014001 in 2014001_C4_05.c3d: leave-one-subject-out)")
       ->check(CLI::IsMember({"group", "file", "subject"}))
@@ -402,31 +222,7 @@ FitAction setup_mlcm(CLI::App& fit) {
   s->add_flag("--json", o->json, "Machine-readable output");
   return [o, s]() -> int {
     if (!s->parsed()) return -1;
-    if (o->cv_by != "group" && o->c3d.empty()) throw UsageError("fit mlcm: --cv-by file|subject needs --c3d");
-    if (o->c3d.empty() && (!o->leg_markers.empty() || !o->side_prefixes.empty() || !o->pelvis_markers.empty()))
-      throw UsageError("fit mlcm: --leg-markers, --side-prefixes and --pelvis-markers belong to --c3d");
-    if (o->input.empty() == o->c3d.empty()) throw UsageError("fit mlcm: give --input (a CSV) or --c3d (trials)");
-    if (!o->c3d.empty()) {
-      if (o->hip_angle_def.empty())
-        throw UsageError("fit mlcm: --c3d needs --hip-angle-def: thigh_inclination or hip_joint (which "
-                                    "marker angle is the MLCM hip input)");
-      if (!o->group_col.empty() || !o->speed_col.empty() || !o->froude_col.empty() || !o->period_col.empty() ||
-          !o->period_table.empty() || o->period > 0 || !o->phase_col.empty() || !o->hip_col.empty() ||
-          !o->knee_col.empty() || o->negate_hip || o->negate_knee)
-        throw UsageError("fit mlcm: the column, period and sign options belong to --input, not --c3d "
-                                    "(speed and period come from the markers and events)");
-      return run_fit_mlcm(*o);
-    }
-    if (o->group_col.empty() || o->phase_col.empty() || o->hip_col.empty() || o->knee_col.empty())
-      throw UsageError("fit mlcm: --input needs --group-column, --phase-column, --hip-column and --knee-column");
-    if (o->speed_col.empty() == o->froude_col.empty())
-      throw UsageError("fit mlcm: give --speed-column or --froude-column");
-    if (!o->froude_col.empty() && !(o->leg_length > 0))
-      throw UsageError("fit mlcm: --froude-column needs --leg-length");
-    if (o->period_col.empty() && o->period_table.empty() && !(o->period > 0))
-      throw UsageError("fit mlcm: give --period-column, --period-table or --period");
-    if (!o->output.empty() && o->hip_angle_def.empty())
-      throw UsageError("fit mlcm: --output needs --hip-angle-def (hip_joint or thigh_inclination)");
+    // the checks of the options together (--input or --c3d, the columns, --hip-angle-def) are the job's
     return run_fit_mlcm(*o);
   };
 }
