@@ -1,8 +1,8 @@
 // `tandem fit <method>`: training of a coordination mapping from recorded gait, writing a parameter
 // file and a report. Methods: `clme` (paper 1), `mlcm` (paper 2) and `phase` (docs/phase.md);
-// docs/training.md. The MLCM and phase fits are jobs of tandem::eval (eval::run_mlcm_fit_job,
-// tandem/eval/mlcm_job.hpp; eval::run_phase_fit_job, tandem/eval/phase_job.hpp), shared with the
-// Python module.
+// docs/training.md. Each fit is a job of tandem::eval (eval::run_clme_fit_job, clme_job.hpp;
+// eval::run_mlcm_fit_job, mlcm_job.hpp; eval::run_phase_fit_job, phase_job.hpp, in tandem/eval/),
+// shared with the Python module; this file parses the options, draws the progress bars and prints.
 //
 // Adding a method: write a `FitMethod setup_<method>(CLI::App& fit)` that adds its sub-subcommand
 // to `fit` and returns the action, and list it in kFitMethods below.
@@ -19,7 +19,7 @@
 #include "command.hpp"
 #include "progress.hpp"
 #include "tandem/io/files.hpp"
-#include "tandem/eval/clme_training.hpp"
+#include "tandem/eval/clme_job.hpp"
 #include "tandem/eval/mlcm_job.hpp"
 #include "tandem/eval/phase_job.hpp"
 #include "tandem/fit/cross_validation.hpp"
@@ -55,14 +55,6 @@ void add_marker_options(CLI::App* s, std::vector<std::string>& leg, std::vector<
       ->delimiter(',');
 }
 
-// The output of a fit: never one of its inputs, never an existing file unless --force. Checked before
-// the fit, so that a refused output costs nothing.
-void check_fit_output(const std::string& output, bool force, const std::vector<std::pair<std::string, std::string>>& inputs) {
-  if (output.empty()) return;
-  refuse_output_is_input("--output", output, inputs);
-  io::check_output_free(output, force ? io::Overwrite::kReplace : io::Overwrite::kRefuse);
-}
-
 // --output, --force and --name of a fit whose file is validated and re-read by `loader` before it is
 // renamed into place (fit clme, fit phase).
 void add_reread_output_options(CLI::App* s, std::string& output, bool& force, std::string& name, const std::string& loader) {
@@ -79,12 +71,6 @@ int print_fit_footer(double seconds, const std::string& output) {
   std::printf("\n  %.3f s\n", seconds);
   if (!output.empty()) std::printf("  wrote %s\n", output.c_str());
   return 0;
-}
-
-// "<role> <absolute path> (hash <h>)" for the source field of a fitted file.
-std::string provenance(const std::string& role, const std::string& path) {
-  const io::UsedFile u = io::used_file(role, path);
-  return u.role + " " + u.path + " (hash " + u.hash + ")";
 }
 
 // ---- fit mlcm ---------------------------------------------------------------------------------
@@ -229,182 +215,41 @@ FitAction setup_mlcm(CLI::App& fit) {
 
 // ---- fit clme ---------------------------------------------------------------------------------
 
-struct ClmeOptions {
-  std::string manifest, manifest_base;
-  std::vector<std::string> trials, subjects, maps;
-  std::string side, activity;
-  std::string tmpl = "preset:clme/vallery2009_level";
-  double process_noise_deg = 0;  // deg^2/s^3, 0: the template's
-  double velocity_cutoff_hz = 0;
-  std::string output;
-  bool force = false;
-  std::string name = "clme_fit";
-  bool no_cv = false;
+// The job is tandem::eval (eval::run_clme_fit_job, tandem/eval/clme_job.hpp); this part parses the
+// options, draws the progress bars and prints.
+
+struct ClmeCliOptions {
+  eval::ClmeFitJob job;
   bool json = false;
 };
 
-bool valid_label(const std::string& s) {
-  if (s.empty() || s.size() > 64 || !(s[0] >= 'a' && s[0] <= 'z')) return false;
-  for (char c : s)
-    if (!((c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_')) return false;
-  return true;
-}
-
-nlohmann::json scores_json(const eval::ClmeScores& s) {
-  return {{"samples", s.samples},
-          {"rmse_angle_deg", s.rmse_angle_deg},
-          {"rmse_velocity_degps", s.rmse_velocity_degps},
-          {"r_angle", s.r_angle},
-          {"r_velocity", s.r_velocity},
-          {"samples_with_faults", s.samples_with_faults}};
-}
-
-int run_fit_clme(const ClmeOptions& o) {
-  const auto t0 = std::chrono::steady_clock::now();
-  // Which trials: a manifest, or repeated --trial with --subject (one each, or one for all) and --map.
-  io::TrialManifest man;
-  const std::string manifest = resolve_input(o.manifest);
-  if (!o.manifest.empty()) {
-    man = io::read_trial_manifest(manifest, o.manifest_base);
-  } else {
-    if (o.subjects.size() != 1 && o.subjects.size() != o.trials.size())
-      throw UsageError("fit clme: give one --subject per --trial (" + std::to_string(o.trials.size()) +
-                                  " trials, " + std::to_string(o.subjects.size()) + " subjects), or one for all");
-    if (o.maps.size() != 1 && o.maps.size() != o.trials.size())
-      throw UsageError("fit clme: give one --map for all trials or one per --trial");
-    for (std::size_t i = 0; i < o.trials.size(); ++i) {
-      io::TrialSpec s;
-      s.file = resolve_input(o.trials[i]);
-      s.subject = o.subjects[o.subjects.size() == 1 ? 0 : i];
-      if (s.subject.empty()) throw UsageError("fit clme: --subject: expected a non-empty id");
-      s.map = resolve_input(o.maps[o.maps.size() == 1 ? 0 : i]);
-      s.name = s.file.substr(s.file.find_last_of('/') + 1);
-      man.trials.push_back(s);
-    }
+int run_fit_clme(ClmeCliOptions& o) {
+  o.job.data_root = data_root();
+  Progress read_bar("reading trials"), cv_bar("leave-one-subject-out");
+  o.job.progress = [&](const std::string& stage, std::size_t done, std::size_t total) {
+    (stage == "reading trials" ? read_bar : cv_bar)(done, total);
+  };
+  const eval::ClmeFitJobResult res = eval::run_clme_fit_job(o.job);
+  if (o.json) {
+    std::printf("%s\n", res.to_json().dump(2).c_str());
+    return 0;
   }
-  // --prosthetic-side, else the manifest's, else right (the default of every command)
-  const std::string side_name = !o.side.empty() ? o.side : !man.prosthetic_side.empty() ? man.prosthetic_side : "right";
-  const eval::ProstheticSide side = eval::parse_prosthetic_side(side_name);
-  const std::string activity = !o.activity.empty() ? o.activity : !man.activity.empty() ? man.activity : "level";
-  if (!valid_label(activity))
-    throw UsageError("fit clme: activity: expected a label such as level, stair_ascent, stair_descent "
-                                "(lower case, digits, _), got \"" + activity + "\"");
-  if (!(o.velocity_cutoff_hz >= 0)) throw UsageError("fit clme: --velocity-cutoff: expected >= 0 Hz");
-  if (!(o.process_noise_deg >= 0)) throw UsageError("fit clme: --process-noise: expected a number > 0 (deg^2/s^3)");
-
-  const std::string tmpl = resolve_input(o.tmpl);
-  {
-    std::vector<std::pair<std::string, std::string>> inputs{{"--template", tmpl}, {"--manifest", manifest}};
-    for (const io::TrialSpec& s : man.trials) {
-      inputs.emplace_back("trial", s.file);
-      inputs.emplace_back("map", s.map);
-    }
-    check_fit_output(o.output, o.force, inputs);
-  }
-  const io::LoadedClme<double> base = io::load_clme<double>(tmpl);
-
-  std::vector<fit::ClmeTrialData> data;
-  {
-    Progress bar("reading trials");
-    for (std::size_t i = 0; i < man.trials.size(); ++i) {
-      const io::TrialSpec& s = man.trials[i];
-      const io::Trial tr = io::read_gait_trial(s.file, io::resolve_column_map(s.map));
-      for (auto& d : eval::clme_trial_data(tr, s.subject, s.name, side, o.velocity_cutoff_hz)) data.push_back(std::move(d));
-      bar(i + 1, man.trials.size());
-    }
-  }
-  eval::ClmeTrainingOptions to;
-  to.process_noise = deg2rad(deg2rad(o.process_noise_deg));
-  to.cross_validate = !o.no_cv;
-  Progress cvbar("leave-one-subject-out");
-  to.progress = [&cvbar](std::size_t d, std::size_t n) { cvbar(d, n); };
-  const eval::ClmeTrainingResult r = eval::train_clme(data, base.params, to);
-
-  std::string subjects;
-  for (const auto& s : r.subjects) subjects += (subjects.empty() ? "" : ",") + s;
-  const std::string source = "tandem fit clme (BLUE, Vallery et al. Eq. 2-6; R from the regression residuals) on " +
-                             std::to_string(man.trials.size()) + " trials (" + (o.manifest.empty() ? "--trial" : o.manifest) +
-                             ") of subjects " + subjects + "; prosthetic side " + side_name +
-                             "; velocities by central differences" +
-                             (o.velocity_cutoff_hz > 0 ? " after a " + std::to_string(o.velocity_cutoff_hz) + " Hz low-pass" : "") +
-                             "; untrained fields (q, limits, safe state, controller) from the template; files: " +
-                             [&] {
-                               std::string p = provenance("template", tmpl);
-                               if (!manifest.empty()) p += "; " + provenance("manifest", manifest);
-                               for (const io::TrialSpec& s : man.trials) {
-                                 p += "; " + provenance("trial", s.file);
-                                 if (s.map.rfind("builtin:", 0) != 0) p += "; " + provenance("map", s.map);
-                               }
-                               return p;
-                             }();
-  if (!o.output.empty()) {
-    io::ClmeFileMeta meta;
-    meta.name = o.name;
-    meta.source = source;
-    meta.activity = activity;
-    meta.hip_angle_def = io::HipAngleDef::kHipJoint;
-    meta.inputs = {"sound_hip", "sound_knee"};
-    meta.outputs = {"prosthetic_knee"};
-    meta.unit = io::AngleUnit::kDeg;
-    meta.prosthetic_side = eval::single_side(side);  // the regression is side-specific; both: "any"
-    meta.write_prosthetic_side = true;
-    eval::write_clme_params(o.output, r.params, meta);
-  }
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-
+  const eval::ClmeTrainingResult& r = res.training;
   const double r2d = 180.0 / kPi<double>;
   const Eigen::MatrixXd K = r.params.mapping.K;
   const Eigen::VectorXd k = Eigen::VectorXd(r.params.mapping.k) * r2d;
   const Eigen::MatrixXd R = Eigen::MatrixXd(r.params.kalman[0].R) * r2d * r2d;
   const double q = r.params.kalman[0].process_noise * r2d * r2d;
-  if (o.json) {
-    nlohmann::json j;
-    j["trials"] = man.trials.size();
-    j["directions"] = data.size();
-    j["subjects"] = r.subjects;
-    j["prosthetic_side"] = side_name;
-    j["activity"] = activity;
-    j["template"] = o.tmpl;
-    j["output"] = o.output.empty() ? nlohmann::json(nullptr) : nlohmann::json(o.output);
-    j["inputs"] = {"sound_hip", "sound_knee"};
-    j["K"] = nlohmann::json::array();
-    for (Eigen::Index i = 0; i < K.rows(); ++i) {
-      nlohmann::json row = nlohmann::json::array();
-      for (Eigen::Index c = 0; c < K.cols(); ++c) row.push_back(K(i, c));
-      j["K"].push_back(row);
-    }
-    j["k_deg"] = {k(0), k(1)};
-    j["measurement_noise_deg"] = {{R(0, 0), R(0, 1)}, {R(1, 0), R(1, 1)}};
-    j["process_noise_deg2_s3"] = q;
-    j["in_sample"] = {{"raw", scores_json(r.in_sample_raw)}, {"kalman", scores_json(r.in_sample_kalman)}};
-    for (const auto& t : r.in_sample_trials)
-      j["in_sample"]["trials"].push_back(
-          {{"name", t.name}, {"subject", t.subject}, {"raw", scores_json(t.raw)}, {"kalman", scores_json(t.kalman)}});
-    if (r.cross_validated) {
-      nlohmann::json c;
-      c["scheme"] = "leave-one-subject-out";
-      c["raw"] = scores_json(r.cv_raw);
-      c["kalman"] = scores_json(r.cv_kalman);
-      for (const auto& t : r.cv_trials)
-        c["trials"].push_back(
-            {{"name", t.name}, {"subject", t.subject}, {"raw", scores_json(t.raw)}, {"kalman", scores_json(t.kalman)}});
-      j["cross_validation"] = c;
-    } else {
-      j["cross_validation"] = nullptr;
-    }
-    j["seconds"] = seconds;
-    std::printf("%s\n", j.dump(2).c_str());
-    return 0;
-  }
   std::printf("tandem fit clme: %zu trials (%zu sound->prosthetic directions, %zu samples) of %zu subjects; "
               "prosthetic side %s; activity %s\n",
-              man.trials.size(), data.size(), r.fit.samples, r.subjects.size(), side_name.c_str(), activity.c_str());
+              res.trials, res.directions, r.fit.samples, r.subjects.size(), res.prosthetic_side.c_str(),
+              res.activity.c_str());
   std::printf("  Eq. 1: (knee, dknee) = K (hip, knee, dhip, dknee)_sound + k\n");
   std::printf("  K = [%9.4f %9.4f %9.4f s %9.4f s]   k = %9.2f deg\n", K(0, 0), K(0, 1), K(0, 2), K(0, 3), k(0));
   std::printf("      [%7.3f/s %7.3f/s %9.4f   %9.4f  ]       %9.2f deg/s\n", K(1, 0), K(1, 1), K(1, 2), K(1, 3), k(1));
   std::printf("  Kalman R (residual covariance) = [[%.2f, %.2f], [%.2f, %.2f]] deg^2, deg^2/s, deg^2/s^2;"
               " q = %.4g deg^2/s^3 (%s)\n",
-              R(0, 0), R(0, 1), R(1, 0), R(1, 1), q, o.process_noise_deg > 0 ? "--process-noise" : "template");
+              R(0, 0), R(0, 1), R(1, 0), R(1, 1), q, res.process_noise_deg > 0 ? "--process-noise" : "template");
   std::printf("\n  %-34s %8s %10s %8s %12s %8s %7s\n", "prosthetic knee", "samples", "angle deg", "r", "vel deg/s", "r",
               "faulty");
   auto line = [](const char* what, const eval::ClmeScores& s, bool kf) {
@@ -422,56 +267,55 @@ int run_fit_clme(const ClmeOptions& o) {
       std::printf("  %-44s %10.2f %10.2f %12.1f %12.1f\n", (t.subject + " " + t.name).c_str(), t.raw.rmse_angle_deg,
                   t.kalman.rmse_angle_deg, t.raw.rmse_velocity_degps, t.kalman.rmse_velocity_degps);
   } else {
-    std::printf("  (no cross-validation: %s)\n", o.no_cv ? "--no-cv" : "one subject only");
+    std::printf("  (no cross-validation: %s)\n", res.no_cv ? "--no-cv" : "one subject only");
   }
-  return print_fit_footer(seconds, o.output);
+  return print_fit_footer(res.seconds, res.output);
 }
 
 FitAction setup_clme(CLI::App& fit) {
-  auto o = std::make_shared<ClmeOptions>();
+  auto o = std::make_shared<ClmeCliOptions>();
+  eval::ClmeFitJob& j = o->job;
   CLI::App* s = fit.add_subcommand(
       "clme", "Fit CLME (Vallery et al., BLUE of Eq. 2-6): sound hip and knee -> prosthetic knee, Kalman noise from "
               "the residuals; in-sample and leave-one-subject-out report (docs/training.md)");
-  auto* mf = s->add_option("--manifest", o->manifest,
+  auto* mf = s->add_option("--manifest", j.manifest,
                            "JSON manifest of the trials: {\"trials\": [{\"subject\", \"file\", \"map\"}, ...]} "
                            "(docs/training.md)");
-  s->add_option("--manifest-base", o->manifest_base,
+  s->add_option("--manifest-base", j.manifest_base,
                 "Folder of the manifest's trial files (overrides its \"base\"; for a data set kept elsewhere)");
-  auto* tr = s->add_option("--trial", o->trials,
+  auto* tr = s->add_option("--trial", j.trials,
                            "A trial file (.csv/.txt, .mot/.sto, .c3d); repeat for several, each with its --subject");
   mf->excludes(tr);
-  s->add_option("--subject", o->subjects, "Subject id of each --trial, in the same order (or one for all)");
-  s->add_option("--map", o->maps,
+  s->add_option("--subject", j.subjects, "Subject id of each --trial, in the same order (or one for all)");
+  s->add_option("--map", j.maps,
                 "Column map of the --trial files: a JSON map file, or builtin:opensim_ik:+1 | builtin:opensim_ik:-1 | "
                 "builtin:plugin_gait[:SUFFIX]; one for all or one per --trial");
-  add_prosthetic_side_option(s, o->side,
+  add_prosthetic_side_option(s, j.prosthetic_side,
                              "Which knee is estimated: left, right (also l, r; any case), or both (each trial used in "
                              "both directions); default: the manifest's prosthetic_side, else right. Written to the "
                              "file as prosthetic_side (both: \"any\")",
                              true);
-  s->add_option("--activity", o->activity,
+  s->add_option("--activity", j.activity,
                 "Activity label written to the file: level, stair_ascent, stair_descent, ... (default: the "
                 "manifest's, else level)");
-  s->add_option("--template", o->tmpl,
+  s->add_option("--template", j.template_file,
                 "CLME parameter file giving the untrained fields (process noise q, limits, safe state, controller): a "
                 "file or preset:<name>")
       ->capture_default_str();
-  s->add_option("--process-noise", o->process_noise_deg,
+  s->add_option("--process-noise", j.process_noise_deg,
                 "Kalman process noise q, deg^2/s^3 (default: the template's)")
       ->check(finite_range(0, 1e12, "deg^2/s^3"));
-  s->add_option("--velocity-cutoff", o->velocity_cutoff_hz,
+  s->add_option("--velocity-cutoff", j.velocity_cutoff_hz,
                 "Low-pass (zero-phase Butterworth) before differentiating the angles, Hz (0: plain central "
                 "difference); files' own velocity columns are used as they are")
       ->check(finite_range(0, 1000, "Hz"))
       ->capture_default_str();
-  add_reread_output_options(s, o->output, o->force, o->name, "load_clme");
-  s->add_flag("--no-cv", o->no_cv, "Skip leave-one-subject-out (done by default with >= 2 subjects)");
+  add_reread_output_options(s, j.output, j.force, j.name, "load_clme");
+  s->add_flag("--no-cv", j.no_cv, "Skip leave-one-subject-out (done by default with >= 2 subjects)");
   s->add_flag("--json", o->json, "Machine-readable output");
   return [o, s]() -> int {
     if (!s->parsed()) return -1;
-    if (o->manifest.empty() && o->trials.empty()) throw UsageError("fit clme: give --manifest or --trial");
-    if (!o->manifest.empty() && (!o->subjects.empty() || !o->maps.empty()))
-      throw UsageError("fit clme: --subject and --map go with --trial; a manifest names them per trial");
+    // the checks of the options together (--manifest or --trial, --subject and --map) are the job's
     return run_fit_clme(*o);
   };
 }
