@@ -45,13 +45,7 @@ std::string data_root() {
 
 std::string bundled(const std::string& relative) { return (fs::path(data_root()) / relative).string(); }
 
-std::string resolve_input(const std::string& spec) {
-  try {
-    return io::resolve_input(spec, data_root());
-  } catch (const io::InputNameError& e) {
-    throw UsageError(e.what());
-  }
-}
+std::string resolve_input(const std::string& spec) { return io::resolve_option_input(spec, data_root()); }
 
 CLI::Validator finite_range(double lo, double hi, const std::string& unit, bool lo_open) {
   const io::Range r{lo, hi, lo_open, unit};

@@ -43,6 +43,21 @@ const char* unit_of(io::Quantity q);              ///< rad, rad/s, N
 /// A marker set as the jobs take it, the names the command line gives (--leg-markers,
 /// --side-prefixes, --pelvis-markers); nullopt: all empty (the ISB defaults). ValueError naming
 /// `where` for a set without two anterior and two posterior pelvis markers.
+/// Python objects from JSON text (json.loads): a job's result as the dict its command's --json prints.
+py::object json_to_python(const std::string& text);
+
+/// Runs a job (`run` returns a result with to_json()) without the GIL, since a job touches no
+/// Python object, and returns json_to_python of its JSON.
+template <typename Run>
+py::object run_job_to_python(Run&& run) {
+  std::string text;
+  {
+    py::gil_scoped_release nogil;
+    text = run().to_json().dump();
+  }
+  return json_to_python(text);
+}
+
 void marker_names(const std::optional<io::SagittalMarkerSet>& markers, const std::string& where,
                   std::vector<std::string>& leg, std::vector<std::string>& prefixes, std::vector<std::string>& pelvis);
 

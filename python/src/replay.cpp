@@ -147,6 +147,8 @@ Evaluation evaluate(const std::vector<std::string>& manifests, const std::vector
 
 }  // namespace
 
+py::object json_to_python(const std::string& text) { return py::module_::import("json").attr("loads")(text); }
+
 void marker_names(const std::optional<io::SagittalMarkerSet>& markers, const std::string& where,
                   std::vector<std::string>& leg, std::vector<std::string>& prefixes, std::vector<std::string>& pelvis) {
   if (!markers) return;
@@ -299,7 +301,7 @@ void bind_replay(py::module_& m) {
           })
       .def_property_readonly(
           "json",
-          [](const Evaluation& e) { return py::module_::import("json").attr("loads")(e.job.to_json().dump()); },
+          [](const Evaluation& e) { return json_to_python(e.job.to_json().dump()); },
           "what `tandem eval --json` prints, as a dict")
       .def_property_readonly("folds", [](const Evaluation& e) {
         py::list out;

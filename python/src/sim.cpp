@@ -29,12 +29,7 @@ py::object simulate(const std::string& controller, const std::string& params, co
   job.supervisor = supervisor;
   job.data_root = data_root;
   job.command = command;
-  std::string text;
-  {
-    py::gil_scoped_release nogil;  // the job touches no Python object
-    text = runtime::run_sim_job(job).to_json().dump();
-  }
-  return py::module_::import("json").attr("loads")(text);
+  return run_job_to_python([&] { return runtime::run_sim_job(job); });
 }
 
 }  // namespace

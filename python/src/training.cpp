@@ -46,12 +46,7 @@ py::object fit_phase(const std::vector<std::string>& c3d, const std::vector<std:
   job.name = name;
   job.data_source = data_source;
   job.data_root = data_root;
-  std::string text;
-  {
-    py::gil_scoped_release nogil;  // the job touches no Python object
-    text = eval::run_phase_fit_job(job).to_json().dump();
-  }
-  return py::module_::import("json").attr("loads")(text);
+  return run_job_to_python([&] { return eval::run_phase_fit_job(job); });
 }
 
 py::dict scores_dict(const eval::ClmeScores& s) {

@@ -66,13 +66,7 @@ void check_options(const ClmeFitJob& job) {
 
 }  // namespace
 
-std::string ClmeFitJob::resolve(const std::string& spec) const {
-  try {
-    return io::resolve_input(spec, data_root);
-  } catch (const io::InputNameError& e) {
-    throw io::OptionError(e.what());
-  }
-}
+std::string ClmeFitJob::resolve(const std::string& spec) const { return io::resolve_option_input(spec, data_root); }
 
 nlohmann::json ClmeFitJobResult::to_json() const {
   const double r2d = 180.0 / kPi<double>;

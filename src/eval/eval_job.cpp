@@ -87,13 +87,7 @@ nlohmann::json EvalJobResult::to_json() const {
   return j;
 }
 
-std::string EvalJob::resolve(const std::string& spec) const {
-  try {
-    return io::resolve_input(spec, data_root);
-  } catch (const io::InputNameError& e) {
-    throw io::OptionError(e.what());
-  }
-}
+std::string EvalJob::resolve(const std::string& spec) const { return io::resolve_option_input(spec, data_root); }
 
 EvalJobResult run_eval_job(const EvalJob& job) {
   const auto t0 = std::chrono::steady_clock::now();

@@ -95,13 +95,7 @@ std::vector<fit::MlcmGroup> read_groups_from_table(const MlcmFitJob& job, const 
 
 }  // namespace
 
-std::string MlcmFitJob::resolve(const std::string& spec) const {
-  try {
-    return io::resolve_input(spec, data_root);
-  } catch (const io::InputNameError& e) {
-    throw io::OptionError(e.what());
-  }
-}
+std::string MlcmFitJob::resolve(const std::string& spec) const { return io::resolve_option_input(spec, data_root); }
 
 nlohmann::json MlcmFitJobResult::to_json() const {
   const double r2d = 180.0 / kPi<double>;

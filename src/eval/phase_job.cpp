@@ -54,13 +54,7 @@ void check_options(const PhaseFitJob& job) {
 
 }  // namespace
 
-std::string PhaseFitJob::resolve(const std::string& spec) const {
-  try {
-    return io::resolve_input(spec, data_root);
-  } catch (const io::InputNameError& e) {
-    throw io::OptionError(e.what());
-  }
-}
+std::string PhaseFitJob::resolve(const std::string& spec) const { return io::resolve_option_input(spec, data_root); }
 
 nlohmann::json PhaseFitJobResult::to_json() const {
   const double r2d = 180.0 / kPi<double>;

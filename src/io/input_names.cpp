@@ -1,5 +1,7 @@
 #include "tandem/io/input_names.hpp"
 
+#include "tandem/io/errors.hpp"
+
 #include <algorithm>
 #include <filesystem>
 #include <system_error>
@@ -63,6 +65,14 @@ std::string resolve_input(const std::string& name, const std::string& data_root,
     if (!data_root.empty() && fs::exists(in_root, ec)) return in_root.lexically_normal().string();
   }
   return name;
+}
+
+std::string resolve_option_input(const std::string& name, const std::string& data_root) {
+  try {
+    return resolve_input(name, data_root);
+  } catch (const InputNameError& e) {
+    throw OptionError(e.what());
+  }
 }
 
 }  // namespace tandem::io

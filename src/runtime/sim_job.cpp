@@ -130,13 +130,7 @@ void set_level2_job(Level2Job job) { g_level2.store(job); }
 
 bool level2_available() { return g_level2.load() != nullptr; }
 
-std::string SimJob::resolve(const std::string& spec) const {
-  try {
-    return io::resolve_input(spec, data_root);
-  } catch (const io::InputNameError& e) {
-    throw io::OptionError(e.what());
-  }
-}
+std::string SimJob::resolve(const std::string& spec) const { return io::resolve_option_input(spec, data_root); }
 
 std::string SimJob::bundled(const std::string& relative) const {
   return (std::filesystem::path(data_root) / relative).string();

@@ -42,6 +42,10 @@ bool is_bundled_name(const std::string& name);
 std::string resolve_input(const std::string& name, const std::string& data_root,
                           PlainPath plain = PlainPath::kAsGiven);
 
+/// resolve_input (the command line's rule) for a job's file option: a name that names no file is an
+/// io::OptionError (errors.hpp), the command line's usage error and Python's ValueError.
+std::string resolve_option_input(const std::string& name, const std::string& data_root);
+
 /// The bundled presets under <data_root>/params, sorted: "clme/vallery2009_level", ...
 std::vector<std::string> bundled_presets(const std::string& data_root);
 
