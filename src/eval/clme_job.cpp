@@ -32,12 +32,6 @@ nlohmann::json trials_json(const std::vector<ClmeTrialScores>& v) {
   return out;
 }
 
-// "<role> <absolute path> (hash <h>)" for the source field of a fitted file.
-std::string provenance(const std::string& role, const std::string& path) {
-  const io::UsedFile u = io::used_file(role, path);
-  return u.role + " " + u.path + " (hash " + u.hash + ")";
-}
-
 bool valid_label(const std::string& s) {
   if (s.empty() || s.size() > 64 || !(s[0] >= 'a' && s[0] <= 'z')) return false;
   for (char c : s)
@@ -180,11 +174,11 @@ ClmeFitJobResult run_clme_fit_job(const ClmeFitJob& job) {
 
   std::string subjects;
   for (const auto& s : r.subjects) subjects += (subjects.empty() ? "" : ",") + s;
-  std::string files = provenance("template", tmpl);
-  if (!manifest.empty()) files += "; " + provenance("manifest", manifest);
+  std::string files = io::provenance("template", tmpl);
+  if (!manifest.empty()) files += "; " + io::provenance("manifest", manifest);
   for (const io::TrialSpec& s : man.trials) {
-    files += "; " + provenance("trial", s.file);
-    if (s.map.rfind("builtin:", 0) != 0) files += "; " + provenance("map", s.map);
+    files += "; " + io::provenance("trial", s.file);
+    if (s.map.rfind("builtin:", 0) != 0) files += "; " + io::provenance("map", s.map);
   }
   res.source = "tandem fit clme (BLUE, Vallery et al. Eq. 2-6; R from the regression residuals) on " +
                std::to_string(man.trials.size()) + " trials (" + (job.manifest.empty() ? "--trial" : job.manifest) +

@@ -20,12 +20,6 @@ namespace tandem::eval {
 
 namespace {
 
-// "<role> <absolute path> (hash <h>)" for the source field of a fitted file.
-std::string provenance(const std::string& role, const std::string& path) {
-  const io::UsedFile u = io::used_file(role, path);
-  return u.role + " " + u.path + " (hash " + u.hash + ")";
-}
-
 bool finite_pair(const std::vector<double>& v) {
   return v.empty() || (v.size() == 2 && std::isfinite(v[0]) && std::isfinite(v[1]));
 }
@@ -174,9 +168,9 @@ MlcmFitJobResult run_mlcm_fit_job(const MlcmFitJob& job) {
     io::refuse_output_is_input("--output", job.output, inputs);
     io::check_output_free(job.output, job.force ? io::Overwrite::kReplace : io::Overwrite::kRefuse);
   }
-  std::string provenance_text = provenance("template", tmpl);
-  if (!job.input.empty()) provenance_text += "; " + provenance("input", input);
-  for (const std::string& f : c3d) provenance_text += "; " + provenance("c3d", f);
+  std::string provenance_text = io::provenance("template", tmpl);
+  if (!job.input.empty()) provenance_text += "; " + io::provenance("input", input);
+  for (const std::string& f : c3d) provenance_text += "; " + io::provenance("c3d", f);
 
   std::vector<fit::MlcmGroup> groups;
   std::vector<std::string> fold_keys;  // cv_by: the fold of each group

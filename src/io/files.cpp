@@ -118,6 +118,11 @@ UsedFile used_file(const std::string& role, const std::string& path) {
   }
 }
 
+std::string provenance(const std::string& role, const std::string& path) {
+  const UsedFile u = used_file(role, path);
+  return u.role + " " + u.path + " (hash " + u.hash + ")";
+}
+
 void refuse_same_file(const std::string& output, const std::vector<std::pair<std::string, std::string>>& inputs) {
   for (const auto& [role, in] : inputs)
     if (same_file(output, in))

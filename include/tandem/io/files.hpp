@@ -64,6 +64,9 @@ struct UsedFile {
 };
 /// Records an existing file (throws DataError when it cannot be read).
 UsedFile used_file(const std::string& role, const std::string& path);
+/// "<role> <absolute path> (hash <h>)" of used_file(role, path): a training input in a fitted file's
+/// "source" field.
+std::string provenance(const std::string& role, const std::string& path);
 
 /// Whether an output may replace what exists at its path.
 enum class Overwrite { kRefuse, kReplace };
