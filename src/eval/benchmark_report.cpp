@@ -49,19 +49,7 @@ ReportResult write_benchmark_report(const BenchmarkResult& r, const std::vector<
                                     const std::vector<EvalTrial>& trials, const BenchmarkReportOptions& o) {
   ReportResult res;
   const fs::path out(o.out_dir);
-  std::error_code ec;
-  fs::create_directories(out / "fig", ec);
-  fs::create_directories(out / "data", ec);
-  if (ec) throw io::DataError(o.out_dir + ": cannot create directory: " + ec.message());
-  res.terminal = gnuplot_terminal(o.gnuplot, o.format);
-  Plotter pl;
-  pl.gnuplot = o.gnuplot;
-  pl.terminal = res.terminal;
-  pl.ext = res.terminal == "svg" ? ".svg" : ".png";
-  pl.fig_dir = (out / "fig").string();
-  pl.data_dir = (out / "data").string();
-  pl.figures = &res.figures;
-  pl.warnings = &res.warnings;
+  Plotter pl = page_plotter(o.out_dir, o.gnuplot, o.format, res.terminal, res.figures, res.warnings);
 
   std::size_t total_samples = 0;
   for (const EvalTrial& t : trials) total_samples += static_cast<std::size_t>(t.inputs.t.size());

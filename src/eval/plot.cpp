@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "tandem/eval/report.hpp"
 #include "tandem/io/errors.hpp"
 
 namespace tandem::eval::detail {
@@ -122,6 +123,25 @@ std::string Plotter::run(const std::string& name, const std::string& body, int w
   }
   if (figures) figures->push_back(image);
   return fig_prefix + name + ext;
+}
+
+Plotter page_plotter(const std::string& out_dir, const std::string& gnuplot, const std::string& format,
+                     std::string& terminal, std::vector<std::string>& figures, std::vector<std::string>& warnings) {
+  const fs::path out(out_dir);
+  std::error_code ec;
+  fs::create_directories(out / "fig", ec);
+  fs::create_directories(out / "data", ec);
+  if (ec) throw io::DataError(out_dir + ": cannot create directory: " + ec.message());
+  terminal = gnuplot_terminal(gnuplot, format);
+  Plotter pl;
+  pl.gnuplot = gnuplot;
+  pl.terminal = terminal;
+  pl.ext = terminal == "svg" ? ".svg" : ".png";
+  pl.fig_dir = (out / "fig").string();
+  pl.data_dir = (out / "data").string();
+  pl.figures = &figures;
+  pl.warnings = &warnings;
+  return pl;
 }
 
 }  // namespace tandem::eval::detail

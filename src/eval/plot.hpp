@@ -46,4 +46,10 @@ struct Plotter {
   std::string run(const std::string& name, const std::string& body, int w, int h);
 };
 
+/// Creates a page's folder `out_dir` with fig/ and data/ (io::DataError when it cannot) and returns
+/// the Plotter drawing into them with the terminal of gnuplot_terminal(gnuplot, format), which is
+/// also stored in `terminal`; the figures and warnings go to the given lists.
+Plotter page_plotter(const std::string& out_dir, const std::string& gnuplot, const std::string& format,
+                     std::string& terminal, std::vector<std::string>& figures, std::vector<std::string>& warnings);
+
 }  // namespace tandem::eval::detail
