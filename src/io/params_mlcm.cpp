@@ -67,7 +67,7 @@ LoadedMlcm<S> load_mlcm(const std::string& path) {
   expect_unit("torque", "N m");
 
   MlcmParams<S>& p = out.params;
-  p.control_rate = S(root["control_rate"].num(Range::closed(10, 20000, "Hz")));
+  p.control_rate = S(out.info.control_rate);  // read and range-checked with the header
 
   // ---- Eq. 1-3 ----------------------------------------------------------------------------
   const Field mapping = root["mapping"];
