@@ -1,6 +1,10 @@
 #include "tandem/io/markers.hpp"
 
+#include <algorithm>
+#include <cctype>
+#include <cstdio>
 #include <string>
+#include <vector>
 
 namespace tandem::io {
 
@@ -15,7 +19,53 @@ double point_unit_to_m(const C3dFile& f) {
   throw DataError(f.path + ": POINT:UNITS is \"" + unit + "\"; marker angles need mm, cm or m");
 }
 
-bool valid(const C3dFile& f, int point, long frame) { return f.points.block<1, 3>(frame, 3 * point).allFinite(); }
+// A marker is there in a frame when its coordinates are finite (the reader makes a negative residual
+// word NaN) and not exactly (0, 0, 0): several writers mark an occluded marker only by zero
+// coordinates, and a skin marker exactly at the lab origin does not happen.
+bool valid(const C3dFile& f, int point, long frame) {
+  const auto p = f.points.block<1, 3>(frame, 3 * point);
+  return p.allFinite() && !(p.array() == 0.0).all();
+}
+
+// A label as compared when there is no exact match: without surrounding blanks, without a
+// "Subject:" namespace (Vicon Nexus writes "Subj:LASI" for a named subject), upper case.
+std::string bare_label(const std::string& s) {
+  std::string x = s;
+  if (const auto c = x.rfind(':'); c != std::string::npos) x = x.substr(c + 1);
+  const auto b = x.find_first_not_of(" \t"), e = x.find_last_not_of(" \t");
+  x = b == std::string::npos ? std::string() : x.substr(b, e - b + 1);
+  std::transform(x.begin(), x.end(), x.begin(), [](unsigned char ch) { return static_cast<char>(std::toupper(ch)); });
+  return x;
+}
+
+// The point of a marker: the exact label, else the one label that equals it without namespace,
+// blanks and case; none or several such labels are errors naming the file and the labels.
+int find_marker(const C3dFile& f, const std::string& label) {
+  if (const int i = f.point_index(label); i >= 0) return i;
+  const std::string want = bare_label(label);
+  std::vector<int> hits;
+  for (std::size_t i = 0; i < f.point_labels.size(); ++i)
+    if (!want.empty() && bare_label(f.point_labels[i]) == want) hits.push_back(static_cast<int>(i));
+  if (hits.size() == 1) return hits[0];
+  if (hits.size() > 1) {
+    std::string names;
+    for (int i : hits) names += (names.empty() ? "\"" : ", \"") + f.point_labels[static_cast<std::size_t>(i)] + "\"";
+    throw DataError(f.path + ": marker \"" + label + "\" matches " + std::to_string(hits.size()) +
+                    " POINT labels (" + names + "): ambiguous, name one exactly");
+  }
+  std::string some;
+  const std::size_t n = std::min<std::size_t>(f.point_labels.size(), 12);
+  for (std::size_t i = 0; i < n; ++i) some += (i ? ", " : "") + f.point_labels[i];
+  if (n < f.point_labels.size()) some += ", ...";
+  throw DataError(f.path + ": no marker \"" + label + "\" among the " + std::to_string(f.point_labels.size()) +
+                  " POINT labels (" + some + "; compared also without a \"Subject:\" prefix, blanks and case)");
+}
+
+std::string seconds(double t) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3f", t);
+  return b;
+}
 
 }  // namespace
 
@@ -30,9 +80,8 @@ fit::SagittalMarkers read_sagittal_markers(const C3dFile& f, const SagittalMarke
   m.source = f.path;
   m.unit_m = point_unit_to_m(f);
   auto find = [&](const std::string& label, fit::MarkerTrajectory* out) {
-    const int i = f.point_index(label);
-    if (i < 0) throw DataError(f.path + ": no marker \"" + label + "\" among the POINT labels");
-    out->label = label;
+    const int i = find_marker(f, label);
+    out->label = f.point_labels[static_cast<std::size_t>(i)];
     return Marker{label, i, out};
   };
   std::vector<Marker> legs, all;  // all: the pelvis markers, then the legs' (the order of the gap check)
@@ -58,15 +107,29 @@ fit::SagittalMarkers read_sagittal_markers(const C3dFile& f, const SagittalMarke
       if (!valid(f, k.index, i)) return false;
     return true;
   };
+  for (const Marker& k : all) {
+    long seen = 0;
+    for (long i = 0; i < n && seen == 0; ++i) seen += valid(f, k.index, i) ? 1 : 0;
+    if (seen == 0)
+      throw DataError(f.path + ": marker \"" + f.point_labels[static_cast<std::size_t>(k.index)] + "\" is missing in all " +
+                      std::to_string(n) + " frames (residual < 0 or coordinates 0, 0, 0)");
+  }
   long first = 0, last = n - 1;
   while (first < n && !frame_ok(first)) ++first;
   while (last > first && !frame_ok(last)) --last;
   if (last - first + 1 < 3) throw DataError(f.path + ": fewer than 3 frames with every leg and pelvis marker valid");
   for (long i = first; i <= last; ++i)
     for (const Marker& k : all)
-      if (!valid(f, k.index, i))
-        throw DataError(f.path + ": marker \"" + k.label + "\" is missing in frame " + std::to_string(f.first_frame + i) +
-                        " (inside the record; gaps are not interpolated)");
+      if (!valid(f, k.index, i)) {
+        long j = i;
+        while (j < last && !valid(f, k.index, j + 1)) ++j;
+        const std::string label = f.point_labels[static_cast<std::size_t>(k.index)];
+        throw DataError(f.path + ": marker \"" + label + "\" is missing in frame " + std::to_string(f.first_frame + i) +
+                        (j > i ? " to frame " + std::to_string(f.first_frame + j) + " (" + std::to_string(j - i + 1) + " frames" : " (1 frame") +
+                        ", t = " + seconds(f.frame_time(i)) + (j > i ? ".." + seconds(f.frame_time(j)) : "") +
+                        " s; residual < 0 or coordinates 0, 0, 0) inside the record: gaps are not interpolated, "
+                        "only leading and trailing frames are left out");
+      }
   const long frames = last - first + 1;
   m.time.resize(frames);
   for (long i = first; i <= last; ++i) m.time(i - first) = f.frame_time(i);

@@ -5,7 +5,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cctype>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <string>
 
 #include "fit/synthetic_leg.hpp"
 #include "io/temp_files.hpp"
@@ -109,6 +113,109 @@ TEST(SagittalMarkers, GapsUnitsLabelsAndStandingAreClearErrors) {
     still.v = 0.05;  // 0.125 m over 2.5 s: standing or a treadmill (fit's check, the file named)
     expect_error<DataError>([&] { (void)sagittal_from_markers(still.make()); }, {"synthetic.c3d", "overground walking"});
   }
+}
+
+// ---- a vendored Schreiber 2019 trial (real markers, real occlusion conventions) ----------------
+
+const char* const kVendored = "data/schreiber2019_subset/2014001_C4_05.c3d";
+
+/// The bytes of the vendored trial with `label`'s coordinates set to exactly 0 (its residual word
+/// kept, >= 0: the point is "valid" by the residual) in frames [from, to] (0-based), as writers
+/// that mark an occlusion only by zero coordinates store it. Intel float storage, as the file is.
+std::string zero_marker(const std::string& label, long from, long to) {
+  std::string b = test::slurp(test::repo_path(kVendored));
+  const C3dFile f = read_c3d(test::repo_path(kVendored));
+  EXPECT_TRUE(f.float_storage);
+  auto u16 = [&](std::size_t o) { return static_cast<long>(static_cast<unsigned char>(b[o]) | (static_cast<unsigned char>(b[o + 1]) << 8)); };
+  const long npoints = u16(2), analog_words = u16(4), data_block = u16(16);
+  const long frame_bytes = 4 * (4 * npoints + analog_words);
+  const int p = f.point_index(label);
+  EXPECT_GE(p, 0);
+  for (long i = from; i <= to; ++i) {
+    const std::size_t o = static_cast<std::size_t>((data_block - 1) * 512 + i * frame_bytes + 16 * p);
+    float w;
+    std::memcpy(&w, &b[o + 12], 4);
+    EXPECT_GE(w, 0.0f) << "frame " << i << " of " << label << " must be valid in the vendored file";
+    std::memset(&b[o], 0, 12);  // x, y, z = +0.0f; the residual word stays
+  }
+  return b;
+}
+
+TEST(SagittalMarkersVendored, ZeroCoordinatesAreAGapLikeANegativeResidual) {
+  test::TempDir d;
+  const C3dFile orig = read_c3d(test::repo_path(kVendored));
+  const int ftc = orig.point_index("L_FTC");
+  ASSERT_GE(ftc, 0);
+  // as read, the zeros are a valid point at the lab origin (the reader only knows the residual)
+  const C3dFile lead = read_c3d(d.write("lead.c3d", zero_marker("L_FTC", 0, 9)));
+  EXPECT_EQ(lead.points(0, 3 * ftc), 0.0);
+  // the marker reading leaves them out exactly as the same frames marked invalid (NaN, residual < 0)
+  C3dFile nan = orig;
+  nan.points.block(0, 3 * ftc, 10, 3).setConstant(std::nan(""));
+  long a = -1, b = -1;
+  const fit::SagittalMarkers m = read_sagittal_markers(lead, {}, &a, &b);
+  EXPECT_EQ(a, 10);
+  EXPECT_EQ(b, 0);
+  EXPECT_EQ(m.time.size(), orig.frames - 10);
+  EXPECT_DOUBLE_EQ(m.time(0), orig.frame_time(10));
+  const fit::SagittalKinematics kz = sagittal_from_markers(lead), kn = sagittal_from_markers(nan);
+  expect_same(kz, kn);
+  EXPECT_EQ(kz.trial.metadata.at("marker_frames_trimmed_start"), 10.0);
+  // the thigh angle of the kept frames is the unmodified file's, frame for frame
+  const fit::SagittalKinematics k0 = sagittal_from_markers(orig);
+  EXPECT_NEAR(kz.trial.channels[0].values(0), k0.trial.channels[0].values(10), 0.05);  // lab frame from fewer frames
+  // inside the record: refused, naming the file, the marker, the frames and their times
+  const std::string inner = d.write("inner.c3d", zero_marker("L_FLE", 80, 84));
+  const C3dFile fi = read_c3d(inner);
+  const std::string f81 = std::to_string(fi.first_frame + 80), f85 = std::to_string(fi.first_frame + 84);
+  test::expect_error<DataError>([&] { (void)sagittal_from_markers(fi); },
+                                {"inner.c3d", "marker \"L_FLE\" is missing in frame " + f81 + " to frame " + f85,
+                                 "5 frames", "coordinates 0, 0, 0", "gaps are not interpolated"});
+  // one frame is enough (the knee angle would otherwise jump to a marker at the lab origin)
+  const C3dFile one = read_c3d(d.write("one.c3d", zero_marker("R_FAL", 100, 100)));
+  test::expect_error<DataError>([&] { (void)sagittal_from_markers(one); },
+                                {"one.c3d", "marker \"R_FAL\" is missing in frame " + std::to_string(one.first_frame + 100),
+                                 "(1 frame"});
+  // a marker never there is named as such, not as "fewer than 3 frames"
+  C3dFile never = orig;
+  never.points.block(0, 3 * orig.point_index("R_FLE"), orig.frames, 3).setZero();
+  test::expect_error<DataError>([&] { (void)sagittal_from_markers(never); },
+                                {kVendored, "marker \"R_FLE\" is missing in all " + std::to_string(orig.frames) + " frames"});
+}
+
+TEST(SagittalMarkersVendored, SubjectPrefixBlanksAndCaseFindTheSameMarkers) {
+  const C3dFile orig = read_c3d(test::repo_path(kVendored));
+  const fit::SagittalKinematics k0 = sagittal_from_markers(orig);
+  auto with_labels = [&](auto fn) {
+    C3dFile f = orig;
+    for (auto& l : f.point_labels) l = fn(l);
+    return f;
+  };
+  // Vicon Nexus "Subject:Marker", blanks around the label, another case: the same angles, bit for bit
+  for (const C3dFile& f : {with_labels([](const std::string& l) { return "2014001:" + l; }),
+                           with_labels([](const std::string& l) { return "  " + l + " "; }),
+                           with_labels([](std::string l) {
+                             for (char& c : l) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+                             return l;
+                           })}) {
+    const fit::SagittalKinematics k = sagittal_from_markers(f);
+    ASSERT_EQ(k.trial.channels.size(), k0.trial.channels.size());
+    for (std::size_t c = 0; c < k.trial.channels.size(); ++c) EXPECT_EQ(k.trial.channels[c].values, k0.trial.channels[c].values);
+    EXPECT_EQ(k.progression_m, k0.progression_m);
+  }
+  // the channel says which label of the file it used
+  const fit::SagittalMarkers m = read_sagittal_markers(with_labels([](const std::string& l) { return "2014001:" + l; }));
+  EXPECT_EQ(m.knee[0].label, "2014001:L_FLE");
+  // an exact label wins over a prefixed one; two prefixed ones are ambiguous
+  C3dFile two = orig;
+  two.point_labels[static_cast<std::size_t>(orig.point_index("L_FTC"))] = "A:L_FTC";
+  two.point_labels[static_cast<std::size_t>(orig.point_index("L_FLE"))] = "B:L_FTC";
+  test::expect_error<DataError>([&] { (void)sagittal_from_markers(two); },
+                                {kVendored, "marker \"L_FTC\" matches 2 POINT labels (\"A:L_FTC\", \"B:L_FTC\")", "ambiguous"});
+  C3dFile gone = orig;
+  gone.point_labels[static_cast<std::size_t>(orig.point_index("R_FAL"))] = "R_XXX";
+  test::expect_error<DataError>([&] { (void)sagittal_from_markers(gone); },
+                                {kVendored, "no marker \"R_FAL\" among the " + std::to_string(orig.point_labels.size()) + " POINT labels"});
 }
 
 }  // namespace
