@@ -87,6 +87,13 @@ std::vector<fit::GaitCycle> whole_strides(const ReplayInputs& in, const fit::Cyc
     }
     out.push_back(c);
   }
+  if (out.empty() && why.empty()) {
+    // nothing refused, nothing found: say why the trial side holds no stride
+    std::size_t hs = 0;
+    for (const io::Event& e : ev) hs += e.label == io::kFootStrike ? 1 : 0;
+    why.push_back("no whole stride: " + std::to_string(hs) + " heel strike" + (hs == 1 ? "" : "s") + " of the " +
+                  (side == io::Side::kLeft ? "left" : "right") + " side in the file's events (a stride needs two)");
+  }
   if (rejected)
     for (auto& w : why) rejected->push_back(label.empty() ? w : label + ": " + w);
   return out;

@@ -181,7 +181,25 @@ PhaseFitJobResult run_phase_fit_job(const PhaseFitJob& job) {
     if (job.progress) job.progress("reading trials", ++done, total);
   }
   res.trial_sides = trials.size();
-
+  for (const ReplayInputs& in : trials) {
+    // a trial side that trains nothing is said, not dropped silently: fit_phase uses the intervals
+    // between successive heel strikes of the prosthetic side with at least 10 samples of the record
+    std::vector<double> hs;
+    for (const GaitEvent& e : in.events)
+      if (e.side == in.prosthetic_side && e.kind == GaitEvent::kHeelStrike) hs.push_back(e.t);
+    std::sort(hs.begin(), hs.end());
+    hs.erase(std::unique(hs.begin(), hs.end()), hs.end());
+    bool any = false;
+    for (std::size_t j = 1; j < hs.size() && !any; ++j) {
+      Eigen::Index n = 0;
+      for (Eigen::Index i = 0; i < in.t.size(); ++i) n += (in.t(i) >= hs[j - 1] && in.t(i) < hs[j]) ? 1 : 0;
+      any = n >= 10;
+    }
+    if (!any)
+      res.notes.push_back(in.source + ": no stride (" + std::to_string(hs.size()) + " heel strike" + (hs.size() == 1 ? "" : "s") +
+                          " of the prosthetic side" + (hs.size() >= 2 ? ", no two with 10 samples of the record between them" : "") +
+                          "): not used");
+  }
   if (job.no_load_cell) base.params.load.use = false;
   if (job.no_toe_off) base.params.load.use_toe_off = false;
   PhaseTrainingOptions to;

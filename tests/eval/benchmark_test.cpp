@@ -528,6 +528,45 @@ TEST(EvalMlcmTraining, MarkerSetOptionsAndSubjectKeys) {
 
 // One C3D file, one load: tandem eval --c3d (and fit phase --c3d) take the load from the file's
 // force plates exactly as tandem replay does, not a load synthesised from the events.
+TEST(EvalBenchmark, ATrialSideWithoutTwoHeelStrikesSaysSoInItsNotes) {
+  // the vendored trial holds one whole stride per side (two heel strikes each); without the right
+  // side's second heel strike the right trial side has none and its notes say why, the left keeps its
+  // stride and has no such note
+  io::C3dFile f = io::read_c3d(vendored_c3d()[0]);
+  auto right_strikes = [](const std::vector<io::Event>& ev) {
+    std::vector<io::Event> hs;
+    for (const io::Event& e : ev) {
+      std::vector<io::Event> one{e};  // "Foot Strike1" -> "Foot Strike"
+      io::canonical_event_labels(one);
+      if (one[0].side == io::Side::kRight && one[0].label == io::kFootStrike) hs.push_back(e);
+    }
+    return hs;
+  };
+  const std::vector<io::Event> hs = right_strikes(f.events);
+  ASSERT_EQ(hs.size(), 2u);
+  f.events.erase(std::find_if(f.events.begin(), f.events.end(),
+                              [&](const io::Event& e) { return e.time == hs[1].time && e.side == io::Side::kRight; }));
+  const fit::SagittalKinematics k = io::sagittal_from_markers(f);
+  auto side = [&](char pros) {
+    eval::ReplayTrialOptions o;
+    o.sound_side = pros == 'L' ? 'R' : 'L';
+    return eval::make_eval_trial("2014001", std::string("2014001_C4_05.c3d ") + pros, eval::replay_inputs_from_c3d_markers(f, k, o));
+  };
+  const EvalTrial r = side('R'), l = side('L');
+  EXPECT_TRUE(r.strides.empty());
+  ASSERT_EQ(r.notes.size(), 1u);
+  EXPECT_EQ(r.notes[0], "2014001_C4_05.c3d R: no whole stride: 1 heel strike of the right side in the file's events (a stride needs two)");
+  EXPECT_EQ(l.strides.size(), 1u);
+  EXPECT_TRUE(l.notes.empty());
+  f.events.clear();  // none at all
+  const fit::SagittalKinematics k0 = io::sagittal_from_markers(f);
+  eval::ReplayTrialOptions o;
+  o.sound_side = 'L';
+  const EvalTrial none = eval::make_eval_trial("2014001", "x R", eval::replay_inputs_from_c3d_markers(f, k0, o));
+  ASSERT_EQ(none.notes.size(), 1u);
+  EXPECT_NE(none.notes[0].find("0 heel strikes of the right side"), std::string::npos) << none.notes[0];
+}
+
 TEST(EvalBenchmark, AC3dTrialsLoadIsItsForcePlatesAsInReplay) {
   const std::string file = test::repo_path("data/schreiber2019_subset/2014001_C4_05.c3d");
   eval::EvalInputOptions o;

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -144,6 +145,26 @@ TEST(PhaseFitJob, OneSubjectForAllTrialsLeavesNothingToCrossValidate) {
   ASSERT_TRUE(by_file.cross_validated);
   EXPECT_EQ(by_file.cross_validation.subjects.size(), 2u);
   EXPECT_EQ(by_file.cross_validation.subjects[1].subject, "2014004_C4_02_ik");
+}
+
+TEST(PhaseFitJob, ATrialWithoutHeelStrikesIsNotedNotSilentlyDropped) {
+  // the IK file alone in a folder: no C3D beside it, so no events (0 heel strikes per side); the other
+  // trial trains the fit, the one without events is named in the notes for both of its sides
+  test::TempDir dir;
+  const std::string ik = dir.path("2014004_C4_02_ik.mot");
+  std::filesystem::copy_file(test::repo_path("data/schreiber2019_subset/2014004_C4_02_ik.mot"), ik);
+  eval::PhaseFitJob job;
+  job.data_root = TANDEM_SOURCE_DIR;
+  job.trials = {"data:schreiber2019_subset/2014001_C4_05_ik.mot", ik};
+  const eval::PhaseFitJobResult r = eval::run_phase_fit_job(job);
+  EXPECT_EQ(r.fit.report.strides, 2u);  // the first file's two heel strikes per side
+  std::vector<std::string> mine;
+  for (const std::string& n : r.notes)
+    if (n.find(ik) != std::string::npos) mine.push_back(n);
+  ASSERT_EQ(mine.size(), 2u);
+  EXPECT_EQ(mine[0], ik + " (prosthetic L): no stride (0 heel strikes of the prosthetic side): not used");
+  EXPECT_EQ(mine[1], ik + " (prosthetic R): no stride (0 heel strikes of the prosthetic side): not used");
+  for (const std::string& n : r.notes) EXPECT_EQ(n.find("2014001_C4_05_ik.mot"), std::string::npos) << n;
 }
 
 }  // namespace
