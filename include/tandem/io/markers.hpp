@@ -24,10 +24,13 @@ struct SagittalMarkerSet {
 
 /// The set's marker trajectories of every frame in which all of them are valid, in the file's
 /// POINT:UNITS (mm, cm or m: SagittalMarkers::unit_m), on the file's clock (C3dFile::frame_time).
+/// A marker is missing in a frame when it is NaN (residual < 0 in the file) or exactly (0, 0, 0).
+/// A label is the exact POINT label, else the one label equal to it without a "Subject:" prefix,
+/// surrounding blanks and case (none or several: a DataError naming them).
 /// Frames at the start or end where a marker is missing are trimmed (their numbers are returned in
 /// `trimmed_start` / `trimmed_end` when given); a missing marker inside the record is a DataError
-/// naming the file, the marker and the frame, as is a missing label, another POINT:UNITS or fewer
-/// than 3 frames with every marker.
+/// naming the file, the marker, the frames and their times, as is a missing label, a marker missing
+/// in every frame, another POINT:UNITS or fewer than 3 frames with every marker.
 fit::SagittalMarkers read_sagittal_markers(const C3dFile& f, const SagittalMarkerSet& m = {},
                                            long* trimmed_start = nullptr, long* trimmed_end = nullptr);
 
