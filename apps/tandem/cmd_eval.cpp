@@ -66,19 +66,7 @@ const RegisterCommand reg("eval", [](CLI::App& app) -> std::function<int()> {
   s->add_option("--c3d", o->job.c3d,
                 "C3D marker trial with Foot Strike / Foot Off events, repeatable; subject = file name up to its first "
                 "'_' (as fit mlcm --cv-by subject); a path or data:<path>");
-  s->add_option("--leg-markers", o->job.leg_markers,
-                "With --c3d: hip (greater trochanter), knee (lateral epicondyle), ankle (lateral malleolus) marker names "
-                "without the side prefix (default FTC,FLE,FAL)")
-      ->expected(3)
-      ->delimiter(',');
-  s->add_option("--side-prefixes", o->job.side_prefixes, "With --c3d: left and right marker prefixes (default L_,R_)")
-      ->expected(2)
-      ->delimiter(',');
-  s->add_option("--pelvis-markers", o->job.pelvis_markers,
-                "With --c3d: left and right anterior, then left and right posterior superior iliac spine markers "
-                "(default L_IAS,R_IAS,L_IPS,R_IPS)")
-      ->expected(4)
-      ->delimiter(',');
+  add_marker_options(s, o->job.leg_markers, o->job.side_prefixes, o->job.pelvis_markers, o->job.max_marker_gap_s);
   add_prosthetic_side_option(s, o->job.prosthetic_side,
                              "Which knee is estimated: left, right (also l, r; any case), or both (default: a "
                              "manifest's prosthetic_side, else both: each able-bodied trial serves both sides)",

@@ -37,24 +37,6 @@ namespace {
 using FitAction = std::function<int()>;
 using FitMethod = FitAction (*)(CLI::App& fit);
 
-/// The marker options of `--c3d` (shared by fit mlcm and fit phase).
-void add_marker_options(CLI::App* s, std::vector<std::string>& leg, std::vector<std::string>& prefixes,
-                        std::vector<std::string>& pelvis) {
-  s->add_option("--leg-markers", leg,
-                "With --c3d: hip (greater trochanter), knee (lateral epicondyle), ankle (lateral malleolus) marker "
-                "names without the side prefix (default FTC,FLE,FAL)")
-      ->expected(3)
-      ->delimiter(',');
-  s->add_option("--side-prefixes", prefixes, "With --c3d: left and right marker prefixes (default L_,R_)")
-      ->expected(2)
-      ->delimiter(',');
-  s->add_option("--pelvis-markers", pelvis,
-                "With --c3d: left and right anterior, then left and right posterior superior iliac spine markers "
-                "(default L_IAS,R_IAS,L_IPS,R_IPS)")
-      ->expected(4)
-      ->delimiter(',');
-}
-
 // --output, --force and --name of a fit whose file is validated and re-read by `loader` before it is
 // renamed into place (fit clme, fit phase).
 void add_reread_output_options(CLI::App* s, std::string& output, bool& force, std::string& name, const std::string& loader) {
@@ -148,7 +130,7 @@ FitAction setup_mlcm(CLI::App& fit) {
                            "C3D trial with markers and Foot Strike events, repeatable: one group per whole stride and "
                            "side, angles from the lateral leg and pelvis markers (docs/training.md)");
   in->excludes(c3);
-  add_marker_options(s, j.leg_markers, j.side_prefixes, j.pelvis_markers);
+  add_marker_options(s, j.leg_markers, j.side_prefixes, j.pelvis_markers, j.max_marker_gap_s);
   s->add_option("--samples-per-stride", j.samples_per_stride, "With --c3d: uniform samples per stride")
       ->check(CLI::Range(10, 10000))
       ->capture_default_str();
@@ -381,7 +363,7 @@ FitAction setup_phase(CLI::App& fit) {
   s->add_option("--c3d", o->job.c3d,
                 "C3D trial with markers and Foot Strike / Foot Off events, repeatable: angles from the lateral leg and "
                 "pelvis markers (as fit mlcm --c3d); a path or data:<path>");
-  add_marker_options(s, o->job.leg_markers, o->job.side_prefixes, o->job.pelvis_markers);
+  add_marker_options(s, o->job.leg_markers, o->job.side_prefixes, o->job.pelvis_markers, o->job.max_marker_gap_s);
   s->add_option("--trial", o->job.trials,
                 "Another trial (angle CSV, OpenSim .mot, Plug-in-Gait C3D, read as tandem replay does), repeatable");
   s->add_option("--subject", o->job.subjects,

@@ -91,6 +91,31 @@ inline CLI::Option* add_prosthetic_side_option(CLI::App* app, std::string& out, 
   return app->add_option("--prosthetic-side", out, help)->transform(v);
 }
 
+/// The marker options of `--c3d` marker trials (fit mlcm, fit phase, eval): the marker names and the
+/// longest gap filled (docs/data_formats.md, "C3D marker trials").
+inline void add_marker_options(CLI::App* s, std::vector<std::string>& leg, std::vector<std::string>& prefixes,
+                               std::vector<std::string>& pelvis, double& max_gap_s) {
+  s->add_option("--leg-markers", leg,
+                "With --c3d: hip (greater trochanter), knee (lateral epicondyle), ankle (lateral malleolus) marker "
+                "names without the side prefix (default FTC,FLE,FAL)")
+      ->expected(3)
+      ->delimiter(',');
+  s->add_option("--side-prefixes", prefixes, "With --c3d: left and right marker prefixes (default L_,R_)")
+      ->expected(2)
+      ->delimiter(',');
+  s->add_option("--pelvis-markers", pelvis,
+                "With --c3d: left and right anterior, then left and right posterior superior iliac spine markers "
+                "(default L_IAS,R_IAS,L_IPS,R_IPS)")
+      ->expected(4)
+      ->delimiter(',');
+  s->add_option("--max-marker-gap", max_gap_s,
+                "With --c3d: marker gaps inside the record of up to this many seconds of missing frames are filled "
+                "(cubic, from the frames around the gap; each named in the notes), longer ones refused; 0 refuses "
+                "every gap")
+      ->default_val(max_gap_s)
+      ->check(finite_range(0, 10, "s"));
+}
+
 /// The side of a canonical name stored by add_prosthetic_side_option ("left" / "right"); "" or
 /// "both" give io::Side::kNone.
 inline io::Side prosthetic_side_of(const std::string& name) {

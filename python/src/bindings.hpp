@@ -59,6 +59,7 @@ py::object run_job_to_python(Run&& run) {
 }
 
 void marker_names(const std::optional<io::SagittalMarkerSet>& markers, const std::string& where,
-                  std::vector<std::string>& leg, std::vector<std::string>& prefixes, std::vector<std::string>& pelvis);
+                  std::vector<std::string>& leg, std::vector<std::string>& prefixes, std::vector<std::string>& pelvis,
+                  double& max_gap_s);
 
 }  // namespace tandem::python

@@ -301,14 +301,18 @@ void bind_readers(py::module_& m) {
       .def_readwrite("knee", &io::SagittalMarkerSet::knee, "lateral femoral epicondyle")
       .def_readwrite("ankle", &io::SagittalMarkerSet::ankle, "lateral malleolus")
       .def_readwrite("pelvis_anterior", &io::SagittalMarkerSet::pelvis_anterior, "averaged")
-      .def_readwrite("pelvis_posterior", &io::SagittalMarkerSet::pelvis_posterior, "averaged");
+      .def_readwrite("pelvis_posterior", &io::SagittalMarkerSet::pelvis_posterior, "averaged")
+      .def_readwrite("max_gap_s", &io::SagittalMarkerSet::max_gap_s,
+                     "gaps inside the record of up to this many seconds of missing frames are filled (cubic), longer "
+                     "ones refused; 0 refuses every gap");
   py::class_<fit::SagittalKinematics>(m, "SagittalKinematics",
                                      "Sagittal angles from markers: trial (thigh, knee, hip of both sides, pelvis_tilt), "
                                      "the pelvis progression and the lab frame found from the data.")
       .def_readonly("trial", &fit::SagittalKinematics::trial)
       .def_readonly("progression_m", &fit::SagittalKinematics::progression_m)
       .def_property_readonly("up", [](const fit::SagittalKinematics& k) { return Eigen::Vector3d(k.up); })
-      .def_property_readonly("forward", [](const fit::SagittalKinematics& k) { return Eigen::Vector3d(k.forward); });
+      .def_property_readonly("forward", [](const fit::SagittalKinematics& k) { return Eigen::Vector3d(k.forward); })
+      .def_readonly("notes", &fit::SagittalKinematics::notes, "what the reading did to the data (marker gaps filled)");
   m.def(
       "sagittal_from_markers",
       [](py::handle c3d, const io::SagittalMarkerSet& ms) {

@@ -132,7 +132,7 @@ Evaluation evaluate(const std::vector<std::string>& manifests, const std::vector
   job.prosthetic_side = prosthetic_side;
   job.hip_angle_def = hip_angle_def;
   job.velocity_cutoff_hz = velocity_cutoff_hz;
-  marker_names(markers, "evaluate", job.leg_markers, job.side_prefixes, job.pelvis_markers);
+  marker_names(markers, "evaluate", job.leg_markers, job.side_prefixes, job.pelvis_markers, job.max_marker_gap_s);
   job.report = report;
   job.force = force;
   job.data_root = data_root;
@@ -150,9 +150,11 @@ Evaluation evaluate(const std::vector<std::string>& manifests, const std::vector
 py::object json_to_python(const std::string& text) { return py::module_::import("json").attr("loads")(text); }
 
 void marker_names(const std::optional<io::SagittalMarkerSet>& markers, const std::string& where,
-                  std::vector<std::string>& leg, std::vector<std::string>& prefixes, std::vector<std::string>& pelvis) {
+                  std::vector<std::string>& leg, std::vector<std::string>& prefixes, std::vector<std::string>& pelvis,
+                  double& max_gap_s) {
   if (!markers) return;
   const io::SagittalMarkerSet& m = *markers;
+  max_gap_s = m.max_gap_s;
   if (m.pelvis_anterior.size() != 2 || m.pelvis_posterior.size() != 2)
     throw std::invalid_argument(where + ": markers: expected two anterior and two posterior pelvis markers");
   leg = {m.hip, m.knee, m.ankle};

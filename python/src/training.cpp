@@ -35,7 +35,7 @@ py::object fit_phase(const std::vector<std::string>& c3d, const std::vector<std:
   job.template_file = template_file;
   job.prosthetic_side = prosthetic_side;
   job.hip_angle_def = hip_angle_def;
-  marker_names(markers, "fit_phase", job.leg_markers, job.side_prefixes, job.pelvis_markers);
+  marker_names(markers, "fit_phase", job.leg_markers, job.side_prefixes, job.pelvis_markers, job.max_marker_gap_s);
   job.harmonics = harmonics;
   job.no_load_cell = no_load_cell;
   job.no_toe_off = no_toe_off;

@@ -386,6 +386,8 @@ class SagittalKinematics:
     @property
     def forward(self) -> npt.NDArray[np.float64]: ...
     @property
+    def notes(self) -> list[str]: ...
+    @property
     def progression_m(self) -> npt.NDArray[np.float64]: ...
     @property
     def trial(self) -> Trial: ...
@@ -399,6 +401,7 @@ class SagittalMarkerSet:
     hip: str
     knee: str
     left_prefix: str
+    max_gap_s: float
     pelvis_anterior: list[str]
     pelvis_posterior: list[str]
     right_prefix: str

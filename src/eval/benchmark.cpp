@@ -213,15 +213,7 @@ std::vector<EvalTrial> load_eval_trials(const EvalInputOptions& o) {
   for (const std::string& file : o.c3d) {
     const io::C3dFile c3d = io::read_c3d(file);
     const fit::SagittalKinematics k = io::sagittal_from_markers(c3d, o.markers);
-    std::vector<std::string> notes;
-    const auto trim = [&](const char* key) {
-      auto it = k.trial.metadata.find(key);
-      return it == k.trial.metadata.end() ? 0 : static_cast<int>(it->second);
-    };
-    const int a = trim("marker_frames_trimmed_start"), b = trim("marker_frames_trimmed_end");
-    if (a > 0 || b > 0)
-      notes.push_back(fs::path(file).filename().string() + ": " + std::to_string(a) + " leading and " + std::to_string(b) +
-                      " trailing frames without every marker left out");
+    const std::vector<std::string> notes = io::marker_reading_notes(k, fs::path(file).filename().string());
     for (char p : c3d_sides)
       add(c3d_subject_key(file), fs::path(file).filename().string(), file, p,
           [&](const ReplayTrialOptions& ro) { return replay_inputs_from_c3d_markers(c3d, k, ro); }, notes);

@@ -140,7 +140,7 @@ EvalJobResult run_eval_job(const EvalJob& job) {
   for (const auto& m : job.manifests) io_opt.manifests.push_back(job.resolve(m));
   io_opt.manifest_base = job.manifest_base;
   for (const auto& c : job.c3d) io_opt.c3d.push_back(job.resolve(c));
-  io_opt.markers = sagittal_marker_set(job.leg_markers, job.side_prefixes, job.pelvis_markers);
+  io_opt.markers = sagittal_marker_set(job.leg_markers, job.side_prefixes, job.pelvis_markers, job.max_marker_gap_s);
   io_opt.prosthetic_side = job.prosthetic_side;
   io_opt.hip_angle_def = io::parse_hip_angle_def(job.hip_angle_def, "--hip-angle-def");
   io_opt.velocity_cutoff_hz = job.velocity_cutoff_hz;

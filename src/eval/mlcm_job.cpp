@@ -179,14 +179,11 @@ MlcmFitJobResult run_mlcm_fit_job(const MlcmFitJob& job) {
     fit::MlcmStrideOptions so;
     so.hip = job.hip_angle_def == "hip_joint" ? io::Joint::kHip : io::Joint::kThigh;
     so.samples_per_cycle = job.samples_per_stride;
-    const io::SagittalMarkerSet ms = sagittal_marker_set(job.leg_markers, job.side_prefixes, job.pelvis_markers);
+    const io::SagittalMarkerSet ms = sagittal_marker_set(job.leg_markers, job.side_prefixes, job.pelvis_markers, job.max_marker_gap_s);
     for (const std::string& file : c3d) {
       const io::C3dFile c3d_file = io::read_c3d(file);
       const fit::SagittalKinematics k = io::sagittal_from_markers(c3d_file, ms);
-      const double a = k.trial.metadata.at("marker_frames_trimmed_start"), b = k.trial.metadata.at("marker_frames_trimmed_end");
-      if (a > 0 || b > 0)
-        res.notes.push_back(file + ": " + std::to_string(static_cast<int>(a)) + " leading and " +
-                            std::to_string(static_cast<int>(b)) + " trailing frames without every marker left out");
+      for (std::string& n : io::marker_reading_notes(k, file)) res.notes.push_back(std::move(n));
       std::vector<std::string> rejected;
       std::vector<fit::MlcmGroup> g = fit::mlcm_groups_from_strides(k, so, &rejected);
       for (auto& r : rejected) res.notes.push_back(file + ": " + r);

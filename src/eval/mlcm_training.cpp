@@ -31,12 +31,15 @@ void need_names(const std::vector<std::string>& v, std::size_t n, const char* op
 }  // namespace
 
 io::SagittalMarkerSet sagittal_marker_set(const std::vector<std::string>& leg, const std::vector<std::string>& prefixes,
-                                          const std::vector<std::string>& pelvis) {
+                                          const std::vector<std::string>& pelvis, double max_gap_s) {
+  if (!(max_gap_s >= 0) || !std::isfinite(max_gap_s))
+    throw std::invalid_argument("--max-marker-gap: expected a time >= 0 s, got " + std::to_string(max_gap_s));
   need_names(leg, 3, "--leg-markers");
   need_names(pelvis, 4, "--pelvis-markers");
   if (!prefixes.empty() && prefixes.size() != 2)
     throw std::invalid_argument("--side-prefixes: expected 2 prefixes, got " + std::to_string(prefixes.size()));
   io::SagittalMarkerSet ms;
+  ms.max_gap_s = max_gap_s;
   if (!leg.empty()) {
     ms.hip = leg[0];
     ms.knee = leg[1];

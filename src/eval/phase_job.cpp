@@ -151,14 +151,11 @@ PhaseFitJobResult run_phase_fit_job(const PhaseFitJob& job) {
   };
   const std::size_t total = c3d.size() + other.size();
   std::size_t done = 0;
-  const io::SagittalMarkerSet ms = sagittal_marker_set(job.leg_markers, job.side_prefixes, job.pelvis_markers);
+  const io::SagittalMarkerSet ms = sagittal_marker_set(job.leg_markers, job.side_prefixes, job.pelvis_markers, job.max_marker_gap_s);
   for (const std::string& file : c3d) {
     const io::C3dFile c3d_file = io::read_c3d(file);
     const fit::SagittalKinematics k = io::sagittal_from_markers(c3d_file, ms);
-    const double a = k.trial.metadata.at("marker_frames_trimmed_start"), b = k.trial.metadata.at("marker_frames_trimmed_end");
-    if (a > 0 || b > 0)
-      res.notes.push_back(file + ": " + std::to_string(static_cast<int>(a)) + " leading and " +
-                          std::to_string(static_cast<int>(b)) + " trailing frames without every marker left out");
+    for (std::string& n : io::marker_reading_notes(k, file)) res.notes.push_back(std::move(n));
     add_sides(file, c3d_subject_key(file), [&](char sound) {
       ReplayTrialOptions ro;
       ro.sound_side = sound;

@@ -354,6 +354,8 @@ ReplayInputs replay_inputs_from_markers(const fit::SagittalKinematics& k, const 
                                  k.progression_m, "pelvis centre from the ASIS/PSIS markers");
   in.notes.insert(in.notes.begin(), "angles: computed from the leg and pelvis markers (thigh FTC-FLE, shank FLE-FAL "
                                     "lines; marker-line angles, a few degrees from a model's joint angles)");
+  const std::vector<std::string> reading = io::marker_reading_notes(k, "markers");  // frames trimmed, gaps filled
+  in.notes.insert(in.notes.begin() + 1, reading.begin(), reading.end());
   return in;
 }
 

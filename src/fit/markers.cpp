@@ -60,6 +60,7 @@ SagittalKinematics sagittal_from_markers(const SagittalMarkers& m) {
   Eigen::Index axis = 0;
   height.cwiseAbs().maxCoeff(&axis);
   SagittalKinematics out;
+  out.notes = m.notes;
   out.up = Eigen::Vector3d::Zero();
   out.up(axis) = height(axis) > 0 ? 1.0 : -1.0;
   auto pelvis_centre = [&](Eigen::Index i) -> Eigen::Vector3d { return 0.5 * (mean_of(front, i) + mean_of(back, i)); };

@@ -56,4 +56,43 @@ double slope_within(const Eigen::VectorXd& t, const Eigen::VectorXd& x, double t
   return (m * stx - st * sx) / (m * stt - st * st);
 }
 
+std::vector<RowRun> fill_gaps(const Eigen::VectorXd& t, Eigen::Ref<Eigen::MatrixXd> x, double max_gap_s,
+                              std::vector<RowRun>* unfilled) {
+  const Eigen::Index n = t.size();
+  if (x.rows() != n) throw std::invalid_argument("fill_gaps: " + std::to_string(x.rows()) + " rows for " + std::to_string(n) + " times");
+  if (!(max_gap_s >= 0)) throw std::invalid_argument("fill_gaps: the longest gap must be >= 0 s");
+  for (Eigen::Index i = 1; i < n; ++i)
+    if (!(t(i) > t(i - 1))) throw std::invalid_argument("fill_gaps: time is not strictly increasing at sample " + std::to_string(i));
+  auto present = [&](Eigen::Index i) { return x.row(i).allFinite(); };
+  std::vector<RowRun> filled;
+  for (Eigen::Index i = 0; i < n;) {
+    if (present(i)) {
+      ++i;
+      continue;
+    }
+    Eigen::Index j = i;
+    while (j + 1 < n && !present(j + 1)) ++j;
+    const RowRun run{i, j};
+    i = j + 1;
+    const Eigen::Index a = run.first - 1, b = run.last + 1;
+    const bool inner = a >= 0 && b < n;
+    const double span = inner ? t(b) - t(a) : 0.0;
+    if (!inner || span - span / static_cast<double>(b - a) > max_gap_s * (1 + 1e-9)) {
+      if (unfilled) unfilled->push_back(run);
+      continue;
+    }
+    for (Eigen::Index c = 0; c < x.cols(); ++c) {
+      const double xa = x(a, c), xb = x(b, c), chord = (xb - xa) / span;
+      const double ma = a >= 1 && present(a - 1) ? (xa - x(a - 1, c)) / (t(a) - t(a - 1)) : chord;
+      const double mb = b + 1 < n && present(b + 1) ? (x(b + 1, c) - xb) / (t(b + 1) - t(b)) : chord;
+      for (Eigen::Index r = run.first; r <= run.last; ++r) {
+        const double s = (t(r) - t(a)) / span, s2 = s * s, s3 = s2 * s;
+        x(r, c) = (2 * s3 - 3 * s2 + 1) * xa + (s3 - 2 * s2 + s) * span * ma + (-2 * s3 + 3 * s2) * xb + (s3 - s2) * span * mb;
+      }
+    }
+    filled.push_back(run);
+  }
+  return filled;
+}
+
 }  // namespace tandem::fit

@@ -3,8 +3,12 @@
 #include <algorithm>
 #include <cctype>
 #include <cstdio>
+#include <limits>
+#include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "tandem/fit/signal.hpp"
 
 namespace tandem::io {
 
@@ -76,6 +80,7 @@ fit::SagittalMarkers read_sagittal_markers(const C3dFile& f, const SagittalMarke
     int index = -1;
     fit::MarkerTrajectory* out = nullptr;
   };
+  if (!(set.max_gap_s >= 0)) throw std::invalid_argument("read_sagittal_markers: the longest marker gap to fill must be >= 0 s");
   fit::SagittalMarkers m;
   m.source = f.path;
   m.unit_m = point_unit_to_m(f);
@@ -118,22 +123,32 @@ fit::SagittalMarkers read_sagittal_markers(const C3dFile& f, const SagittalMarke
   while (first < n && !frame_ok(first)) ++first;
   while (last > first && !frame_ok(last)) --last;
   if (last - first + 1 < 3) throw DataError(f.path + ": fewer than 3 frames with every leg and pelvis marker valid");
-  for (long i = first; i <= last; ++i)
-    for (const Marker& k : all)
-      if (!valid(f, k.index, i)) {
-        long j = i;
-        while (j < last && !valid(f, k.index, j + 1)) ++j;
-        const std::string label = f.point_labels[static_cast<std::size_t>(k.index)];
-        throw DataError(f.path + ": marker \"" + label + "\" is missing in frame " + std::to_string(f.first_frame + i) +
-                        (j > i ? " to frame " + std::to_string(f.first_frame + j) + " (" + std::to_string(j - i + 1) + " frames" : " (1 frame") +
-                        ", t = " + seconds(f.frame_time(i)) + (j > i ? ".." + seconds(f.frame_time(j)) : "") +
-                        " s; residual < 0 or coordinates 0, 0, 0) inside the record: gaps are not interpolated, "
-                        "only leading and trailing frames are left out");
-      }
   const long frames = last - first + 1;
   m.time.resize(frames);
   for (long i = first; i <= last; ++i) m.time(i - first) = f.frame_time(i);
-  for (const Marker& k : all) k.out->position = f.points.block(first, 3 * k.index, frames, 3);
+  for (const Marker& k : all) {
+    // the gaps inside the record: missing frames are NaN, those of a short gap are filled
+    Eigen::Matrix<double, Eigen::Dynamic, 3>& p = k.out->position;
+    p = f.points.block(first, 3 * k.index, frames, 3);
+    for (long i = 0; i < frames; ++i)
+      if (!valid(f, k.index, first + i)) p.row(i).setConstant(std::numeric_limits<double>::quiet_NaN());
+    std::vector<fit::RowRun> left;
+    const std::vector<fit::RowRun> runs = fit::fill_gaps(m.time, p, set.max_gap_s, &left);
+    const std::string label = f.point_labels[static_cast<std::size_t>(k.index)];
+    auto where = [&](const fit::RowRun& r) {
+      const long a = first + static_cast<long>(r.first), b = first + static_cast<long>(r.last);
+      return "frame " + std::to_string(f.first_frame + a) +
+             (b > a ? " to frame " + std::to_string(f.first_frame + b) + " (" + std::to_string(b - a + 1) + " frames" : " (1 frame") +
+             ", t = " + seconds(f.frame_time(a)) + (b > a ? ".." + seconds(f.frame_time(b)) : "") + " s";
+    };
+    if (!left.empty())
+      throw DataError(f.path + ": marker \"" + label + "\" is missing in " + where(left.front()) +
+                      "; residual < 0 or coordinates 0, 0, 0) inside the record: gaps of more than " + seconds(set.max_gap_s) +
+                      " s are not filled, only leading and trailing frames are left out");
+    for (const fit::RowRun& r : runs) {
+      m.notes.push_back("marker \"" + label + "\" missing in " + where(r) + "), filled by cubic interpolation");
+    }
+  }
   if (trimmed_start) *trimmed_start = first;
   if (trimmed_end) *trimmed_end = n - 1 - last;
   return m;
@@ -148,6 +163,20 @@ fit::SagittalKinematics sagittal_from_markers(const C3dFile& f, const SagittalMa
   t.metadata["marker_frames_trimmed_start"] = static_cast<double>(a);
   t.metadata["marker_frames_trimmed_end"] = static_cast<double>(b);
   validate(t);
+  return out;
+}
+
+std::vector<std::string> marker_reading_notes(const fit::SagittalKinematics& k, const std::string& file) {
+  std::vector<std::string> out;
+  auto count = [&](const char* key) {
+    const auto it = k.trial.metadata.find(key);
+    return it == k.trial.metadata.end() ? 0L : static_cast<long>(it->second);
+  };
+  const long a = count("marker_frames_trimmed_start"), b = count("marker_frames_trimmed_end");
+  if (a > 0 || b > 0)
+    out.push_back(file + ": " + std::to_string(a) + " leading and " + std::to_string(b) +
+                  " trailing frames without every marker left out");
+  for (const std::string& n : k.notes) out.push_back(file + ": " + n);
   return out;
 }
 

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "apps/cli_run.hpp"
+#include "io/c3d_edits.hpp"
 #include "io/temp_files.hpp"
 #include "tandem/eval/report.hpp"
 #include "test_util.hpp"
@@ -113,6 +114,35 @@ TEST(EvalCli, ErrorsExitNonZeroWithOneLine) {
     EXPECT_EQ(count_lines(r.err), 1) << args << "\n" << r.err;
     EXPECT_TRUE(r.out.empty()) << args << "\n" << r.out;
   }
+}
+
+// A marker gap inside a held-out trial (5 frames of the left lateral epicondyle written as zero
+// coordinates): filled and named in the trial notes by default, refused with --max-marker-gap 0 (exit
+// 1, one line naming the file, the marker and the frames); without the gap no trial note.
+TEST(EvalCli, AShortMarkerGapIsFilledAndNamedALongerOneRefused) {
+  test::TempDir dir;
+  const std::string src = test::repo_path("data/schreiber2019_subset/2014001_C4_05.c3d");
+  const std::string gapped = dir.write("2014001_C4_05.c3d", test::c3d_with_zero_marker(src, "L_FLE", 80, 84));
+  std::string others;
+  for (const char* n : {"2014004_C4_02", "2014007_C4_04", "2014014_C4_05"})
+    others += " --c3d " + test::repo_path(std::string("data/schreiber2019_subset/") + n + ".c3d");
+  const std::string args = " --methods mean_curve --c3d " + gapped + others;
+  const CliRun ok = run_cli(dir, "eval" + args);
+  ASSERT_EQ(ok.rc, 0) << ok.err;
+  EXPECT_NE(ok.out.find("trial notes:"), std::string::npos) << ok.out;
+  EXPECT_NE(ok.out.find("2014001_C4_05.c3d: marker \"L_FLE\" missing in frame"), std::string::npos) << ok.out;
+  EXPECT_NE(ok.out.find("(5 frames, t = 0.800..0.840 s), filled by cubic interpolation"), std::string::npos) << ok.out;
+  const CliRun strict = run_cli(dir, "eval" + args + " --max-marker-gap 0");
+  EXPECT_EQ(strict.rc, 1) << strict.out;
+  EXPECT_EQ(count_lines(strict.err), 1) << strict.err;
+  for (const char* part : {"2014001_C4_05.c3d", "marker \"L_FLE\" is missing in frame", "(5 frames",
+                           "gaps of more than 0.000 s are not filled"})
+    EXPECT_NE(strict.err.find(part), std::string::npos) << part << "\n" << strict.err;
+  const CliRun bad = run_cli(dir, "eval" + args + " --max-marker-gap -1");
+  EXPECT_EQ(bad.rc, 2) << bad.err;  // a usage error
+  const CliRun clean = run_cli(dir, "eval --methods mean_curve --c3d " + src + others);
+  ASSERT_EQ(clean.rc, 0) << clean.err;
+  EXPECT_EQ(clean.out.find("filled by cubic"), std::string::npos) << clean.out;
 }
 
 TEST(EvalCliShared, TenSchreiberSubjectsAllMethods) {

@@ -5,13 +5,16 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <string>
 
 #include "fit/synthetic_leg.hpp"
+#include "io/c3d_edits.hpp"
 #include "io/temp_files.hpp"
 #include "tandem/fit/markers.hpp"
 #include "tandem/fit/mlcm_strides.hpp"
@@ -77,18 +80,30 @@ TEST(SagittalMarkers, GapsUnitsLabelsAndStandingAreClearErrors) {
     EXPECT_EQ(k.trial.metadata.at("marker_frames_trimmed_end"), 2.0);
     EXPECT_NEAR(k.trial.time(0), 0.03, 1e-12);
   }
+  SagittalMarkerSet strict;  // every gap inside the record refused
+  strict.max_gap_s = 0;
   {
-    C3dFile f = leg.make();  // a gap inside
+    C3dFile f = leg.make();  // a gap inside: filled by default (one frame), refused with max_gap_s 0
     f.points(120, 3 * f.point_index("L_FAL") + 2) = std::nan("");
-    expect_error<DataError>([&] { (void)sagittal_from_markers(f); },
+    expect_error<DataError>([&] { (void)sagittal_from_markers(f, strict); },
                             {"synthetic.c3d", "marker \"L_FAL\" is missing in frame 121"});
+    const fit::SagittalKinematics k = sagittal_from_markers(f), k0 = sagittal_from_markers(leg.make());
+    ASSERT_EQ(k.notes.size(), 1u);
+    EXPECT_NE(k.notes[0].find("marker \"L_FAL\" missing in frame 121 (1 frame"), std::string::npos) << k.notes[0];
+    // the synthetic leg moves smoothly: the filled frame's knee within 0.05 deg of the drawn one
+    EXPECT_NEAR(k.trial.get(Joint::kKnee, Side::kLeft).values(120), k0.trial.get(Joint::kKnee, Side::kLeft).values(120),
+                deg2rad(0.05));
+    EXPECT_TRUE(k0.notes.empty());
   }
   {
     C3dFile f = leg.make();  // two gaps in one frame: the pelvis marker is named first, as before
     f.points(130, 3 * f.point_index("L_FAL")) = std::nan("");
     f.points(130, 3 * f.point_index("R_IPS")) = std::nan("");
-    expect_error<DataError>([&] { (void)sagittal_from_markers(f); }, {"marker \"R_IPS\" is missing in frame 131"});
+    expect_error<DataError>([&] { (void)sagittal_from_markers(f, strict); }, {"marker \"R_IPS\" is missing in frame 131"});
+    strict.max_gap_s = -1;
+    EXPECT_THROW((void)sagittal_from_markers(f, strict), std::invalid_argument);
   }
+
   {
     C3dFile f = leg.make();
     f.parameters["POINT:UNITS"].strings = {"in"};
@@ -119,26 +134,8 @@ TEST(SagittalMarkers, GapsUnitsLabelsAndStandingAreClearErrors) {
 
 const char* const kVendored = "data/schreiber2019_subset/2014001_C4_05.c3d";
 
-/// The bytes of the vendored trial with `label`'s coordinates set to exactly 0 (its residual word
-/// kept, >= 0: the point is "valid" by the residual) in frames [from, to] (0-based), as writers
-/// that mark an occlusion only by zero coordinates store it. Intel float storage, as the file is.
 std::string zero_marker(const std::string& label, long from, long to) {
-  std::string b = test::slurp(test::repo_path(kVendored));
-  const C3dFile f = read_c3d(test::repo_path(kVendored));
-  EXPECT_TRUE(f.float_storage);
-  auto u16 = [&](std::size_t o) { return static_cast<long>(static_cast<unsigned char>(b[o]) | (static_cast<unsigned char>(b[o + 1]) << 8)); };
-  const long npoints = u16(2), analog_words = u16(4), data_block = u16(16);
-  const long frame_bytes = 4 * (4 * npoints + analog_words);
-  const int p = f.point_index(label);
-  EXPECT_GE(p, 0);
-  for (long i = from; i <= to; ++i) {
-    const std::size_t o = static_cast<std::size_t>((data_block - 1) * 512 + i * frame_bytes + 16 * p);
-    float w;
-    std::memcpy(&w, &b[o + 12], 4);
-    EXPECT_GE(w, 0.0f) << "frame " << i << " of " << label << " must be valid in the vendored file";
-    std::memset(&b[o], 0, 12);  // x, y, z = +0.0f; the residual word stays
-  }
-  return b;
+  return test::c3d_with_zero_marker(test::repo_path(kVendored), label, from, to);
 }
 
 TEST(SagittalMarkersVendored, ZeroCoordinatesAreAGapLikeANegativeResidual) {
@@ -164,18 +161,56 @@ TEST(SagittalMarkersVendored, ZeroCoordinatesAreAGapLikeANegativeResidual) {
   // the thigh angle of the kept frames is the unmodified file's, frame for frame
   const fit::SagittalKinematics k0 = sagittal_from_markers(orig);
   EXPECT_NEAR(kz.trial.channels[0].values(0), k0.trial.channels[0].values(10), 0.05);  // lab frame from fewer frames
-  // inside the record: refused, naming the file, the marker, the frames and their times
+  // inside the record, up to 0.1 s of missing frames (the default max_gap_s): filled from the frames
+  // around the gap and named in the notes; the knee angle there stays within 0.5 deg of the recorded
+  // markers' (5 frames of the lateral epicondyle of the left leg, 100 Hz)
   const std::string inner = d.write("inner.c3d", zero_marker("L_FLE", 80, 84));
   const C3dFile fi = read_c3d(inner);
   const std::string f81 = std::to_string(fi.first_frame + 80), f85 = std::to_string(fi.first_frame + 84);
-  test::expect_error<DataError>([&] { (void)sagittal_from_markers(fi); },
+  const fit::SagittalKinematics kf = sagittal_from_markers(fi);
+  ASSERT_EQ(kf.notes.size(), 1u);
+  for (const char* part : {"marker \"L_FLE\" missing in frame ", " (5 frames, t = ", "filled by cubic interpolation"})
+    EXPECT_NE(kf.notes[0].find(part), std::string::npos) << kf.notes[0];
+  EXPECT_NE(kf.notes[0].find(f81 + " to frame " + f85), std::string::npos) << kf.notes[0];
+  ASSERT_EQ(kf.trial.time.size(), k0.trial.time.size());
+  const Eigen::VectorXd& knee_f = kf.trial.get(Joint::kKnee, Side::kLeft).values;
+  const Eigen::VectorXd& knee_0 = k0.trial.get(Joint::kKnee, Side::kLeft).values;
+  double worst = 0;
+  for (Eigen::Index i = 80; i <= 84; ++i) worst = std::max(worst, std::abs(knee_f(i) - knee_0(i)));
+  std::printf("[ marker gap ] 5 frames of L_FLE filled: knee within %.3f deg of the recorded markers'\n", rad2deg(worst));
+  EXPECT_GT(worst, 0.0);  // the positions were replaced, not kept
+  EXPECT_LT(rad2deg(worst), 0.5);
+  for (Eigen::Index i = 0; i < knee_f.size(); ++i)
+    if (i < 80 || i > 84) {
+      EXPECT_EQ(knee_f(i), knee_0(i)) << i;  // nothing else changed
+    }
+  // with max_gap_s 0 the same gap is refused, naming the file, the marker, the frames and their times
+  SagittalMarkerSet strict;
+  strict.max_gap_s = 0;
+  test::expect_error<DataError>([&] { (void)sagittal_from_markers(fi, strict); },
                                 {"inner.c3d", "marker \"L_FLE\" is missing in frame " + f81 + " to frame " + f85,
-                                 "5 frames", "coordinates 0, 0, 0", "gaps are not interpolated"});
-  // one frame is enough (the knee angle would otherwise jump to a marker at the lab origin)
+                                 "5 frames", "coordinates 0, 0, 0", "gaps of more than 0.000 s are not filled"});
+  // a longer gap is refused with the default: 11 frames, 0.11 s
+  const C3dFile longer = read_c3d(d.write("long.c3d", zero_marker("L_FLE", 80, 90)));
+  test::expect_error<DataError>([&] { (void)sagittal_from_markers(longer); },
+                                {"long.c3d", "marker \"L_FLE\" is missing in frame " + f81, "(11 frames",
+                                 "gaps of more than 0.100 s are not filled"});
+  // one frame is a gap too (the knee angle would otherwise jump to a marker at the lab origin)
   const C3dFile one = read_c3d(d.write("one.c3d", zero_marker("R_FAL", 100, 100)));
-  test::expect_error<DataError>([&] { (void)sagittal_from_markers(one); },
+  test::expect_error<DataError>([&] { (void)sagittal_from_markers(one, strict); },
                                 {"one.c3d", "marker \"R_FAL\" is missing in frame " + std::to_string(one.first_frame + 100),
                                  "(1 frame"});
+  EXPECT_EQ(sagittal_from_markers(one).notes.size(), 1u);
+  // the longest gap filled by default, 10 frames (0.1 s) of the epicondyle, anywhere in the record
+  for (long from = 5; from + 9 < orig.frames - 5; from += 10) {
+    const C3dFile g = read_c3d(d.write("ten.c3d", zero_marker("L_FLE", from, from + 9)));
+    const Eigen::VectorXd& knee_g = sagittal_from_markers(g).trial.get(Joint::kKnee, Side::kLeft).values;
+    double w = 0;
+    for (long i = from; i <= from + 9; ++i) w = std::max(w, std::abs(knee_g(i) - knee_0(i)));
+    std::printf("[ marker gap ] frames %ld..%ld of L_FLE filled: knee within %.3f deg\n", from, from + 9, rad2deg(w));
+    EXPECT_LT(rad2deg(w), 1.0) << from;  // 0.12-0.50 deg over the 14 windows of this trial
+    EXPECT_GT(rad2deg(w), 0.05) << from;  // replaced positions, not the recorded ones
+  }
   // a marker never there is named as such, not as "fewer than 3 frames"
   C3dFile never = orig;
   never.points.block(0, 3 * orig.point_index("R_FLE"), orig.frames, 3).setZero();

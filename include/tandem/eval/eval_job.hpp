@@ -19,6 +19,7 @@ struct EvalJob {
   std::vector<std::string> manifests, c3d;
   std::string manifest_base;  ///< folder of the manifests' trial files (--manifest-base)
   std::vector<std::string> leg_markers, side_prefixes, pelvis_markers;  ///< empty: ISB defaults
+  double max_marker_gap_s = 0.1;  ///< C3D marker gaps inside the record up to this long are filled (io::SagittalMarkerSet)
   std::string prosthetic_side;          ///< left | right | both | "" (manifest's, else both)
   std::string hip_angle_def = "thigh_inclination";  ///< MLCM hip input (and the fitted MLCM's)
   double velocity_cutoff_hz = 0;

@@ -21,6 +21,7 @@ struct MlcmFitJob {
   std::string input;                ///< long-format CSV, one row per sample (or c3d)
   std::vector<std::string> c3d;     ///< C3D marker trials: one group per whole stride and side (or input)
   std::vector<std::string> leg_markers, side_prefixes, pelvis_markers;  ///< the C3D marker set; empty: ISB defaults
+  double max_marker_gap_s = 0.1;  ///< C3D marker gaps inside the record up to this long are filled (io::SagittalMarkerSet)
   int samples_per_stride = 100;     ///< with c3d: uniform samples per stride, 10..10000
   // the columns of `input` (io::MlcmGroupColumns); every one named, nothing guessed
   std::string group_column, speed_column, froude_column, period_column, phase_column, hip_column, knee_column;

@@ -20,11 +20,12 @@
 namespace tandem::eval {
 
 /// The marker set of `--leg-markers HIP,KNEE,ANKLE --side-prefixes L,R --pelvis-markers
-/// LASIS,RASIS,LPSIS,RPSIS` (each list empty: the ISB defaults of io::SagittalMarkerSet).
-/// std::invalid_argument naming the option when a list has the wrong length or an empty name.
+/// LASIS,RASIS,LPSIS,RPSIS --max-marker-gap S` (each list empty: the ISB defaults of
+/// io::SagittalMarkerSet). std::invalid_argument naming the option when a list has the wrong length
+/// or an empty name, or the gap is negative or not finite.
 io::SagittalMarkerSet sagittal_marker_set(const std::vector<std::string>& leg_markers,
                                           const std::vector<std::string>& side_prefixes,
-                                          const std::vector<std::string>& pelvis_markers);
+                                          const std::vector<std::string>& pelvis_markers, double max_gap_s = 0.1);
 
 /// The subject key of a marker trial: its file name up to the first '_' ("2014001_C4_05.c3d" ->
 /// "2014001"), as `fit mlcm --cv-by subject`; the whole stem when there is no '_'.

@@ -20,6 +20,7 @@ struct PhaseFitJob {
   std::vector<std::string> trials;    ///< other trials (angle CSV, .mot, Plug-in-Gait C3D), read as tandem replay does
   std::vector<std::string> subjects;  ///< subject of each of `trials`, or one for all; empty: file name up to its first '_'
   std::vector<std::string> leg_markers, side_prefixes, pelvis_markers;  ///< the C3D marker set; empty: ISB defaults
+  double max_marker_gap_s = 0.1;  ///< C3D marker gaps inside the record up to this long are filled (io::SagittalMarkerSet)
   std::string prosthetic_side = "both";             ///< left | right | both (each trial once per side)
   std::string hip_angle_def = "thigh_inclination";  ///< thigh_inclination | hip_joint; written to the file
   std::string template_file = "preset:phase/schreiber2019";  ///< gives every untrained field

@@ -47,6 +47,7 @@ struct SagittalMarkers {
   std::array<MarkerTrajectory, 2> hip, knee, ankle;  ///< [0] left, [1] right
   std::vector<MarkerTrajectory> pelvis_anterior;     ///< averaged (both ASIS)
   std::vector<MarkerTrajectory> pelvis_posterior;    ///< averaged (both PSIS)
+  std::vector<std::string> notes;                    ///< what the reading did to the data (gaps filled)
 };
 
 struct SagittalKinematics {
@@ -56,6 +57,7 @@ struct SagittalKinematics {
   io::Trial trial;
   Eigen::VectorXd progression_m;   ///< pelvis centre along `forward`, m, on trial.time
   Eigen::Vector3d up = Eigen::Vector3d::Zero(), forward = Eigen::Vector3d::Zero();  ///< lab frame unit vectors
+  std::vector<std::string> notes;  ///< SagittalMarkers::notes (gaps filled by the reading)
 };
 
 /// The angles of every frame. std::invalid_argument on inconsistent sizes, non-finite positions,

@@ -3,6 +3,7 @@
 
 #include <Eigen/Core>
 #include <utility>
+#include <vector>
 
 namespace tandem::fit {
 
@@ -21,6 +22,23 @@ std::pair<Eigen::Index, Eigen::Index> samples_within(const Eigen::VectorXd& t, d
 /// (samples_within; times measured from t0), or NaN when fewer than 3 samples are inside. t increasing,
 /// x of the same size.
 double slope_within(const Eigen::VectorXd& t, const Eigen::VectorXd& x, double t0, double t1);
+
+/// A run of consecutive rows, first..last inclusive.
+struct RowRun {
+  Eigen::Index first = 0, last = 0;
+};
+
+/// Gap filling of a sampled trajectory (docs/gait_tools.md, "Marker gaps"): the rows of `x` (one per
+/// sample of the strictly increasing `t`) with a non-finite value are missing. Each run of missing rows
+/// between two present rows a < b whose missing time, t(b) - t(a) - (t(b) - t(a)) / (b - a) (for uniform
+/// sampling: the number of missing rows times the sample interval), is at most `max_gap_s` is replaced,
+/// column by column, by the cubic Hermite curve from row a to row b whose end tangents are the one-sided
+/// differences outside the gap (row a-1 to a, b to b+1; the chord when that row is missing or absent),
+/// so a linear trajectory is filled exactly. Runs at the start or the end, and longer runs, stay as they
+/// are. Returns the runs filled, in order; `unfilled` (if given) receives the missing runs left.
+/// std::invalid_argument on size mismatch, non-increasing time or a negative or NaN max_gap_s.
+std::vector<RowRun> fill_gaps(const Eigen::VectorXd& t, Eigen::Ref<Eigen::MatrixXd> x, double max_gap_s,
+                              std::vector<RowRun>* unfilled = nullptr);
 
 /// Root-mean-square of a - b.
 double rmse(const Eigen::VectorXd& a, const Eigen::VectorXd& b);
