@@ -16,7 +16,8 @@ function(tandem_fuzz_seeds name)
 endfunction()
 tandem_fuzz_seeds(csv data/btk_plugingait/*.csv)
 tandem_fuzz_seeds(opensim data/schreiber2019_subset/*_ik.mot)
-tandem_fuzz_seeds(c3d data/c3d_samples/MyCube.c3d data/c3d_samples/MACsample.c3d)  # small ones: fast executions
+tandem_fuzz_seeds(c3d data/c3d_samples/MyCube.c3d data/c3d_samples/MACsample.c3d  # small ones: fast executions
+                  data/schreiber2019_subset/2014001_C4_05.c3d)  # a marker trial: the marker path
 tandem_fuzz_seeds(column_map data/btk_plugingait/*map*.json data/schreiber2019_subset/*map*.json)
 tandem_fuzz_seeds(params params/clme/*.json params/mlcm/*.json params/fsm/*.json)
 tandem_fuzz_seeds(supervisor params/supervisor/*.json)
