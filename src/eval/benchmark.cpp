@@ -193,8 +193,12 @@ std::vector<EvalTrial> load_eval_trials(const EvalInputOptions& o) {
     ro.hip_angle_def = def;
     ReplayInputs in = make(ro);
     in.source = file;
-    EvalTrial t = make_eval_trial(subject, name + " " + std::string(1, pros), std::move(in), o.stride_limits);
+    const std::string label = name + " " + std::string(1, pros);
+    std::vector<std::string> warnings;  // what tandem replay prints on stderr for this trial side
+    for (const std::string& w : in.warnings) warnings.push_back(label + ": warning: " + w);
+    EvalTrial t = make_eval_trial(subject, label, std::move(in), o.stride_limits);
     t.hip_input[def_index(alt)] = alt_hip;
+    t.notes.insert(t.notes.begin(), warnings.begin(), warnings.end());
     t.notes.insert(t.notes.begin(), notes.begin(), notes.end());
     out.push_back(std::move(t));
   };

@@ -145,6 +145,27 @@ TEST(EvalCli, AShortMarkerGapIsFilledAndNamedALongerOneRefused) {
   EXPECT_EQ(clean.out.find("filled by cubic"), std::string::npos) << clean.out;
 }
 
+// What tandem replay warns about a trial is in eval's trial notes too: a C3D whose force plates never
+// see a foot (its analog data zeroed) gets its load synthesised from the events, for both sides.
+TEST(EvalCli, ReplayWarningsOfATrialAreTrialNotes) {
+  test::TempDir dir;
+  const std::string src = test::repo_path("data/schreiber2019_subset/2014001_C4_05.c3d");
+  const std::string flat = dir.write("2014001_C4_05.c3d", test::c3d_with_zero_analog(src));
+  std::string args = " --methods mean_curve --c3d " + flat;
+  for (const char* n : {"2014004_C4_02", "2014007_C4_04"})
+    args += " --c3d " + test::repo_path(std::string("data/schreiber2019_subset/") + n + ".c3d");
+  const CliRun r = run_cli(dir, "eval" + args);
+  ASSERT_EQ(r.rc, 0) << r.err;
+  for (const char* side : {"L", "R"})
+    EXPECT_NE(r.out.find(std::string("2014001_C4_05.c3d ") + side + ": warning: " + flat +
+                         ": 2 force plate(s), no foot contact on them (50/20 N): the load is synthesised from the events"),
+              std::string::npos)
+        << r.out;
+  const CliRun clean = run_cli(dir, "eval --methods mean_curve --c3d " + src + args.substr(args.find(flat) + flat.size()));
+  ASSERT_EQ(clean.rc, 0) << clean.err;
+  EXPECT_EQ(clean.out.find("warning:"), std::string::npos) << clean.out;
+}
+
 TEST(EvalCliShared, TenSchreiberSubjectsAllMethods) {
   TANDEM_REQUIRE_SHARED(root, "schreiber2019_subset/2014048/dynamic/2014048_C5_02.c3d");
   test::TempDir dir;

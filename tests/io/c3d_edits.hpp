@@ -33,4 +33,21 @@ inline std::string c3d_with_zero_marker(const std::string& path, const std::stri
   return b;
 }
 
+/// The bytes of the C3D file at `path` (Intel float storage) with every analog word of every frame set
+/// to 0 (force plates that never see a foot, when the file's analog offsets are 0).
+inline std::string c3d_with_zero_analog(const std::string& path) {
+  std::string b = slurp(path);
+  const io::C3dFile f = io::read_c3d(path);
+  EXPECT_TRUE(f.float_storage);
+  auto u16 = [&](std::size_t o) { return static_cast<long>(static_cast<unsigned char>(b[o]) | (static_cast<unsigned char>(b[o + 1]) << 8)); };
+  const long npoints = u16(2), analog_words = u16(4), data_block = u16(16);
+  const long frame_bytes = 4 * (4 * npoints + analog_words);
+  EXPECT_GT(analog_words, 0);
+  for (long i = 0; i < f.frames; ++i) {
+    const std::size_t o = static_cast<std::size_t>((data_block - 1) * 512 + i * frame_bytes + 16 * npoints);
+    std::memset(&b[o], 0, static_cast<std::size_t>(4 * analog_words));
+  }
+  return b;
+}
+
 }  // namespace tandem::test
