@@ -119,6 +119,32 @@ Eigen::VectorXd synthesise_load(const Eigen::VectorXd& t, const std::vector<Gait
 
 namespace {
 
+// The stances of `side` by its events, as synthesise_load reads them (from a heel strike to the next
+// event when that is a toe off, else to the next heel strike or the record's end; before the first
+// event when that is a toe off): runs of sample indices [first, last].
+std::vector<std::pair<Eigen::Index, Eigen::Index>> stances(const Eigen::VectorXd& t, const std::vector<GaitEvent>& events,
+                                                           char side) {
+  std::vector<GaitEvent> ev;
+  for (const auto& e : events)
+    if (e.side == side) ev.push_back(e);
+  std::sort(ev.begin(), ev.end(), [](const GaitEvent& a, const GaitEvent& b) { return a.t < b.t; });
+  std::vector<std::pair<Eigen::Index, Eigen::Index>> out;
+  if (ev.empty()) return out;
+  std::size_t k = 0;
+  Eigen::Index start = -1;
+  for (Eigen::Index i = 0; i < t.size(); ++i) {
+    while (k < ev.size() && ev[k].t <= t(i)) ++k;
+    const bool stance = k == 0 ? ev[0].kind == GaitEvent::kToeOff : ev[k - 1].kind == GaitEvent::kHeelStrike;
+    if (stance && start < 0) start = i;
+    if (!stance && start >= 0) {
+      out.emplace_back(start, i - 1);
+      start = -1;
+    }
+  }
+  if (start >= 0) out.emplace_back(start, t.size() - 1);
+  return out;
+}
+
 // The inputs of `tr` (read and validated) for o.sound_side; `ev` the events (already canonical and
 // sorted), `ev_source` where they came from ("" if none); `grf` a vertical GRF of both feet (none: no
 // load measured).
@@ -230,8 +256,25 @@ ReplayInputs build_inputs(const io::Trial& tr, const ReplayTrialOptions& o, std:
     in.load = on_grid(g.time, f, in.t);
     if (in.load.maxCoeff() >= 50) {
       have_load = true;
-      in.notes.push_back("load: vertical GRF of the prosthetic side from " + grf.what +
-                         " (force plates: zero where the foot is off the plates, even in stance)");
+      // A force plate sees the foot in the stances that land on it; the others (off the plates) get
+      // the synthesised stance load, as a load cell would measure every stance.
+      int measured = 0, synthesised = 0;
+      const std::vector<GaitEvent> gev = to_gait_events(ev);
+      const Eigen::VectorXd synth = synthesise_load(in.t, gev, pros, o.synth_load_n);
+      for (const auto& [a, b] : stances(in.t, gev, pros)) {
+        if (in.load.segment(a, b - a + 1).maxCoeff() >= 50) {
+          ++measured;
+        } else {
+          in.load.segment(a, b - a + 1) = synth.segment(a, b - a + 1);
+          ++synthesised;
+        }
+      }
+      in.notes.push_back("load: vertical GRF of the prosthetic side from " + grf.what + " in " + std::to_string(measured) +
+                         " stance(s)" +
+                         (synthesised > 0 ? "; SYNTHESISED from the events in the " + std::to_string(synthesised) +
+                                                " stance(s) off the plates (" + std::to_string(static_cast<int>(o.synth_load_n)) +
+                                                " N, 40 ms ramps)"
+                                          : std::string()));
     } else {
       in.warnings.push_back("load: " + grf.what + " has no contact of the prosthetic foot (" +
                             std::string(pros == 'L' ? "left" : "right") + ", below 50 N throughout): the load is "

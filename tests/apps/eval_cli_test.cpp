@@ -180,14 +180,14 @@ TEST(EvalCliShared, TenSchreiberSubjectsAllMethods) {
   ASSERT_EQ(js["subjects"].size(), 10u);
   EXPECT_EQ(js["strides"], 40);
   // measured (docs/evaluation.md): oracle 5.84, causal 16.47, CLME raw 16.17, Kalman 14.75, MLCM 11.62,
-  // phase 4.38 deg
+  // phase 4.34 deg
   const auto rmse = [&](const char* k) { return js["summary"][k]["mean"]["rmse_deg"].get<double>(); };
   EXPECT_LT(rmse("oracle"), 7.0);
   for (const char* k : {"causal", "clme_raw", "clme_kalman", "mlcm"}) EXPECT_GT(rmse(k), rmse("oracle") + 3) << k;
   // the goal: the phase estimator <= 5 deg and below CLME, MLCM and the causal baseline
   EXPECT_LE(rmse("phase"), 5.0);
   for (const char* k : {"causal", "clme_raw", "clme_kalman", "mlcm"}) EXPECT_LT(rmse("phase"), rmse(k)) << k;
-  EXPECT_NEAR(rmse("phase"), 4.38, 0.02);  // change indicator
+  EXPECT_NEAR(rmse("phase"), 4.34, 0.02);  // change indicator
 }
 
 }  // namespace

@@ -1,9 +1,11 @@
 // What replay says about its data: no progression (no stride length or speed error, a warning),
-// angles in the wrong unit (a clear error), the load from a C3D's force plates instead of a
-// synthesised one.
+// angles in the wrong unit (a clear error), the load from a C3D's force plates (the stances off
+// them synthesised) instead of a synthesised one.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "io/temp_files.hpp"
 #include "tandem/eval/replay_trial.hpp"
@@ -94,28 +96,60 @@ TEST(ReplayDataChecks, EventsOfAnotherVocabularyAreWarnedNotDropped) {
   EXPECT_TRUE(b.warnings.empty());
 }
 
-// The bundled Plug-in-Gait C3D has force plates: the load comes from them, not synthesised; the
-// prosthetic (left) foot's load is the plate force during its plate contacts and 0 elsewhere.
-TEST(ReplayDataChecks, AC3dWithForcePlatesGivesTheMeasuredLoad) {
+// The bundled Plug-in-Gait C3D has force plates: the prosthetic (left) foot's load is the plate force
+// in the 2 stances that land on a plate and the synthesised stance load (the same as without plates,
+// sample for sample) in the 2 stances off them; the note counts both.
+TEST(ReplayDataChecks, AC3dWithForcePlatesGivesTheMeasuredLoadAndSynthesisesTheStancesOffThem) {
   ReplayTrialOptions o;
   o.trial = test::repo_path("data/btk_plugingait/PiG_Motion3_FF.c3d");
   o.sound_side = 'R';
   const ReplayInputs in = load_replay_trial(o);
-  bool plate_note = false, synth = false;
-  for (const auto& n : in.notes) {
-    plate_note = plate_note || (n.rfind("load:", 0) == 0 && n.find("force plate") != std::string::npos);
-    synth = synth || n.find("SYNTHESISED") != std::string::npos;
-  }
-  EXPECT_TRUE(plate_note);
-  EXPECT_FALSE(synth);
-  EXPECT_GT(in.load.maxCoeff(), 400);
-  EXPECT_GT((in.load.array() < 1).count(), 10);  // swing and off the plates
-  // without the plates: synthesised from the same events
+  std::string note;
+  for (const auto& n : in.notes)
+    if (n.rfind("load:", 0) == 0) note = n;
+  EXPECT_NE(note.find("force plate"), std::string::npos) << note;
+  EXPECT_NE(note.find(" in 2 stance(s); SYNTHESISED from the events in the 2 stance(s) off the plates (700 N"),
+            std::string::npos)
+      << note;
+  // without the plates: synthesised from the same events throughout
   o.use_force_plates = false;
   const ReplayInputs s = load_replay_trial(o);
-  bool synth2 = false;
-  for (const auto& n : s.notes) synth2 = synth2 || n.find("SYNTHESISED") != std::string::npos;
-  EXPECT_TRUE(synth2);
+  bool synth_only = false;
+  for (const auto& n : s.notes) synth_only = synth_only || n.rfind("load: SYNTHESISED", 0) == 0;
+  EXPECT_TRUE(synth_only);
+  ASSERT_EQ(s.load.size(), in.load.size());
+  // per stance of the left foot (heel strike to toe off): the plate force (> 400 N, not the
+  // synthesised 700 N profile) or exactly the synthesised load
+  std::vector<double> hs, to;
+  for (const GaitEvent& e : in.events)
+    if (e.side == 'L') (e.kind == GaitEvent::kHeelStrike ? hs : to).push_back(e.t);
+  std::sort(hs.begin(), hs.end());
+  std::sort(to.begin(), to.end());
+  int on_plate = 0, off_plate = 0;
+  auto stance = [&](double a, double b) {
+    bool same = true;
+    double peak = 0;
+    for (Eigen::Index i = 0; i < in.t.size(); ++i)
+      if (in.t(i) >= a && in.t(i) < b) {
+        same = same && in.load(i) == s.load(i);
+        peak = std::max(peak, in.load(i));
+      }
+    if (same) {
+      ++off_plate;
+    } else {
+      ++on_plate;
+      EXPECT_GT(peak, 400) << a;
+    }
+  };
+  // a stance open at the record's start (first event a toe off), then each heel strike to its toe off
+  if (!to.empty() && (hs.empty() || to.front() < hs.front())) stance(in.t(0), to.front());
+  for (double h : hs) {
+    const auto it = std::upper_bound(to.begin(), to.end(), h);
+    stance(h, it == to.end() ? in.t(in.t.size() - 1) + 1 : *it);
+  }
+  EXPECT_EQ(on_plate, 2);
+  EXPECT_EQ(off_plate, 2);
+  EXPECT_GT((in.load.array() < 5).count(), 10);  // swing
 }
 
 // The leg length of the prosthetic side comes from the file's PROCESSING parameters (Plug-in Gait
