@@ -146,6 +146,7 @@ EntryCode emit_clme(const std::string& path, Emit& e) {
     e.f(kj + ".bias_process_noise", k.bias_process_noise);
     e.f(kj + ".bias_initial_sd", k.bias_initial_sd);
     e.f(kj + ".velocity_prior_sd", k.velocity_prior_sd);
+    e.f(kj + ".start_blend", k.start_blend);
     e.f(kj + ".angle_min", k.angle_min);
     e.f(kj + ".angle_max", k.angle_max);
     e.f(kj + ".velocity_abs_max", k.velocity_abs_max);

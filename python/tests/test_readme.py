@@ -30,4 +30,4 @@ def test_the_readme_python_example_runs_as_written(tmp_path, tandem_cli):
     lines = r.stdout.strip().splitlines()
     assert len(lines) == 2, r.stdout
     # the CLME preset on the BTK trial, prosthetic left: the golden replay's knee RMSE
-    assert lines[1].startswith("17.411"), lines[1]
+    assert lines[1].startswith("17.585"), lines[1]

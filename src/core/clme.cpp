@@ -207,10 +207,20 @@ ClmeEstimate<S> estimate_impl(const ClmeParams<S>& p, ClmeState<S>& s, const Sam
   } else {
     hold_or_decay(p, s, dt, faults);
   }
+  const bool stepped = time_ok && input_faults == 0;
 
   for (int j = 0; j < np; ++j) {
-    out.angle[j] = s.kf[j].x(0);
-    out.velocity[j] = s.kf[j].x(1);
+    const KalmanParams<S>& kp = p.kalman[j];
+    KalmanState<S>& kf = s.kf[j];
+    out.angle[j] = kf.x(0);
+    out.velocity[j] = kf.x(1);
+    if (stepped && kp.velocity_bias && kp.start_blend > S(0) && kf.age < kp.start_blend) {
+      // the start blend: raw -> filtered over start_blend seconds after a (re)start (age 0 at the
+      // reset's sample), bounded like the state
+      const S w = kf.age / kp.start_blend;
+      out.angle[j] = clamp(out.raw_angle[j] + w * (kf.x(0) - out.raw_angle[j]), kp.angle_min, kp.angle_max);
+    }
+    if (stepped) kf.age += dt;
     if (!is_finite(out.angle[j]) || !is_finite(out.velocity[j])) {  // defensive: never reached by design
       faults |= kFaultNonFiniteOutput | kFaultSafeState;
       s.kf[j].initialised = false;

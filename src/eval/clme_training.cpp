@@ -160,6 +160,9 @@ ClmeParams<double> clme_params_from_fit(const ClmeParams<double>& base, const fi
     p.kalman[j].R = f.residual_cov[static_cast<std::size_t>(j)];
     // the velocity prior of a start with the offset state: the training knee velocity's spread
     if (p.kalman[j].velocity_bias && m.output_order >= 2) p.kalman[j].velocity_prior_sd = m.std_p(m.n_prosthetic + j);
+    // no start blend: a fitted mapping's offset is its training subjects' (leave one subject out on
+    // the shared Schreiber subjects the template's 1 s blend costs the fitted Kalman 0.14 deg)
+    p.kalman[j].start_blend = 0;
   }
   const Status st = p.configure();
   if (!st.ok()) throw std::invalid_argument(std::string("fitted CLME parameters: ") + st.error);

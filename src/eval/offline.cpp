@@ -2,6 +2,7 @@
 
 #include <stdexcept>
 
+#include "tandem/eval/clme_training.hpp"
 #include "tandem/fit/clme_fit.hpp"
 #include "tandem/fit/signal.hpp"
 #include "tandem/io/table.hpp"
@@ -91,14 +92,8 @@ ClmeOfflineErrors clme_offline_errors(const ClmeParams<double>& p, const Sagitta
 ClmeParams<double> fit_clme_on(const std::vector<SagittalTrial>& train, const ClmeParams<double>& preset) {
   Eigen::MatrixXd H, P;
   stack_trials(train, H, P);
-  const fit::ClmeFitResult f = fit::fit_clme(H, P, 2, 2, 1, 2);
-  ClmeParams<double> p = preset;
-  p.mapping.K = f.mapping.K;
-  p.mapping.k = f.mapping.k;
-  p.kalman[0].R = f.residual_cov[0];
-  const Status st = p.configure();
-  if (!st.ok()) throw std::runtime_error(std::string("fitted CLME: ") + st.error);
-  return p;
+  // the fitted file of tandem fit clme: the fitted mapping and residual covariance, the preset's other fields
+  return clme_params_from_fit(preset, fit::fit_clme(H, P, 2, 2, 1, 2));
 }
 
 ClmeOfflineComparison compare_clme_offline(const ClmeParams<double>& preset,

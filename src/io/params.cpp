@@ -275,6 +275,7 @@ LoadedClme<S> load_clme(const std::string& path) {
       kp.bias_initial_sd = S(per_joint("initial_sd", jj, sd_range) * ang);
       if (vb.has("velocity_prior_sd"))
         kp.velocity_prior_sd = S(per_joint("velocity_prior_sd", jj, prior_range) * ang);
+      if (vb.has("start_blend_s")) kp.start_blend = S(per_joint("start_blend_s", jj, Range::closed(0, 10, "s")));
     }
   }
 
@@ -409,13 +410,15 @@ void save_clme(const std::string& path, const ClmeParams<double>& p, const ClmeF
   j["kalman"]["process_noise"] = q;
   j["kalman"]["measurement_noise"] = rn;
   if (k0.velocity_bias) {
-    json bq = json::array(), bs = json::array(), bv = json::array();
+    json bq = json::array(), bs = json::array(), bv = json::array(), bt = json::array();
     for (int jj = 0; jj < m.n_prosthetic; ++jj) {
       bq.push_back(p.kalman[jj].bias_process_noise / (ang * ang));
       bs.push_back(p.kalman[jj].bias_initial_sd / ang);
       bv.push_back(p.kalman[jj].velocity_prior_sd / ang);
+      bt.push_back(p.kalman[jj].start_blend);
     }
-    j["kalman"]["velocity_bias"] = {{"enabled", true}, {"process_noise", bq}, {"initial_sd", bs}, {"velocity_prior_sd", bv}};
+    j["kalman"]["velocity_bias"] = {{"enabled", true}, {"process_noise", bq}, {"initial_sd", bs}, {"velocity_prior_sd", bv},
+                                    {"start_blend_s", bt}};
   } else {
     j["kalman"]["velocity_bias"] = {{"enabled", false}};
   }

@@ -222,6 +222,54 @@ TYPED_TEST(ClmeTyped, EstopZeroesTorque) {
   EXPECT_TRUE(c.faults & kFaultEstop);
 }
 
+// The start blend (kalman.velocity_bias.start_blend_s = T): the output angle is the raw regression
+// moved linearly to the filtered angle, raw + (age / T) (filtered - raw), age the time since the
+// filter's start (0 at the first sample), and the filtered angle itself from T on; the filter's state,
+// its velocity output and the raw outputs are those of the same filter without the blend, bit for bit.
+TYPED_TEST(ClmeTyped, TheStartBlendMovesTheAngleFromTheRawRegressionToTheFilterOverItsTime) {
+  using S = TypeParam;
+  ClmeParams<S> a = paper_level_params<S>(), b = paper_level_params<S>();
+  for (ClmeParams<S>* p : {&a, &b}) {
+    p->kalman[0].velocity_bias = true;
+    p->kalman[0].bias_process_noise = S(100);
+    p->kalman[0].bias_initial_sd = S(5);
+  }
+  b.kalman[0].start_blend = S(0.25);
+  ASSERT_TRUE(a.configure().ok());
+  ASSERT_TRUE(b.configure().ok());
+  ClmeState<S> sa, sb;
+  int blended = 0;
+  for (int i = 0; i < 600; ++i) {
+    const Sample<S> in = gait_sample<S>(i);
+    const Command<S> ca = clme_step(a, sa, in), cb = clme_step(b, sb, in);
+    ASSERT_EQ(ca.raw_angle, cb.raw_angle) << i;
+    ASSERT_EQ(ca.ref_velocity, cb.ref_velocity) << i;
+    ASSERT_EQ(sa.kf[0].x, sb.kf[0].x) << i;
+    const S age = S(i) * S(0.001);  // every sample 1 ms after the previous one, age 0 at the first
+    if (age < S(0.25)) {
+      const S w = age / S(0.25);
+      EXPECT_NEAR(cb.ref_angle, ca.raw_angle + w * (ca.ref_angle - ca.raw_angle), S(1e-5)) << i;
+      blended += std::abs(cb.ref_angle - ca.ref_angle) > S(1e-4) ? 1 : 0;
+    } else {
+      EXPECT_EQ(cb.ref_angle, ca.ref_angle) << i;
+    }
+  }
+  EXPECT_GT(blended, 200);  // the raw and filtered angles differ: the blend shows
+  // a reset starts the blend again: the first output is the raw regression
+  clme_reset(sb);
+  const Command<S> c0 = clme_step(b, sb, gait_sample<S>(0));
+  EXPECT_EQ(c0.ref_angle, c0.raw_angle);
+  // without the offset state the blend is ignored: the plain filter's output
+  ClmeParams<S> plain = paper_level_params<S>(), off = paper_level_params<S>();
+  off.kalman[0].start_blend = S(0.25);
+  ASSERT_TRUE(off.configure().ok());
+  ClmeState<S> sp, so;
+  for (int i = 0; i < 100; ++i) {
+    const Sample<S> in = gait_sample<S>(i);
+    ASSERT_EQ(clme_step(plain, sp, in).ref_angle, clme_step(off, so, in).ref_angle) << i;
+  }
+}
+
 TEST(JointController, PdLawWithTransmissionAndLimit) {
   JointControllerParams<double> p;
   p.kp = 4.5 * 180 / M_PI;  // Table II, Subject 1: 4.5 N m/deg

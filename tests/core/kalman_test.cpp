@@ -491,6 +491,13 @@ TEST(Kalman, ConfigureRejectsBadNoiseOffsetAndBounds) {
   EXPECT_STREQ(kalman_configure(p).error, "velocity_bias.velocity_prior_sd: expected a finite value >= 0");
   p.velocity_prior_sd = 0.0;
   ASSERT_TRUE(kalman_configure(p).ok());
+  for (double b : {-0.1, 10.5, std::numeric_limits<double>::quiet_NaN()}) {
+    p.start_blend = b;
+    EXPECT_STREQ(kalman_configure(p).error, "velocity_bias.start_blend_s: expected a finite value in 0..10 s") << b;
+  }
+  p.start_blend = 1.0;
+  ASSERT_TRUE(kalman_configure(p).ok());
+  p.start_blend = 0.0;
   p.angle_min = 1.0;
   p.angle_max = 1.0;
   EXPECT_STREQ(kalman_configure(p).error, "state bounds: expected angle_min < angle_max");

@@ -7,13 +7,14 @@
 //     trials of the 10 subjects, the BTK C3D files, the lauflabor 400 Hz treadmill walk and the
 //     OpenSim subject01 walk.
 // A preset's regressed velocity is biased on other wearers (its offset k2 presumes its own subject's
-// mean angles); the level presets therefore filter with the velocity-offset state. Checked:
+// mean angles); the level presets therefore filter with the velocity-offset state, and blend their
+// output angle from the raw regression to the filtered one over the first second after a start
+// (start_blend_s 1.0: the offset is identifiable after about a stride). Checked:
 //   - every preset, every run: the filtered knee angle stays inside the preset's joint range
 //     (limits.output_angle_min/max) and its velocity inside limits.output_velocity_abs_max;
-//   - the level presets, every bundled run: the filtered knee's RMSE against the measured knee is at
-//     most the raw regression's + 1 deg. On the shared runs 3 of 88 exceed it (+1.1..+3.0 deg, all
-//     half-stride OpenSim IK windows of 45-57 samples (0.45-0.57 s), subjects 2014022 and 2014048, docs/clme.md):
-//     the test pins that count, so a regression shows.
+//   - the level presets, every run (bundled and shared): the filtered knee's RMSE against the
+//     measured knee is at most the raw regression's + 1 deg (without the start blend 3 of the 88
+//     shared runs exceed it, half-stride OpenSim IK windows starting mid-swing: docs/clme.md).
 //   - the stair presets are run on level walking only (no stair data here): their raw regression is
 //     50-70 deg off and only the bounds are checked.
 // The per-run figures are printed: ./build/tests/tandem_tests --gtest_filter='ClmePresetDrift*'
@@ -183,12 +184,12 @@ TEST(ClmePresetDrift, PaperPresetsStayInRangeAndLevelPresetsWithinOneDegreeOfRaw
   for (const char* preset : kStairPresets) expect_no_drift(test::repo_path(preset), runs, -1);
 }
 
-TEST(ClmePresetDriftOptional, PaperPresetsStayInRangeOnEverySharedTrialLevelPresetsAtMostThreeRunsAboveRawPlusOneDegree) {
+TEST(ClmePresetDriftOptional, PaperPresetsStayInRangeAndLevelPresetsWithinOneDegreeOfRawOnEverySharedTrial) {
   TANDEM_REQUIRE_SHARED(root, "schreiber2019_subset");
   const std::vector<fit::ClmeTrialData> runs = shared_runs(fs::path(root).parent_path().string());
   // 20 IK windows + 20 C3D trials of the 10 subjects + 2 BTK C3D + lauflabor + OpenSim, both directions
   ASSERT_EQ(runs.size(), 88u);
-  for (const char* preset : kLevelPresets) expect_no_drift(test::repo_path(preset), runs, 3);
+  for (const char* preset : kLevelPresets) expect_no_drift(test::repo_path(preset), runs, 0);
   for (const char* preset : kStairPresets) expect_no_drift(test::repo_path(preset), runs, -1);
 }
 

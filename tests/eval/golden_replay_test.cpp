@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "io/temp_files.hpp"
+#include "tandem/eval/clme_training.hpp"
 #include "tandem/eval/offline.hpp"
 #include "tandem/eval/replay_trial.hpp"
 #include "tandem/fit/clme_fit.hpp"
@@ -52,9 +53,7 @@ std::string fitted_clme(const test::TempDir& dir) {
   eval::stack_trials(tr, H, P);
   const fit::ClmeFitResult fr = fit::fit_clme(H, P, 2, 2, 1, 2);
   io::LoadedClme<double> l = io::load_clme<double>(test::repo_path("params/clme/vallery2009_level.json"));
-  ClmeParams<double> p = l.params;
-  p.mapping = fr.mapping;
-  p.kalman[0].R = fr.residual_cov[0];
+  ClmeParams<double> p = eval::clme_params_from_fit(l.params, fr);  // as tandem fit clme writes it
   p.kalman[0].nominal_dt = 0.01;
   EXPECT_TRUE(p.configure().ok());
   io::ClmeFileMeta meta;

@@ -204,7 +204,8 @@ TEST(SagittalMarkersVendored, ZeroCoordinatesAreAGapLikeANegativeResidual) {
   // the longest gap filled by default, 10 frames (0.1 s) of the epicondyle, anywhere in the record
   for (long from = 5; from + 9 < orig.frames - 5; from += 10) {
     const C3dFile g = read_c3d(d.write("ten.c3d", zero_marker("L_FLE", from, from + 9)));
-    const Eigen::VectorXd& knee_g = sagittal_from_markers(g).trial.get(Joint::kKnee, Side::kLeft).values;
+    const fit::SagittalKinematics kg = sagittal_from_markers(g);
+    const Eigen::VectorXd& knee_g = kg.trial.get(Joint::kKnee, Side::kLeft).values;
     double w = 0;
     for (long i = from; i <= from + 9; ++i) w = std::max(w, std::abs(knee_g(i) - knee_0(i)));
     std::printf("[ marker gap ] frames %ld..%ld of L_FLE filled: knee within %.3f deg\n", from, from + 9, rad2deg(w));

@@ -97,6 +97,13 @@ struct KalmanParams {
   /// measured velocity between velocity and offset by their prior variances instead of taking it all
   /// as velocity. 0: no prior (the measured velocity starts the velocity, b = 0).
   S velocity_prior_sd = S(0);
+  /// s, with the offset: after a (re)start of the filter the output angle moves linearly from the
+  /// regressed (raw) angle to the filtered one over this time (file field
+  /// kalman.velocity_bias.start_blend_s). The offset is identifiable only once the filter has seen
+  /// about a stride (the knee's velocity averages to 0 over a stride, the offset does not), so until
+  /// then the filtered angle carries the unknown offset's integral. The state itself is not changed;
+  /// the output velocity stays the filtered one. 0: no blend; without the offset state it is ignored.
+  S start_blend = S(0);
 
   /// State bounds (the joint's range), SI; infinite values: unbounded. |offset| <= velocity_abs_max too.
   S angle_min = -std::numeric_limits<S>::infinity();
@@ -120,6 +127,7 @@ struct KalmanState {
   KfMat<S> P;
   bool initialised = false;
   int consecutive_gated = 0;  ///< angle-channel rejections in a row
+  S age = S(0);               ///< s of filtering since the last (re)start (KalmanParams::start_blend)
 };
 
 /// Cholesky factorisation A = L L' of a small symmetric positive definite matrix, with vector and
@@ -363,6 +371,8 @@ Status kalman_configure(KalmanParams<S>& p) {
     if (!(is_finite(p.velocity_prior_sd) && p.velocity_prior_sd >= S(0)))
       return Status::fail("velocity_bias.velocity_prior_sd: expected a finite value >= 0");
   }
+  if (!(is_finite(p.start_blend) && p.start_blend >= S(0) && p.start_blend <= S(10)))
+    return Status::fail("velocity_bias.start_blend_s: expected a finite value in 0..10 s");
   if (!(p.angle_min < p.angle_max)) return Status::fail("state bounds: expected angle_min < angle_max");
   if (!(p.velocity_abs_max > S(0))) return Status::fail("state bounds: expected velocity_abs_max > 0");
   if (p.mode != KalmanGainMode::kSteadyState) return Status::success();
@@ -448,6 +458,7 @@ void kalman_reset(const KalmanParams<S>& p, KalmanState<S>& s, const S* z, Eigen
   }
   s.initialised = true;
   s.consecutive_gated = 0;
+  s.age = S(0);
 }
 
 template <typename S>

@@ -63,7 +63,9 @@ struct ClmeTrialScores {
 
 /// The template with the fit's K, k, statistics and R (residual covariance per prosthetic joint),
 /// and, where the template filters with the velocity offset, the velocity prior's sd from the
-/// training knee velocity's sd (std_p); configured. std::invalid_argument naming the problem if the result is not a valid parameter set
+/// training knee velocity's sd (std_p) and no start blend (start_blend_s 0: a fitted mapping's offset
+/// is its training subjects'; leave one subject out the template's blend costs its Kalman output 0.14
+/// deg); configured. std::invalid_argument naming the problem if the result is not a valid parameter set
 /// (e.g. a layout that differs from the template's, or an R that is not positive definite).
 ClmeParams<double> clme_params_from_fit(const ClmeParams<double>& base, const fit::ClmeFitResult& f);
 
