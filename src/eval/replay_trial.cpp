@@ -86,64 +86,71 @@ double slope(const Eigen::VectorXd& t, const Eigen::VectorXd& x) {
   return tc.dot(xc) / d;
 }
 
-Eigen::VectorXd synthesise_load(const Eigen::VectorXd& t, const std::vector<GaitEvent>& events, char side,
-                                double amplitude) {
+namespace {
+
+// One stance of a side by its events: samples first..last, from a heel strike (`on`; NaN for a
+// stance before the side's first event, when that is a toe off) to the next event, `off` the toe off
+// ending it (NaN when the next event is another heel strike or there is none).
+struct Stance {
+  Eigen::Index first = 0, last = 0;
+  double on = std::nan(""), off = std::nan("");
+};
+
+// The stances of `side`: a sample is in stance when the side's last event at or before it is a heel
+// strike, or, before its first event, when that is a toe off; one Stance per such run between events.
+std::vector<Stance> stances(const Eigen::VectorXd& t, const std::vector<GaitEvent>& events, char side) {
   std::vector<GaitEvent> ev;
   for (const auto& e : events)
     if (e.side == side) ev.push_back(e);
   std::sort(ev.begin(), ev.end(), [](const GaitEvent& a, const GaitEvent& b) { return a.t < b.t; });
-  const double ramp = 0.04;
-  Eigen::VectorXd f(t.size());
-  std::size_t k = 0;  // first event after t(i)
+  std::vector<Stance> out;
+  if (ev.empty()) return out;
+  std::size_t k = 0, run_k = 0;  // k: first event after t(i); run_k: the k of the open run
+  bool open = false;
   for (Eigen::Index i = 0; i < t.size(); ++i) {
-    const double ti = t(i);
-    while (k < ev.size() && ev[k].t <= ti) ++k;
-    double w = 0;
-    if (ev.empty()) {
-      w = 0;
-    } else if (k == 0) {  // before the first event: stance if the first event is a toe off
-      w = ev[0].kind == GaitEvent::kToeOff ? std::clamp((ev[0].t - ti) / ramp, 0.0, 1.0) : 0.0;
-    } else {
-      const GaitEvent& prev = ev[k - 1];
-      if (prev.kind == GaitEvent::kHeelStrike) {
-        w = std::min(1.0, (ti - prev.t) / ramp);
-        if (k < ev.size() && ev[k].kind == GaitEvent::kToeOff) w = std::min(w, (ev[k].t - ti) / ramp);
-        w = std::clamp(w, 0.0, 1.0);
+    while (k < ev.size() && ev[k].t <= t(i)) ++k;
+    const bool stance = k == 0 ? ev[0].kind == GaitEvent::kToeOff : ev[k - 1].kind == GaitEvent::kHeelStrike;
+    if (stance && open && run_k == k) {
+      out.back().last = i;
+    } else if (stance) {
+      Stance st;
+      st.first = st.last = i;
+      if (k > 0) st.on = ev[k - 1].t;
+      if (k < ev.size() && ev[k].kind == GaitEvent::kToeOff) st.off = ev[k].t;
+      out.push_back(st);
+      run_k = k;
+    }
+    open = stance;
+  }
+  return out;
+}
+
+}  // namespace
+
+Eigen::VectorXd synthesise_load(const Eigen::VectorXd& t, const std::vector<GaitEvent>& events, char side,
+                                double amplitude) {
+  const double ramp = 0.04;
+  Eigen::VectorXd w = Eigen::VectorXd::Zero(t.size());  // 0 in swing
+  for (const Stance& st : stances(t, events, side))
+    for (Eigen::Index i = st.first; i <= st.last; ++i) {
+      const double ti = t(i);
+      if (std::isnan(st.on)) {  // before the first event, which is a toe off
+        w(i) = std::clamp((st.off - ti) / ramp, 0.0, 1.0);
+      } else {
+        double wi = std::min(1.0, (ti - st.on) / ramp);
+        if (!std::isnan(st.off)) wi = std::min(wi, (st.off - ti) / ramp);
+        w(i) = std::clamp(wi, 0.0, 1.0);
       }
     }
+  Eigen::VectorXd f(t.size());
+  for (Eigen::Index i = 0; i < t.size(); ++i) {
     const double kk = static_cast<double>(i);
-    f(i) = amplitude * w + 1.5 * std::sin(0.7 * kk) + 0.5 * std::cos(2.3 * kk);
+    f(i) = amplitude * w(i) + 1.5 * std::sin(0.7 * kk) + 0.5 * std::cos(2.3 * kk);
   }
   return f;
 }
 
 namespace {
-
-// The stances of `side` by its events, as synthesise_load reads them (from a heel strike to the next
-// event when that is a toe off, else to the next heel strike or the record's end; before the first
-// event when that is a toe off): runs of sample indices [first, last].
-std::vector<std::pair<Eigen::Index, Eigen::Index>> stances(const Eigen::VectorXd& t, const std::vector<GaitEvent>& events,
-                                                           char side) {
-  std::vector<GaitEvent> ev;
-  for (const auto& e : events)
-    if (e.side == side) ev.push_back(e);
-  std::sort(ev.begin(), ev.end(), [](const GaitEvent& a, const GaitEvent& b) { return a.t < b.t; });
-  std::vector<std::pair<Eigen::Index, Eigen::Index>> out;
-  if (ev.empty()) return out;
-  std::size_t k = 0;
-  Eigen::Index start = -1;
-  for (Eigen::Index i = 0; i < t.size(); ++i) {
-    while (k < ev.size() && ev[k].t <= t(i)) ++k;
-    const bool stance = k == 0 ? ev[0].kind == GaitEvent::kToeOff : ev[k - 1].kind == GaitEvent::kHeelStrike;
-    if (stance && start < 0) start = i;
-    if (!stance && start >= 0) {
-      out.emplace_back(start, i - 1);
-      start = -1;
-    }
-  }
-  if (start >= 0) out.emplace_back(start, t.size() - 1);
-  return out;
-}
 
 // The inputs of `tr` (read and validated) for o.sound_side; `ev` the events (already canonical and
 // sorted), `ev_source` where they came from ("" if none); `grf` a vertical GRF of both feet (none: no
@@ -261,11 +268,12 @@ ReplayInputs build_inputs(const io::Trial& tr, const ReplayTrialOptions& o, std:
       int measured = 0, synthesised = 0;
       const std::vector<GaitEvent> gev = to_gait_events(ev);
       const Eigen::VectorXd synth = synthesise_load(in.t, gev, pros, o.synth_load_n);
-      for (const auto& [a, b] : stances(in.t, gev, pros)) {
-        if (in.load.segment(a, b - a + 1).maxCoeff() >= 50) {
+      for (const Stance& st : stances(in.t, gev, pros)) {
+        const Eigen::Index n = st.last - st.first + 1;
+        if (in.load.segment(st.first, n).maxCoeff() >= 50) {
           ++measured;
         } else {
-          in.load.segment(a, b - a + 1) = synth.segment(a, b - a + 1);
+          in.load.segment(st.first, n) = synth.segment(st.first, n);
           ++synthesised;
         }
       }
